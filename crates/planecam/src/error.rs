@@ -1,0 +1,233 @@
+//! The one error type of the crate.
+//!
+//! Every failure carries the data a caller needs to act on it: which argument, which point, which
+//! camera axis. The Python bindings map [`Error::kind`] onto the exception classes
+//! `InvalidInputError`, `DegenerateError` and `NoRealSolutionError` (all subclasses of
+//! `PlanecamError(ValueError)`), and use the `Display` text as the message.
+
+use std::fmt;
+
+/// Which user-facing argument an error is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Arg {
+    ObjectPoints,
+    ImagePoints,
+    PrincipalPoint,
+    ImageSize,
+    Options,
+}
+
+impl Arg {
+    /// The argument's name as the Python API spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Arg::ObjectPoints => "object_points",
+            Arg::ImagePoints => "image_points",
+            Arg::PrincipalPoint => "principal_point",
+            Arg::ImageSize => "image_size",
+            Arg::Options => "options",
+        }
+    }
+}
+
+impl fmt::Display for Arg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A camera axis, in the camera frame (x right, y down, z forward).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+impl fmt::Display for Axis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Axis::X => "x",
+            Axis::Y => "y",
+            Axis::Z => "z",
+        })
+    }
+}
+
+/// Why a configuration does not determine a unique solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Degeneracy {
+    /// Two points of one argument coincide (to a relative 1e-12 of the point spread).
+    RepeatedPoints {
+        arg: Arg,
+        first: usize,
+        second: usize,
+    },
+    /// With exactly four points, three of them lie on one line: H is not unique
+    /// (paper, section 4).
+    CollinearTriple { arg: Arg, indices: [usize; 3] },
+    /// All points lie on one line (or too few are in general position to fix H).
+    AllCollinear { arg: Arg },
+    /// The object points are in general position but their images lie on a line: the object
+    /// plane passes through the optical centre (paper, section 4).
+    PlaneThroughCentre,
+    /// The object plane is parallel to one camera axis: the determinant of eq. (11) vanishes
+    /// (paper, appendix, eqs. A8-A9: r13 = 0, r23 = 0 or r33 = 0).
+    ParallelToAxis { axis: Axis, conditioning: f64 },
+    /// The object plane is parallel to the image plane (to both the x and y camera axes).
+    FrontoParallel { conditioning: f64 },
+    /// With the sign that makes most points lie in front of the camera, some do not: the
+    /// correspondences cannot come from one pinhole camera.
+    PointsBehindCamera { count: usize },
+}
+
+impl Degeneracy {
+    /// A short machine-readable name, used as `DegenerateError.reason` in Python.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Degeneracy::RepeatedPoints { .. } => "repeated_points",
+            Degeneracy::CollinearTriple { .. } => "collinear_points",
+            Degeneracy::AllCollinear { .. } => "collinear_points",
+            Degeneracy::PlaneThroughCentre => "plane_through_centre",
+            Degeneracy::ParallelToAxis { axis: Axis::X, .. } => "parallel_to_x_axis",
+            Degeneracy::ParallelToAxis { axis: Axis::Y, .. } => "parallel_to_y_axis",
+            Degeneracy::ParallelToAxis { axis: Axis::Z, .. } => "parallel_to_z_axis",
+            Degeneracy::FrontoParallel { .. } => "fronto_parallel",
+            Degeneracy::PointsBehindCamera { .. } => "points_behind_camera",
+        }
+    }
+
+    /// The camera axes the object plane is parallel to, if that is the problem.
+    pub fn axes(&self) -> &'static [Axis] {
+        match self {
+            Degeneracy::ParallelToAxis { axis: Axis::X, .. } => &[Axis::X],
+            Degeneracy::ParallelToAxis { axis: Axis::Y, .. } => &[Axis::Y],
+            Degeneracy::ParallelToAxis { axis: Axis::Z, .. } => &[Axis::Z],
+            Degeneracy::FrontoParallel { .. } => &[Axis::X, Axis::Y],
+            _ => &[],
+        }
+    }
+}
+
+impl fmt::Display for Degeneracy {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Degeneracy::RepeatedPoints { arg, first, second } => write!(
+                f,
+                "{arg}[{first}] and {arg}[{second}] are the same point: \
+                 remove the duplicate or fix the correspondence"
+            ),
+            Degeneracy::CollinearTriple {
+                arg,
+                indices: [a, b, c],
+            } => write!(
+                f,
+                "{arg}[{a}], {arg}[{b}] and {arg}[{c}] are collinear: with four points no three \
+                 may lie on a line; use four points in general position or add more points"
+            ),
+            Degeneracy::AllCollinear { arg } => write!(
+                f,
+                "{arg} are (nearly) collinear: at least four points in general position \
+                 (no three on a line) are needed"
+            ),
+            Degeneracy::PlaneThroughCentre => write!(
+                f,
+                "image_points are collinear while object_points are not: the object plane \
+                 passes through the camera centre; view the plane from off its edge"
+            ),
+            Degeneracy::ParallelToAxis { axis, conditioning } => write!(
+                f,
+                "the object plane is parallel to the camera {axis} axis (paper eq. 11; \
+                 conditioning {conditioning:.2e}): f and alpha are not both determined; \
+                 tilt the target about another axis, or fix alpha (e.g. alpha = 1)"
+            ),
+            Degeneracy::FrontoParallel { conditioning } => write!(
+                f,
+                "the object plane is parallel to the image plane (fronto-parallel; paper eq. 11; \
+                 conditioning {conditioning:.2e}): f and alpha are not determined; \
+                 tilt the target, or fix f"
+            ),
+            Degeneracy::PointsBehindCamera { count } => write!(
+                f,
+                "{count} point(s) would lie behind the camera whichever sign is chosen: the \
+                 correspondences are inconsistent (check that object_points and image_points \
+                 are in the same order)"
+            ),
+        }
+    }
+}
+
+/// The three families of failure, mirrored by the Python exception classes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    InvalidInput,
+    Degenerate,
+    NoRealSolution,
+}
+
+/// Everything that can go wrong in planecam.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// An array argument has the wrong shape (raised by front ends that take arrays).
+    #[error("{arg} must be {expected}; got shape {got}")]
+    Shape {
+        arg: Arg,
+        expected: &'static str,
+        got: String,
+    },
+    /// Too few correspondences.
+    #[error("{arg} has {got} point(s); at least 4 are needed")]
+    TooFewPoints { arg: Arg, got: usize },
+    /// Object and image points differ in number.
+    #[error(
+        "object_points has {object} points but image_points has {image}: \
+         give one image point per object point"
+    )]
+    LengthMismatch { object: usize, image: usize },
+    /// A coordinate is NaN or infinite.
+    #[error("{arg}[{index}] is {what}")]
+    NonFinite {
+        arg: Arg,
+        index: usize,
+        what: &'static str,
+    },
+    /// A scalar or pair argument is invalid (non-finite principal point, non-positive size, ...).
+    #[error("{arg} {problem}")]
+    InvalidValue { arg: Arg, problem: String },
+    /// 3-D object points that do not lie on one plane.
+    #[error(
+        "object_points are not coplanar: point {index} is {distance:.3e} from the best-fit plane, \
+         {relative:.2e} of the points' spread (planarity_tol = {tol:.1e}); \
+         pass (N, 2) plane coordinates, or raise planarity_tol if the points are measured with error"
+    )]
+    NotCoplanar {
+        index: usize,
+        distance: f64,
+        relative: f64,
+        tol: f64,
+    },
+    /// The configuration does not determine a unique solution.
+    #[error("{0}")]
+    Degenerate(Degeneracy),
+    /// The 2x2 system of eq. (10) has a solution with u <= 0 or w <= 0: no real f or alpha.
+    #[error(
+        "the linear system (paper eq. 10) has no real solution: u = 1/f^2 = {u:.3e}, \
+         w = 1/(alpha f)^2 = {w:.3e} (both must be > 0); this happens with noisy points; \
+         use more points, check the principal point, or fix alpha"
+    )]
+    NoRealSolution { u: f64, w: f64 },
+}
+
+impl Error {
+    /// Which exception family this error belongs to.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Error::Degenerate(_) => ErrorKind::Degenerate,
+            Error::NoRealSolution { .. } => ErrorKind::NoRealSolution,
+            _ => ErrorKind::InvalidInput,
+        }
+    }
+}
+
+/// The crate's result type.
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,359 @@
+//! The plane-to-image homography H of paper eq. (8): s_i (u_i, v_i, 1)^T = H (x_i, y_i, 1)^T.
+//!
+//! Two estimators, both on Hartley-normalized coordinates (centroid at the origin, mean distance
+//! sqrt 2), so their accuracy does not depend on the units of either point set:
+//! - [`homography_4pt`]: the exact closed form for four points (projective bases, no
+//!   iteration, no allocation);
+//! - [`homography_dlt`]: the direct linear transform for N >= 4 points. The 2N x 9 design
+//!   matrix is reduced to a 9 x 9 triangle by Givens rotations, one row at a time (no heap
+//!   allocation, and no squaring of the condition number as A^T A would do), and the null
+//!   vector is the right singular vector of that triangle with the smallest singular value.
+//!
+//! The returned H is scaled to unit Frobenius norm; its sign is not fixed here.
+
+use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
+
+use crate::error::{Arg, Degeneracy, Error, Result};
+
+/// Relative tolerance below which a triangle of normalized points counts as degenerate
+/// (twice its area, in units where the points have mean distance sqrt 2 from their centroid).
+pub const COLLINEAR_TOL: f64 = 1e-10;
+
+/// Hartley normalization of a point set: the centroid and the scale that brings the mean
+/// distance from the centroid to sqrt 2. `None` if all points coincide.
+fn hartley(points: &[Vector2<f64>]) -> Option<(Vector2<f64>, f64)> {
+    let n = points.len() as f64;
+    let c = points.iter().fold(Vector2::zeros(), |a, p| a + p) / n;
+    let mean = points.iter().map(|p| (p - c).norm()).sum::<f64>() / n;
+    let s = std::f64::consts::SQRT_2 / mean;
+    (mean > 0.0 && s.is_finite()).then_some((c, s))
+}
+
+/// The matrix of the similarity p -> s (p - c).
+fn similarity(c: &Vector2<f64>, s: f64) -> Matrix3<f64> {
+    Matrix3::new(s, 0.0, -s * c.x, 0.0, s, -s * c.y, 0.0, 0.0, 1.0)
+}
+
+/// The inverse of [`similarity`].
+fn similarity_inv(c: &Vector2<f64>, s: f64) -> Matrix3<f64> {
+    Matrix3::new(1.0 / s, 0.0, c.x, 0.0, 1.0 / s, c.y, 0.0, 0.0, 1.0)
+}
+
+fn normalized(p: &Vector2<f64>, c: &Vector2<f64>, s: f64) -> Vector3<f64> {
+    Vector3::new(s * (p.x - c.x), s * (p.y - c.y), 1.0)
+}
+
+fn unit_frobenius(h: Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let n = h.norm();
+    (n > 0.0 && n.is_finite()).then(|| h / n)
+}
+
+/// Explains why a point set cannot fix a homography: a repeated point, a collinear triple
+/// (four points) or collinearity of the whole set. Slow path, only called on failure.
+pub(crate) fn diagnose_point_set(arg: Arg, points: &[Vector2<f64>]) -> Option<Degeneracy> {
+    let Some((c, s)) = hartley(points) else {
+        return Some(if points.len() > 1 {
+            Degeneracy::RepeatedPoints {
+                arg,
+                first: 0,
+                second: 1,
+            }
+        } else {
+            Degeneracy::AllCollinear { arg }
+        });
+    };
+    let q: Vec<Vector2<f64>> = points.iter().map(|p| (p - c) * s).collect();
+    for i in 0..q.len() {
+        for j in i + 1..q.len() {
+            if (q[i] - q[j]).norm() <= 1e-12 {
+                return Some(Degeneracy::RepeatedPoints {
+                    arg,
+                    first: i,
+                    second: j,
+                });
+            }
+        }
+    }
+    if is_collinear(&q) {
+        return Some(Degeneracy::AllCollinear { arg });
+    }
+    if q.len() == 4 {
+        for omit in (0..4).rev() {
+            let idx: Vec<usize> = (0..4).filter(|&k| k != omit).collect();
+            let (a, b, c) = (q[idx[0]], q[idx[1]], q[idx[2]]);
+            let area2 = (b - a).perp(&(c - a));
+            if area2.abs() <= COLLINEAR_TOL {
+                return Some(Degeneracy::CollinearTriple {
+                    arg,
+                    indices: [idx[0], idx[1], idx[2]],
+                });
+            }
+        }
+    }
+    None
+}
+
+/// Whether a point set lies on one line: its thinner principal axis is below
+/// sqrt([`COLLINEAR_TOL`]) of the thicker one (O(N), no allocation).
+pub(crate) fn is_collinear(points: &[Vector2<f64>]) -> bool {
+    let n = points.len() as f64;
+    let c = points.iter().fold(Vector2::zeros(), |a, p| a + p) / n;
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in points {
+        let d = p - c;
+        sxx += d.x * d.x;
+        sxy += d.x * d.y;
+        syy += d.y * d.y;
+    }
+    let half_tr = 0.5 * (sxx + syy);
+    let disc = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
+    let lmin = (half_tr - disc).max(0.0);
+    let lmax = half_tr + disc;
+    !(lmin > COLLINEAR_TOL * lmax)
+}
+
+/// Why the correspondences fix no unique homography, for the error message.
+fn diagnose(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Degeneracy {
+    if let Some(d) = diagnose_point_set(Arg::ObjectPoints, object) {
+        return d;
+    }
+    match diagnose_point_set(Arg::ImagePoints, image) {
+        Some(Degeneracy::AllCollinear { .. }) => Degeneracy::PlaneThroughCentre,
+        Some(d) => d,
+        None => Degeneracy::AllCollinear {
+            arg: Arg::ObjectPoints,
+        },
+    }
+}
+
+/// The determinants of the four triples of four homogeneous points, D[k] omitting point k.
+fn triple_dets(p: &[Vector3<f64>; 4]) -> [f64; 4] {
+    let det = |a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>| a.dot(&b.cross(c));
+    [
+        det(&p[1], &p[2], &p[3]),
+        det(&p[0], &p[2], &p[3]),
+        det(&p[0], &p[1], &p[3]),
+        det(&p[0], &p[1], &p[2]),
+    ]
+}
+
+/// The matrix taking the canonical projective basis e1, e2, e3, (1, 1, 1) to the four points,
+/// up to scale: [D0 p0, -D1 p1, D2 p2] (Cramer's rule for [p0 p1 p2] l = p3).
+fn basis_matrix(p: &[Vector3<f64>; 4], d: &[f64; 4]) -> Matrix3<f64> {
+    Matrix3::from_columns(&[p[0] * d[0], p[1] * (-d[1]), p[2] * d[2]])
+}
+
+/// Exact homography from four correspondences, no three points collinear in either set.
+///
+/// Both point sets are normalized, each is mapped from the canonical projective basis, and
+/// H = B_image B_object^-1 (with the adjugate in place of the inverse: H is defined up to scale).
+pub fn homography_4pt(
+    object: &[Vector2<f64>; 4],
+    image: &[Vector2<f64>; 4],
+) -> Result<Matrix3<f64>> {
+    let fail = || Error::Degenerate(diagnose(object, image));
+    let (co, so) = hartley(object).ok_or_else(fail)?;
+    let (ci, si) = hartley(image).ok_or_else(fail)?;
+    let po = object.map(|p| normalized(&p, &co, so));
+    let pi = image.map(|p| normalized(&p, &ci, si));
+    let (dobj, dimg) = (triple_dets(&po), triple_dets(&pi));
+    if dobj
+        .iter()
+        .chain(dimg.iter())
+        .any(|d| d.abs() <= COLLINEAR_TOL)
+    {
+        return Err(fail());
+    }
+    let bo = basis_matrix(&po, &dobj);
+    let bi = basis_matrix(&pi, &dimg);
+    // adj(B) = det(B) B^-1; for a 3x3 matrix adj(B)^T has the cross products of columns as rows.
+    let (b0, b1, b2) = (bo.column(0), bo.column(1), bo.column(2));
+    let adj = Matrix3::from_rows(&[
+        b1.cross(&b2).transpose(),
+        b2.cross(&b0).transpose(),
+        b0.cross(&b1).transpose(),
+    ]);
+    let hn = bi * adj;
+    unit_frobenius(similarity_inv(&ci, si) * hn * similarity(&co, so)).ok_or_else(fail)
+}
+
+/// Quality figures of a DLT fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DltFit {
+    /// The homography, unit Frobenius norm.
+    pub h: Matrix3<f64>,
+    /// Smallest singular value of the normalized design matrix over its largest: 0 for exact
+    /// data, grows with noise.
+    pub residual_ratio: f64,
+    /// Second-smallest singular value over the largest: near 0 when H is not unique.
+    pub uniqueness_ratio: f64,
+}
+
+/// Applies the Givens rotations that fold one row into the upper triangle `r`.
+fn givens_fold(r: &mut SMatrix<f64, 9, 9>, mut row: [f64; 9]) {
+    for k in 0..9 {
+        if row[k] == 0.0 {
+            continue;
+        }
+        let (a, b) = (r[(k, k)], row[k]);
+        let rho = a.hypot(b);
+        let (c, s) = (a / rho, b / rho);
+        for j in k..9 {
+            let (x, y) = (r[(k, j)], row[j]);
+            r[(k, j)] = c * x + s * y;
+            row[j] = -s * x + c * y;
+        }
+    }
+}
+
+/// Normalized direct linear transform for N >= 4 correspondences (no length checks here:
+/// the caller validates the input).
+pub fn homography_dlt(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Result<DltFit> {
+    let fail = || Error::Degenerate(diagnose(object, image));
+    let (co, so) = hartley(object).ok_or_else(fail)?;
+    let (ci, si) = hartley(image).ok_or_else(fail)?;
+    let mut r = SMatrix::<f64, 9, 9>::zeros();
+    for (p, q) in object.iter().zip(image) {
+        let (x, y) = (so * (p.x - co.x), so * (p.y - co.y));
+        let (u, v) = (si * (q.x - ci.x), si * (q.y - ci.y));
+        // u (h3 . X) - (h1 . X) = 0 and v (h3 . X) - (h2 . X) = 0, X = (x, y, 1).
+        givens_fold(&mut r, [-x, -y, -1.0, 0.0, 0.0, 0.0, u * x, u * y, u]);
+        givens_fold(&mut r, [0.0, 0.0, 0.0, -x, -y, -1.0, v * x, v * y, v]);
+    }
+    if !r.iter().all(|v| v.is_finite()) {
+        return Err(fail());
+    }
+    let svd = r.svd_unordered(false, true);
+    let v_t = svd.v_t.ok_or_else(fail)?;
+    let sv = svd.singular_values;
+    let mut order: [usize; 9] = std::array::from_fn(|i| i);
+    order.sort_by(|&a, &b| sv[a].total_cmp(&sv[b]));
+    let (smin, s2, smax) = (sv[order[0]], sv[order[1]], sv[order[8]]);
+    if !(smax > 0.0) || s2 <= COLLINEAR_TOL * smax {
+        return Err(fail());
+    }
+    // Collinear images of non-collinear points: the plane passes through the camera centre.
+    // H is then singular; refuse it rather than decompose it.
+    if is_collinear(image) {
+        return Err(fail());
+    }
+    let hv = v_t.row(order[0]);
+    let hn = Matrix3::new(
+        hv[0], hv[1], hv[2], hv[3], hv[4], hv[5], hv[6], hv[7], hv[8],
+    );
+    let h = unit_frobenius(similarity_inv(&ci, si) * hn * similarity(&co, so)).ok_or_else(fail)?;
+    Ok(DltFit {
+        h,
+        residual_ratio: smin / smax,
+        uniqueness_ratio: s2 / smax,
+    })
+}
+
+/// The homography from N >= 4 correspondences: the exact closed form for N = 4, the
+/// normalized DLT otherwise.
+pub fn homography(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Result<Matrix3<f64>> {
+    if let (Ok(o), Ok(i)) = (
+        <&[Vector2<f64>; 4]>::try_from(object),
+        <&[Vector2<f64>; 4]>::try_from(image),
+    ) {
+        homography_4pt(o, i)
+    } else {
+        homography_dlt(object, image).map(|fit| fit.h)
+    }
+}
+
+/// Applies a homography to a plane point; `None` for points mapped to infinity.
+pub fn apply(h: &Matrix3<f64>, p: &Vector2<f64>) -> Option<Vector2<f64>> {
+    let q = h * Vector3::new(p.x, p.y, 1.0);
+    (q.z != 0.0).then(|| Vector2::new(q.x / q.z, q.y / q.z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn same_up_to_sign(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+        (a - b).norm().min((a + b).norm())
+    }
+
+    fn example() -> (Matrix3<f64>, Vec<Vector2<f64>>) {
+        let h = Matrix3::new(800.0, 40.0, 300.0, -20.0, 700.0, 250.0, 0.05, -0.02, 1.0);
+        let pts = vec![
+            Vector2::new(0.0, 0.0),
+            Vector2::new(1.0, 0.1),
+            Vector2::new(0.9, 1.2),
+            Vector2::new(-0.2, 0.8),
+            Vector2::new(0.5, 0.4),
+            Vector2::new(0.3, -0.3),
+        ];
+        (h / h.norm(), pts)
+    }
+
+    #[test]
+    fn four_point_and_dlt_recover_a_known_homography() {
+        let (h, pts) = example();
+        let img: Vec<_> = pts.iter().map(|p| apply(&h, p).unwrap()).collect();
+        let o4: [Vector2<f64>; 4] = pts[..4].try_into().unwrap();
+        let i4: [Vector2<f64>; 4] = img[..4].try_into().unwrap();
+        let h4 = homography_4pt(&o4, &i4).unwrap();
+        let hd4 = homography_dlt(&pts[..4], &img[..4]).unwrap();
+        let hd6 = homography_dlt(&pts, &img).unwrap();
+        assert!(
+            same_up_to_sign(&h4, &h) < 1e-13,
+            "{}",
+            same_up_to_sign(&h4, &h)
+        );
+        assert!(same_up_to_sign(&hd4.h, &h) < 1e-13);
+        assert!(same_up_to_sign(&hd6.h, &h) < 1e-13);
+        assert!(hd6.residual_ratio < 1e-13);
+        assert!(hd6.uniqueness_ratio > 1e-3);
+    }
+
+    #[test]
+    fn collinear_and_repeated_points_are_reported() {
+        let (h, pts) = example();
+        let mut o: [Vector2<f64>; 4] = pts[..4].try_into().unwrap();
+        o[3] = (o[0] + o[1]) * 0.5;
+        let i = o.map(|p| apply(&h, &p).unwrap());
+        match homography_4pt(&o, &i) {
+            Err(Error::Degenerate(Degeneracy::CollinearTriple {
+                arg: Arg::ObjectPoints,
+                indices,
+            })) => {
+                assert_eq!(indices, [0, 1, 3])
+            }
+            other => panic!("{other:?}"),
+        }
+        o[3] = o[1];
+        let i = o.map(|p| apply(&h, &p).unwrap());
+        assert!(matches!(
+            homography_4pt(&o, &i),
+            Err(Error::Degenerate(Degeneracy::RepeatedPoints {
+                arg: Arg::ObjectPoints,
+                first: 1,
+                second: 3
+            }))
+        ));
+        let line: Vec<_> = (0..6)
+            .map(|k| Vector2::new(k as f64, 2.0 * k as f64))
+            .collect();
+        let img: Vec<_> = line.iter().map(|p| apply(&h, p).unwrap()).collect();
+        assert!(matches!(
+            homography_dlt(&line, &img),
+            Err(Error::Degenerate(Degeneracy::AllCollinear {
+                arg: Arg::ObjectPoints
+            }))
+        ));
+    }
+
+    #[test]
+    fn collinear_images_of_a_general_quad_mean_the_plane_passes_through_the_centre() {
+        let (_, pts) = example();
+        let o: [Vector2<f64>; 4] = pts[..4].try_into().unwrap();
+        let i = o.map(|p| Vector2::new(10.0 + 3.0 * p.x + p.y, 20.0 + 6.0 * p.x + 2.0 * p.y));
+        assert!(matches!(
+            homography_4pt(&o, &i),
+            Err(Error::Degenerate(Degeneracy::PlaneThroughCentre))
+        ));
+    }
+}
