@@ -1,1 +1,394 @@
+//! Python bindings of the planecam core: array conversion, GIL release, error mapping.
+//! No geometry here: every number is computed by the `planecam` crate.
 
+use nalgebra::{Matrix3, Vector2, Vector3};
+use numpy::ndarray::{Array1, Array2};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn};
+use planecam::{Arg, Degeneracy, Error, SolveOptions};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyTuple, PyType};
+
+/// Point counts above which a single solve releases the GIL; below it the solve takes well
+/// under a microsecond and releasing would cost more than it frees.
+const DETACH_MIN_POINTS: usize = 64;
+
+// ---------------------------------------------------------------------------------------------
+// Errors: the exception classes live in `planecam._errors` (pure Python, so they pickle and
+// carry attributes); each core error becomes one of them, with its message and data.
+
+static INVALID_INPUT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static DEGENERATE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static NO_REAL_SOLUTION: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+fn error_class<'py>(
+    py: Python<'py>,
+    cell: &'static PyOnceLock<Py<PyType>>,
+    name: &str,
+) -> PyResult<&'py Bound<'py, PyType>> {
+    cell.import(py, "planecam._errors", name)
+}
+
+fn error_argument(e: &Error) -> Option<Arg> {
+    match e {
+        Error::Shape { arg, .. }
+        | Error::TooFewPoints { arg, .. }
+        | Error::NonFinite { arg, .. }
+        | Error::InvalidValue { arg, .. } => Some(*arg),
+        Error::LengthMismatch { .. } => Some(Arg::ImagePoints),
+        Error::NotCoplanar { .. } => Some(Arg::ObjectPoints),
+        Error::Degenerate(_) | Error::NoRealSolution { .. } => None,
+    }
+}
+
+fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
+    let build = || -> PyResult<PyErr> {
+        let message = e.to_string();
+        let kwargs = PyDict::new(py);
+        let class = match &e {
+            Error::Degenerate(d) => {
+                kwargs.set_item("reason", d.reason())?;
+                let axes: Vec<String> = d.axes().iter().map(|a| a.to_string()).collect();
+                kwargs.set_item("axes", PyTuple::new(py, axes)?)?;
+                if let Degeneracy::ParallelToAxis { conditioning, .. }
+                | Degeneracy::FrontoParallel { conditioning } = d
+                {
+                    kwargs.set_item("conditioning", *conditioning)?;
+                }
+                error_class(py, &DEGENERATE, "DegenerateError")?
+            }
+            Error::NoRealSolution { u, w } => {
+                kwargs.set_item("u", *u)?;
+                kwargs.set_item("w", *w)?;
+                error_class(py, &NO_REAL_SOLUTION, "NoRealSolutionError")?
+            }
+            other => {
+                kwargs.set_item("argument", error_argument(other).map(Arg::name))?;
+                error_class(py, &INVALID_INPUT, "InvalidInputError")?
+            }
+        };
+        Ok(PyErr::from_value(class.call((message,), Some(&kwargs))?))
+    };
+    build().unwrap_or_else(|err| err)
+}
+
+fn shape_error(arg: Arg, expected: &'static str, shape: &[usize]) -> Error {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let got = if dims.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
+    Error::Shape { arg, expected, got }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Input conversion: any array-like of numbers, read as float64.
+
+fn read_array<'py>(
+    py: Python<'py>,
+    arg: Arg,
+    obj: &Bound<'py, PyAny>,
+) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
+    obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>()
+        .map_err(|err| {
+            to_py_err(
+                py,
+                Error::InvalidValue {
+                    arg,
+                    problem: format!(
+                        "must be an array of numbers; could not convert it ({})",
+                        err.value(py)
+                    ),
+                },
+            )
+        })
+}
+
+enum ObjectPoints {
+    Plane(Vec<Vector2<f64>>),
+    Space(Vec<Vector3<f64>>),
+}
+
+fn read_object_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<ObjectPoints> {
+    const EXPECTED: &str =
+        "an (N, 2) array of plane coordinates or an (N, 3) array of coplanar points";
+    let arr = read_array(py, Arg::ObjectPoints, obj)?;
+    let a = arr.as_array();
+    match a.shape() {
+        [_, 2] => Ok(ObjectPoints::Plane(
+            a.outer_iter().map(|r| Vector2::new(r[0], r[1])).collect(),
+        )),
+        [_, 3] => Ok(ObjectPoints::Space(
+            a.outer_iter()
+                .map(|r| Vector3::new(r[0], r[1], r[2]))
+                .collect(),
+        )),
+        shape => Err(to_py_err(
+            py,
+            shape_error(Arg::ObjectPoints, EXPECTED, shape),
+        )),
+    }
+}
+
+fn read_image_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vector2<f64>>> {
+    let arr = read_array(py, Arg::ImagePoints, obj)?;
+    let a = arr.as_array();
+    match a.shape() {
+        [_, 2] => Ok(a.outer_iter().map(|r| Vector2::new(r[0], r[1])).collect()),
+        shape => Err(to_py_err(
+            py,
+            shape_error(Arg::ImagePoints, "an (N, 2) array of pixels", shape),
+        )),
+    }
+}
+
+fn read_pair(
+    py: Python<'_>,
+    arg: Arg,
+    obj: &Bound<'_, PyAny>,
+    expected: &'static str,
+) -> PyResult<Vector2<f64>> {
+    let arr = read_array(py, arg, obj)?;
+    let a = arr.as_array();
+    match a.shape() {
+        [2] => Ok(Vector2::new(a[[0]], a[[1]])),
+        shape => Err(to_py_err(py, shape_error(arg, expected, shape))),
+    }
+}
+
+fn principal_point(
+    py: Python<'_>,
+    pp: Option<&Bound<'_, PyAny>>,
+    size: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Vector2<f64>> {
+    let invalid = |problem: &str| {
+        to_py_err(
+            py,
+            Error::InvalidValue {
+                arg: Arg::PrincipalPoint,
+                problem: problem.into(),
+            },
+        )
+    };
+    match (pp, size) {
+        (Some(pp), None) => read_pair(py, Arg::PrincipalPoint, pp, "a pair (cx, cy)"),
+        (None, Some(size)) => {
+            let wh = read_pair(py, Arg::ImageSize, size, "a pair (width, height)")?;
+            planecam::camera::principal_point_from_image_size(wh.x, wh.y).map_err(|e| to_py_err(py, e))
+        }
+        (None, None) => Err(invalid(
+            "is needed: pass principal_point=(cx, cy), or image_size=(width, height) for the image centre",
+        )),
+        (Some(_), Some(_)) => Err(invalid("and image_size were both given: pass only one of them")),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Output conversion.
+
+fn mat3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((3, 3), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
+fn vec3<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, PyArray1<f64>> {
+    Array1::from_iter(v.iter().copied()).into_pyarray(py)
+}
+
+/// About six significant digits, in plain or exponent notation (like Python's `{:.6g}`).
+fn g(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&a) {
+        let digits = if a > 0.0 && a.is_finite() {
+            (5 - a.log10().floor() as i32).clamp(0, 10)
+        } else {
+            0
+        };
+        let s = format!("{x:.*}", digits as usize);
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{x:.5e}")
+    }
+}
+
+fn fmt_vec(v: &Vector3<f64>) -> String {
+    format!("[{}, {}, {}]", g(v.x), g(v.y), g(v.z))
+}
+
+/// The result of `solve_p4p`: intrinsics, pose (world to camera, X_cam = R X + t), the
+/// homography used and the fit quality. Immutable; array attributes are fresh copies.
+#[pyclass(frozen, name = "Solution", module = "planecam")]
+struct PySolution {
+    inner: planecam::Solution,
+}
+
+#[pymethods]
+impl PySolution {
+    /// Focal length in pixels (= fx).
+    #[getter]
+    fn f(&self) -> f64 {
+        self.inner.intrinsics.f
+    }
+    /// Pixel aspect ratio fy / fx.
+    #[getter]
+    fn alpha(&self) -> f64 {
+        self.inner.intrinsics.alpha
+    }
+    #[getter]
+    fn fx(&self) -> f64 {
+        self.inner.intrinsics.fx()
+    }
+    #[getter]
+    fn fy(&self) -> f64 {
+        self.inner.intrinsics.fy()
+    }
+    /// The principal point (cx, cy) used.
+    #[getter]
+    fn principal_point(&self) -> (f64, f64) {
+        (self.inner.intrinsics.cx, self.inner.intrinsics.cy)
+    }
+    /// The calibration matrix [[f, 0, cx], [0, alpha f, cy], [0, 0, 1]].
+    #[getter(K)]
+    fn k<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        mat3(py, &self.inner.k())
+    }
+    /// World-to-camera rotation (3, 3).
+    #[getter(R)]
+    fn r<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        mat3(py, &self.inner.rotation)
+    }
+    /// World-to-camera translation (3,).
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec3(py, &self.inner.translation)
+    }
+    /// The rotation as an axis-angle vector (OpenCV rvec).
+    #[getter]
+    fn rvec<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec3(py, &self.inner.rvec())
+    }
+    /// The homography used, plane (x, y, 1) to pixels, unit Frobenius norm.
+    #[getter(H)]
+    fn h<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        mat3(py, &self.inner.homography)
+    }
+    /// RMS reprojection error over the input points, pixels.
+    #[getter]
+    fn reprojection_error(&self) -> f64 {
+        self.inner.reprojection_rms
+    }
+    /// The conditioning kappa of the paper's 2x2 system (eq. 10/11), in [0, 1]: 0 means the
+    /// plane is parallel to a camera axis; relative errors in f grow like 1 / kappa.
+    #[getter]
+    fn conditioning(&self) -> f64 {
+        self.inner.conditioning
+    }
+    /// For (N, 3) object points: the origin of the fitted plane frame (the centroid); None otherwise.
+    #[getter]
+    fn plane_origin<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner.plane.map(|p| vec3(py, &p.origin))
+    }
+    /// For (N, 3) object points: the plane frame's axes as columns (two in-plane axes, then the
+    /// normal); plane coordinates are axes.T @ (X - origin). None otherwise.
+    #[getter]
+    fn plane_axes<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        self.inner.plane.map(|p| mat3(py, &p.axes))
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.inner;
+        format!(
+            "Solution(f={}, alpha={}, fx={}, fy={}, principal_point=({}, {}), \
+             rvec={}, t={}, reprojection_error={}, conditioning={})",
+            g(s.intrinsics.f),
+            g(s.intrinsics.alpha),
+            g(s.intrinsics.fx()),
+            g(s.intrinsics.fy()),
+            g(s.intrinsics.cx),
+            g(s.intrinsics.cy),
+            fmt_vec(&s.rvec()),
+            fmt_vec(&s.translation),
+            g(s.reprojection_rms),
+            g(s.conditioning),
+        )
+    }
+}
+
+/// Focal length, aspect ratio and pose from N >= 4 coplanar points (Hu, Lei & Wu 2001).
+#[pyfunction]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+fn solve_p4p(
+    py: Python<'_>,
+    object_points: &Bound<'_, PyAny>,
+    image_points: &Bound<'_, PyAny>,
+    principal_point: Option<&Bound<'_, PyAny>>,
+    image_size: Option<&Bound<'_, PyAny>>,
+    degeneracy_tol: f64,
+    planarity_tol: f64,
+) -> PyResult<PySolution> {
+    let object = read_object_points(py, object_points)?;
+    let image = read_image_points(py, image_points)?;
+    let pp = self::principal_point(py, principal_point, image_size)?;
+    let opts = SolveOptions {
+        degeneracy_tol,
+        planarity_tol,
+    };
+    let run = || match &object {
+        ObjectPoints::Plane(o) => planecam::solve_p4p(o, &image, pp, &opts),
+        ObjectPoints::Space(o) => planecam::solve_p4p_3d(o, &image, pp, &opts),
+    };
+    let result = if image.len() >= DETACH_MIN_POINTS {
+        py.detach(run)
+    } else {
+        run()
+    };
+    result
+        .map(|inner| PySolution { inner })
+        .map_err(|e| to_py_err(py, e))
+}
+
+/// The homography H (3, 3) taking plane points (x, y, 1) to pixels: exact for 4 points,
+/// normalized DLT for more. Unit Frobenius norm, sign not fixed.
+#[pyfunction]
+fn homography<'py>(
+    py: Python<'py>,
+    object_points: &Bound<'py, PyAny>,
+    image_points: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let object = match read_object_points(py, object_points)? {
+        ObjectPoints::Plane(o) => o,
+        ObjectPoints::Space(_) => {
+            return Err(to_py_err(
+                py,
+                Error::Shape {
+                    arg: Arg::ObjectPoints,
+                    expected: "an (N, 2) array of plane coordinates",
+                    got: "(N, 3)".into(),
+                },
+            ))
+        }
+    };
+    let image = read_image_points(py, image_points)?;
+    let run = || planecam::find_homography(&object, &image);
+    let result = if image.len() >= DETACH_MIN_POINTS {
+        py.detach(run)
+    } else {
+        run()
+    };
+    result.map(|h| mat3(py, &h)).map_err(|e| to_py_err(py, e))
+}
+
+#[pymodule]
+fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySolution>()?;
+    m.add_function(wrap_pyfunction!(solve_p4p, m)?)?;
+    m.add_function(wrap_pyfunction!(homography, m)?)?;
+    m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;
+    m.add("DEFAULT_PLANARITY_TOL", planecam::DEFAULT_PLANARITY_TOL)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

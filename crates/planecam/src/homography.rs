@@ -151,6 +151,19 @@ pub fn homography_4pt(
     object: &[Vector2<f64>; 4],
     image: &[Vector2<f64>; 4],
 ) -> Result<Matrix3<f64>> {
+    homography_4pt_about(object, image, &Vector2::zeros())
+}
+
+/// [`homography_4pt`] with the pixels taken relative to `image_origin` (H maps to q - origin).
+///
+/// Use it to get H relative to the principal point: the offset is applied to the
+/// normalization, so no precision is lost to cancellation between H's rows as happens when
+/// T(-pp) is applied to a pixel homography afterwards.
+pub fn homography_4pt_about(
+    object: &[Vector2<f64>; 4],
+    image: &[Vector2<f64>; 4],
+    image_origin: &Vector2<f64>,
+) -> Result<Matrix3<f64>> {
     let fail = || Error::Degenerate(diagnose(object, image));
     let (co, so) = hartley(object).ok_or_else(fail)?;
     let (ci, si) = hartley(image).ok_or_else(fail)?;
@@ -174,7 +187,8 @@ pub fn homography_4pt(
         b0.cross(&b1).transpose(),
     ]);
     let hn = bi * adj;
-    unit_frobenius(similarity_inv(&ci, si) * hn * similarity(&co, so)).ok_or_else(fail)
+    unit_frobenius(similarity_inv(&(ci - image_origin), si) * hn * similarity(&co, so))
+        .ok_or_else(fail)
 }
 
 /// Quality figures of a DLT fit.
@@ -209,6 +223,16 @@ fn givens_fold(r: &mut SMatrix<f64, 9, 9>, mut row: [f64; 9]) {
 /// Normalized direct linear transform for N >= 4 correspondences (no length checks here:
 /// the caller validates the input).
 pub fn homography_dlt(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Result<DltFit> {
+    homography_dlt_about(object, image, &Vector2::zeros())
+}
+
+/// [`homography_dlt`] with the pixels taken relative to `image_origin` (see
+/// [`homography_4pt_about`]).
+pub fn homography_dlt_about(
+    object: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+    image_origin: &Vector2<f64>,
+) -> Result<DltFit> {
     let fail = || Error::Degenerate(diagnose(object, image));
     let (co, so) = hartley(object).ok_or_else(fail)?;
     let (ci, si) = hartley(image).ok_or_else(fail)?;
@@ -241,7 +265,8 @@ pub fn homography_dlt(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Result
     let hn = Matrix3::new(
         hv[0], hv[1], hv[2], hv[3], hv[4], hv[5], hv[6], hv[7], hv[8],
     );
-    let h = unit_frobenius(similarity_inv(&ci, si) * hn * similarity(&co, so)).ok_or_else(fail)?;
+    let h = unit_frobenius(similarity_inv(&(ci - image_origin), si) * hn * similarity(&co, so))
+        .ok_or_else(fail)?;
     Ok(DltFit {
         h,
         residual_ratio: smin / smax,
@@ -252,13 +277,23 @@ pub fn homography_dlt(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Result
 /// The homography from N >= 4 correspondences: the exact closed form for N = 4, the
 /// normalized DLT otherwise.
 pub fn homography(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Result<Matrix3<f64>> {
+    homography_about(object, image, &Vector2::zeros())
+}
+
+/// [`homography`] with the pixels taken relative to `image_origin` (see
+/// [`homography_4pt_about`]).
+pub fn homography_about(
+    object: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+    image_origin: &Vector2<f64>,
+) -> Result<Matrix3<f64>> {
     if let (Ok(o), Ok(i)) = (
         <&[Vector2<f64>; 4]>::try_from(object),
         <&[Vector2<f64>; 4]>::try_from(image),
     ) {
-        homography_4pt(o, i)
+        homography_4pt_about(o, i, image_origin)
     } else {
-        homography_dlt(object, image).map(|fit| fit.h)
+        homography_dlt_about(object, image, image_origin).map(|fit| fit.h)
     }
 }
 

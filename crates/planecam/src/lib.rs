@@ -120,12 +120,14 @@ fn check_finite<const D: usize>(arg: Arg, points: &[SVector<f64, D>]) -> Result<
     Ok(())
 }
 
-fn check_inputs<const D: usize>(
-    object: &[SVector<f64, D>],
-    image: &[Vector2<f64>],
-    pp: &Vector2<f64>,
-    opts: &SolveOptions,
-) -> Result<()> {
+/// The plane-to-image homography of N >= 4 correspondences, with the same input checks as
+/// [`solve_p4p`]: exact for N = 4, normalized DLT otherwise (see [`homography`]).
+pub fn find_homography(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Result<Matrix3<f64>> {
+    check_counts(object, image)?;
+    homography::homography(object, image)
+}
+
+fn check_counts<const D: usize>(object: &[SVector<f64, D>], image: &[Vector2<f64>]) -> Result<()> {
     if object.len() != image.len() {
         return Err(Error::LengthMismatch {
             object: object.len(),
@@ -139,7 +141,16 @@ fn check_inputs<const D: usize>(
         });
     }
     check_finite(Arg::ObjectPoints, object)?;
-    check_finite(Arg::ImagePoints, image)?;
+    check_finite(Arg::ImagePoints, image)
+}
+
+fn check_inputs<const D: usize>(
+    object: &[SVector<f64, D>],
+    image: &[Vector2<f64>],
+    pp: &Vector2<f64>,
+    opts: &SolveOptions,
+) -> Result<()> {
+    check_counts(object, image)?;
     camera::check_principal_point(pp)?;
     opts.check()
 }
@@ -154,8 +165,8 @@ fn solve_plane(
     pp: &Vector2<f64>,
     opts: &SolveOptions,
 ) -> Result<Solution> {
-    let h = homography::homography(object, image)?;
-    let s = solvers::solve_from_homography(&h, pp, object, opts.degeneracy_tol)?;
+    let hc = homography::homography_about(object, image, pp)?;
+    let s = solvers::solve_from_homography(&hc, pp, object, opts.degeneracy_tol)?;
     let reprojection_rms = rms(
         object.iter().zip(image).map(|(p, q)| {
             let xc = s.rotation * Vector3::new(p.x, p.y, 0.0) + s.translation;

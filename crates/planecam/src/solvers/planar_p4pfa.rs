@@ -46,21 +46,20 @@ pub struct PlanarP4pfa {
     pub homography: Matrix3<f64>,
 }
 
-/// f, alpha, R, t from a plane-to-image homography `h` (unit norm or any scale), the principal
-/// point `pp`, and the plane points `object` (used to choose the sign and to classify
-/// degeneracy). `degeneracy_tol` is the threshold on the conditioning kappa.
+/// f, alpha, R, t from the plane-to-image homography `hc` **relative to the principal point**
+/// (it maps plane points to pixels minus `pp`; any scale), the principal point `pp` (for the
+/// returned intrinsics and pixel homography), and the plane points `object` (used to choose
+/// the sign and to classify degeneracy). `degeneracy_tol` is the threshold on kappa.
+///
+/// Estimate `hc` with [`crate::homography::homography_about`] and origin `pp`: that keeps the
+/// digits that forming T(-pp) H from a pixel homography would cancel.
 pub fn solve_from_homography(
-    h: &Matrix3<f64>,
+    hc: &Matrix3<f64>,
     pp: &Vector2<f64>,
     object: &[Vector2<f64>],
     degeneracy_tol: f64,
 ) -> Result<PlanarP4pfa> {
-    // H_c = T H: rows 1 and 2 minus (cx, cy) times row 3.
-    let mut hc = *h;
-    for j in 0..3 {
-        hc[(0, j)] -= pp.x * h[(2, j)];
-        hc[(1, j)] -= pp.y * h[(2, j)];
-    }
+    let hc = *hc;
     // Which side of the camera: the depth of a point is s^-1 (h31 x + h32 y + h33), so all points
     // must give this the same sign (eq. 9); the sign of s is chosen to make them positive.
     let depth = |p: &Vector2<f64>| hc[(2, 0)] * p.x + hc[(2, 1)] * p.y + hc[(2, 2)];
@@ -110,6 +109,12 @@ pub fn solve_from_homography(
     let r3 = r1.cross(&r2);
     let rotation = nearest_rotation(&Matrix3::from_columns(&[r1, r2, r3]))
         .ok_or(Error::NoRealSolution { u, w })?;
+    // The pixel homography T(pp) H_c, signed so points in front map to a positive w.
+    let mut h = hc;
+    for j in 0..3 {
+        h[(0, j)] += pp.x * hc[(2, j)];
+        h[(1, j)] += pp.y * hc[(2, j)];
+    }
     let sign = scale.signum() / h.norm();
     Ok(PlanarP4pfa {
         intrinsics: Intrinsics {

@@ -48,10 +48,18 @@ pub fn spread_quality(points: &[Vector2<f64>]) -> f64 {
     ((ht - disc).max(0.0) / (ht + disc)).sqrt()
 }
 
-/// A random scene (see `planecam::sim::general_scene`) that is well posed: kappa > 1e-3 (away
-/// from the degenerate set of eq. 11) and object and image points that are not nearly
-/// collinear. Near those sets every method amplifies rounding (by 1 / kappa and by the
-/// condition of the point configuration); the degeneracy tests cover the sets themselves.
+/// The RMS distance of points from their centroid.
+pub fn radius(points: &[Vector2<f64>]) -> f64 {
+    let n = points.len() as f64;
+    let c = points.iter().fold(Vector2::zeros(), |a, p| a + p) / n;
+    (points.iter().map(|p| (p - c).norm_squared()).sum::<f64>() / n).sqrt()
+}
+
+/// A random scene (see `planecam::sim::general_scene`) that is well posed: kappa > 1e-2 (away
+/// from the degenerate set of eq. 11), object and image points not nearly collinear, and an
+/// image of the target at least 0.05 f in RMS radius. Outside that set the problem itself is
+/// ill-conditioned: there we measured that perturbing the pixels by one unit in their last
+/// place moves f by as much as the solver's error (up to 4e-9), so no solver can promise 1e-9.
 pub fn well_posed_scene(seed: u64, intrinsics: Intrinsics, points: usize) -> Scene {
     let spec = GeneralSceneSpec {
         intrinsics,
@@ -61,9 +69,10 @@ pub fn well_posed_scene(seed: u64, intrinsics: Intrinsics, points: usize) -> Sce
     let mut rng = Rng::new(seed);
     loop {
         let s = general_scene(&mut rng, &spec);
-        if s.true_conditioning() > 1e-3
+        if s.true_conditioning() > 1e-2
             && spread_quality(&s.object) > 0.1
             && spread_quality(&s.image) > 0.1
+            && radius(&s.image) > 0.05 * intrinsics.f
         {
             return s;
         }

@@ -1,0 +1,30 @@
+"""planecam: camera pose, focal length and pixel aspect ratio from one image of four or more
+points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
+
+>>> import planecam as pc
+>>> s = pc.solve_p4p(object_points, image_points, image_size=(640, 480))  # doctest: +SKIP
+>>> s.f, s.alpha, s.R, s.t                                                 # doctest: +SKIP
+"""
+
+from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
+from ._planecam import (
+    DEFAULT_DEGENERACY_TOL,
+    DEFAULT_PLANARITY_TOL,
+    Solution,
+    __version__,
+    homography,
+    solve_p4p,
+)
+
+__all__ = [
+    "DEFAULT_DEGENERACY_TOL",
+    "DEFAULT_PLANARITY_TOL",
+    "DegenerateError",
+    "InvalidInputError",
+    "NoRealSolutionError",
+    "PlanecamError",
+    "Solution",
+    "__version__",
+    "homography",
+    "solve_p4p",
+]

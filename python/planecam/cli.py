@@ -1,0 +1,176 @@
+"""The ``planecam`` command line tool."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
+from ._planecam import DEFAULT_DEGENERACY_TOL, DEFAULT_PLANARITY_TOL, Solution, solve_p4p
+from .io import Problem, read_problem
+
+EXIT_INPUT = 2
+EXIT_DEGENERATE = 3
+EXIT_NO_REAL_SOLUTION = 4
+
+
+def solution_to_dict(s: Solution, n_points: int) -> dict[str, Any]:
+    """A JSON-ready dictionary of a solution."""
+    out: dict[str, Any] = {
+        "method": "linear (Hu, Lei & Wu 2001)",
+        "n_points": n_points,
+        "f": s.f,
+        "alpha": s.alpha,
+        "fx": s.fx,
+        "fy": s.fy,
+        "principal_point": list(s.principal_point),
+        "K": s.K.tolist(),
+        "R": s.R.tolist(),
+        "rvec": s.rvec.tolist(),
+        "t": s.t.tolist(),
+        "H": s.H.tolist(),
+        "reprojection_error": s.reprojection_error,
+        "conditioning": s.conditioning,
+    }
+    if s.plane_origin is not None and s.plane_axes is not None:
+        out["plane_origin"] = s.plane_origin.tolist()
+        out["plane_axes"] = s.plane_axes.tolist()
+    return out
+
+
+def _fmt_row(v: Iterable[float]) -> str:
+    return "[" + ", ".join(f"{x: .6f}" for x in v) + "]"
+
+
+def format_solution(s: Solution, problem: Problem) -> str:
+    n = len(problem.image_points)
+    cx, cy = s.principal_point
+    r = s.R
+    lines = [
+        f"planecam {__version__}: {problem.name or 'input'}, {n} points, "
+        "linear solver (Hu, Lei & Wu 2001)",
+        f"  f                 {s.f:.3f} px",
+        f"  alpha (fy/fx)     {s.alpha:.6f}",
+        f"  fx, fy            {s.fx:.3f}, {s.fy:.3f} px",
+        f"  principal point   ({cx:.3f}, {cy:.3f}) px (given, not estimated)",
+        f"  R (world->camera) {_fmt_row(r[0])}",
+        f"                    {_fmt_row(r[1])}",
+        f"                    {_fmt_row(r[2])}",
+        f"  rvec              {_fmt_row(s.rvec)} rad",
+        f"  t                 {_fmt_row(s.t)} (object units)",
+        f"  reprojection RMS  {s.reprojection_error:.4f} px",
+        f"  conditioning      {s.conditioning:.4g} (eq. 11; 0 = plane parallel to a camera axis)",
+    ]
+    return "\n".join(lines)
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    problem = read_problem(Path(args.input), args.view)
+    # The command line overrides the file; a principal point wins over an image size.
+    pp: tuple[float, float] | None = None
+    size: tuple[float, float] | None = None
+    if args.principal_point:
+        pp = (args.principal_point[0], args.principal_point[1])
+    elif args.image_size:
+        size = (args.image_size[0], args.image_size[1])
+    elif problem.principal_point is not None:
+        pp = problem.principal_point
+    else:
+        size = problem.image_size
+    if pp is None and size is None:
+        raise InvalidInputError(
+            "the principal point is unknown: pass --principal-point CX CY, or --image-size W H "
+            "for the image centre (or put principal_point or image_size in the JSON file)",
+            argument="principal_point",
+        )
+    s = solve_p4p(
+        problem.object_points,
+        problem.image_points,
+        principal_point=pp,
+        image_size=size,
+        degeneracy_tol=args.degeneracy_tol,
+        planarity_tol=args.planarity_tol,
+    )
+    if args.json:
+        print(json.dumps(solution_to_dict(s, len(problem.image_points)), indent=2))
+    else:
+        print(format_solution(s, problem))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="planecam",
+        description="Camera pose, focal length and aspect ratio from one image of four or more "
+        "points on a plane.",
+    )
+    parser.add_argument("--version", action="version", version=f"planecam {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    solve = sub.add_parser(
+        "solve",
+        help="solve one view from a JSON or CSV file of correspondences",
+        description="Solve one view. INPUT is a JSON file (object_points, image_points, and "
+        "image_size or principal_point) or a CSV file with columns x, y[, z], u, v.",
+    )
+    solve.add_argument("input", metavar="INPUT", help="JSON or CSV file")
+    solve.add_argument("--view", help="the view to solve, for JSON files with several 'views'")
+    solve.add_argument(
+        "--principal-point",
+        nargs=2,
+        type=float,
+        metavar=("CX", "CY"),
+        help="principal point in pixels (overrides the file)",
+    )
+    solve.add_argument(
+        "--image-size",
+        nargs=2,
+        type=float,
+        metavar=("W", "H"),
+        help="image size; the principal point is then ((W-1)/2, (H-1)/2)",
+    )
+    solve.add_argument(
+        "--degeneracy-tol",
+        type=float,
+        default=DEFAULT_DEGENERACY_TOL,
+        help="threshold on the eq. (11) conditioning (default %(default)g)",
+    )
+    solve.add_argument(
+        "--planarity-tol",
+        type=float,
+        default=DEFAULT_PLANARITY_TOL,
+        help="relative coplanarity tolerance for 3-D points (default %(default)g)",
+    )
+    solve.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    solve.set_defaults(func=_cmd_solve)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        code: int = args.func(args)
+        return code
+    except DegenerateError as e:
+        print(f"planecam: degenerate configuration ({e.reason}): {e}", file=sys.stderr)
+        return EXIT_DEGENERATE
+    except NoRealSolutionError as e:
+        print(f"planecam: no real solution: {e}", file=sys.stderr)
+        return EXIT_NO_REAL_SOLUTION
+    except PlanecamError as e:
+        print(f"planecam: invalid input: {e}", file=sys.stderr)
+        return EXIT_INPUT
+    except BrokenPipeError:
+        return 0
+    except OSError as e:
+        print(f"planecam: cannot read input: {e}", file=sys.stderr)
+        return EXIT_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,140 @@
+"""The planecam command: output, JSON, input formats, error lines and exit codes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import EXAMPLES
+from planecam.cli import main
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "planecam.cli", *args], capture_output=True, text=True
+    )
+
+
+def test_solve_prints_a_summary_of_the_shipped_example():
+    p = run("solve", str(EXAMPLES / "left13.json"))
+    assert p.returncode == 0, p.stderr
+    assert "30 points" in p.stdout and "f " in p.stdout and "alpha (fy/fx)" in p.stdout
+    assert "principal point   (319.500, 239.500)" in p.stdout
+
+
+def test_json_output_is_machine_readable_and_matches_the_api(capsys, corners):
+    assert main(["solve", str(EXAMPLES / "left13.json"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    import planecam as pc
+
+    v = corners["views"]["left13.jpg"]
+    s = pc.solve_p4p(corners["object_points"], v["image_points"], image_size=v["image_size"])
+    assert out["f"] == s.f and out["alpha"] == s.alpha and out["n_points"] == 30
+    np.testing.assert_array_equal(out["R"], s.R)
+    assert set(out) >= {
+        "fx",
+        "fy",
+        "K",
+        "rvec",
+        "t",
+        "H",
+        "reprojection_error",
+        "conditioning",
+        "principal_point",
+    }
+
+
+def test_csv_and_principal_point_override(capsys):
+    assert (
+        main(["solve", str(EXAMPLES / "right13.csv"), "--image-size", "640", "480", "--json"]) == 0
+    )
+    a = json.loads(capsys.readouterr().out)
+    assert (
+        main(
+            [
+                "solve",
+                str(EXAMPLES / "right13.csv"),
+                "--principal-point",
+                "337.3",
+                "245.2",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    b = json.loads(capsys.readouterr().out)
+    assert a["principal_point"] == [319.5, 239.5] and b["principal_point"] == [337.3, 245.2]
+    assert a["f"] != b["f"]
+
+
+def test_multi_view_json_needs_a_view(tmp_path, capsys, corners):
+    p = tmp_path / "corners.json"
+    p.write_text(json.dumps(corners))
+    assert main(["solve", str(p)]) == 2
+    assert "choose one with --view" in capsys.readouterr().err
+    assert main(["solve", str(p), "--view", "right13.jpg", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_points"] == 30
+
+
+def test_3d_csv_without_header(tmp_path, capsys):
+    rows = np.loadtxt(EXAMPLES / "right13.csv", delimiter=",", skiprows=1)
+    p = tmp_path / "pts.csv"
+    np.savetxt(p, np.c_[rows[:, :2], np.full(len(rows), 2.0), rows[:, 2:]], delimiter=",")
+    assert main(["solve", str(p), "--image-size", "640", "480", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "plane_origin" in out and out["plane_origin"][2] == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize(
+    "content, suffix, code, message",
+    [
+        (
+            '{"object_points": [[0, 0]], "image_points": [[1, 1]], "image_size": [640, 480]}',
+            ".json",
+            2,
+            "at least 4 are needed",
+        ),
+        ("{not json", ".json", 2, "not valid JSON"),
+        ('{"image_points": []}', ".json", 2, "missing 'object_points'"),
+        ("x,y,u,v\n0,0,1,1\n1,0,2,x\n", ".csv", 2, "every row needs 4 numbers"),
+        (
+            '{"object_points": [[-1,-1],[1,-1],[1,1],[-1,1]], '
+            '"image_points": [[100,100],[200,100],[200,200],[100,200]], '
+            '"principal_point": [150, 150]}',
+            ".json",
+            3,
+            "degenerate configuration (fronto_parallel)",
+        ),
+    ],
+)
+def test_errors_are_one_line_on_stderr_with_an_exit_code(tmp_path, content, suffix, code, message):
+    p = tmp_path / f"in{suffix}"
+    p.write_text(content)
+    r = (
+        run("solve", str(p), "--image-size", "640", "480")
+        if suffix == ".csv"
+        else run("solve", str(p))
+    )
+    assert r.returncode == code
+    assert r.stdout == ""
+    assert message in r.stderr and r.stderr.count("\n") == 1
+    assert "Traceback" not in r.stderr
+
+
+def test_missing_file_and_missing_principal_point(tmp_path):
+    r = run("solve", str(tmp_path / "nope.json"))
+    assert r.returncode == 2 and "no such file" in r.stderr
+    r = run("solve", str(EXAMPLES / "right13.csv"))
+    assert r.returncode == 2 and "--principal-point" in r.stderr and "--image-size" in r.stderr
+
+
+def test_console_script_is_installed():
+    import shutil
+
+    exe = shutil.which("planecam")
+    assert exe is not None
+    r = subprocess.run([exe, "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.startswith("planecam ")
