@@ -26,25 +26,38 @@ def test_solve_prints_a_summary_of_the_shipped_example():
 
 
 def test_json_output_is_machine_readable_and_matches_the_api(capsys, corners):
-    assert main(["solve", str(EXAMPLES / "left13.json"), "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
     import planecam as pc
 
     v = corners["views"]["left13.jpg"]
-    s = pc.solve_p4p(corners["object_points"], v["image_points"], image_size=v["image_size"])
-    assert out["f"] == s.f and out["alpha"] == s.alpha and out["n_points"] == 30
-    np.testing.assert_array_equal(out["R"], s.R)
-    assert set(out) >= {
-        "fx",
-        "fy",
-        "K",
-        "rvec",
-        "t",
-        "H",
-        "reprojection_error",
-        "conditioning",
-        "principal_point",
-    }
+    args = (corners["object_points"], v["image_points"])
+    assert main(["solve", str(EXAMPLES / "left13.json"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    e = pc.estimate(*args, image_size=v["image_size"])
+    assert out["f"] == e.f and out["alpha"] == e.alpha and out["n_points"] == 30
+    np.testing.assert_array_equal(out["R"], e.R)
+    assert out["std"] == e.std and out["iterations"] == e.iterations and out["start"] == "linear"
+    assert set(out) >= {"fx", "fy", "K", "rvec", "t", "reprojection_error", "covariance"}
+    # --linear: the paper's solver alone.
+    assert main(["solve", str(EXAMPLES / "left13.json"), "--json", "--linear"]) == 0
+    lin = json.loads(capsys.readouterr().out)
+    s = pc.solve_p4p(*args, image_size=v["image_size"])
+    assert lin["f"] == s.f and lin["conditioning"] == s.conditioning and "H" in lin
+    assert "std" not in lin
+
+
+def test_summary_shows_uncertainty_and_warnings(capsys):
+    assert main(["solve", str(EXAMPLES / "left13.json")]) == 0
+    text = capsys.readouterr().out
+    assert "maximum likelihood" in text and " ± " in text and "std rotation" in text
+    assert main(["solve", str(EXAMPLES / "left13_4pts.json")]) == 0
+    text = capsys.readouterr().out
+    assert "± ?" in text and "warning: 4 points leave no degrees of freedom" in text
+    assert main(["solve", str(EXAMPLES / "left13_4pts.json"), "--sigma", "0.5"]) == 0
+    assert "± ?" not in capsys.readouterr().out
+    assert main(["solve", str(EXAMPLES / "left13.json"), "--fix-alpha", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["alpha"] == 1.0 and out["std"]["alpha"] == 0.0 and out["start"] == "fixed_alpha"
+    assert main(["solve", str(EXAMPLES / "left13.json"), "--linear", "--sigma", "1"]) == 2
 
 
 def test_csv_and_principal_point_override(capsys):

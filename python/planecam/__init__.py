@@ -10,8 +10,11 @@ from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, Pl
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_PLANARITY_TOL,
+    Estimate,
     Solution,
     __version__,
+    estimate,
+    estimate_pose,
     homography,
     solve_p4p,
 )
@@ -20,11 +23,14 @@ __all__ = [
     "DEFAULT_DEGENERACY_TOL",
     "DEFAULT_PLANARITY_TOL",
     "DegenerateError",
+    "Estimate",
     "InvalidInputError",
     "NoRealSolutionError",
     "PlanecamError",
     "Solution",
     "__version__",
+    "estimate",
+    "estimate_pose",
     "homography",
     "solve_p4p",
 ]

@@ -13,8 +13,11 @@ _F64 = npt.NDArray[np.float64]
 __all__ = [
     "DEFAULT_DEGENERACY_TOL",
     "DEFAULT_PLANARITY_TOL",
+    "Estimate",
     "Solution",
     "__version__",
+    "estimate",
+    "estimate_pose",
     "homography",
     "solve_p4p",
 ]
@@ -75,3 +78,75 @@ def solve_p4p(
 
 def homography(object_points: _ArrayLike, image_points: _ArrayLike) -> _F64:
     """The (3, 3) homography taking plane points (x, y, 1) to pixels (unit Frobenius norm)."""
+
+@final
+class Estimate:
+    """Maximum-likelihood intrinsics and pose from :func:`estimate` or :func:`estimate_pose`,
+    with uncertainty. Immutable."""
+
+    @property
+    def f(self) -> float: ...
+    @property
+    def alpha(self) -> float: ...
+    @property
+    def fx(self) -> float: ...
+    @property
+    def fy(self) -> float: ...
+    @property
+    def principal_point(self) -> tuple[float, float]: ...
+    @property
+    def K(self) -> _F64: ...
+    @property
+    def R(self) -> _F64: ...
+    @property
+    def t(self) -> _F64: ...
+    @property
+    def rvec(self) -> _F64: ...
+    @property
+    def reprojection_error(self) -> float: ...
+    @property
+    def std(self) -> dict[str, float]: ...
+    @property
+    def covariance(self) -> _F64: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def start(self) -> str: ...
+    @property
+    def warnings(self) -> tuple[str, ...]: ...
+    @property
+    def plane_origin(self) -> _F64 | None: ...
+    @property
+    def plane_axes(self) -> _F64 | None: ...
+
+def estimate(
+    object_points: _ArrayLike,
+    image_points: _ArrayLike,
+    principal_point: _Pair | None = None,
+    image_size: _Pair | None = None,
+    *,
+    fix_alpha: float | None = None,
+    refine: bool = True,
+    sigma: float | None = None,
+    max_iterations: int = 100,
+    degeneracy_tol: float = ...,
+    planarity_tol: float = ...,
+) -> Estimate:
+    """Maximum-likelihood f, alpha (or f alone with fix_alpha), R, t from N >= 4 coplanar
+    points: the paper's linear solution (or a feasible fallback) refined by Levenberg-Marquardt,
+    with covariance sigma^2 (J^T J)^-1."""
+
+def estimate_pose(
+    object_points: _ArrayLike,
+    image_points: _ArrayLike,
+    K: _ArrayLike,
+    *,
+    refine: bool = True,
+    sigma: float | None = None,
+    max_iterations: int = 100,
+    planarity_tol: float = ...,
+) -> Estimate:
+    """Pose with known intrinsics K from N >= 4 coplanar points; both planar-pose candidates
+    are refined and the better one is returned."""

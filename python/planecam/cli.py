@@ -4,14 +4,22 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Union
 
 from . import __version__
 from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
-from ._planecam import DEFAULT_DEGENERACY_TOL, DEFAULT_PLANARITY_TOL, Solution, solve_p4p
+from ._planecam import (
+    DEFAULT_DEGENERACY_TOL,
+    DEFAULT_PLANARITY_TOL,
+    Estimate,
+    Solution,
+    estimate,
+    solve_p4p,
+)
 from .io import Problem, read_problem
 
 EXIT_INPUT = 2
@@ -19,10 +27,15 @@ EXIT_DEGENERATE = 3
 EXIT_NO_REAL_SOLUTION = 4
 
 
-def solution_to_dict(s: Solution, n_points: int) -> dict[str, Any]:
-    """A JSON-ready dictionary of a solution."""
+Result = Union[Solution, Estimate]
+
+
+def solution_to_dict(s: Result, n_points: int) -> dict[str, Any]:
+    """A JSON-ready dictionary of a solution or an estimate."""
     out: dict[str, Any] = {
-        "method": "linear (Hu, Lei & Wu 2001)",
+        "method": "linear (Hu, Lei & Wu 2001)"
+        if isinstance(s, Solution)
+        else "maximum likelihood (Levenberg-Marquardt from the linear solution)",
         "n_points": n_points,
         "f": s.f,
         "alpha": s.alpha,
@@ -33,10 +46,20 @@ def solution_to_dict(s: Solution, n_points: int) -> dict[str, Any]:
         "R": s.R.tolist(),
         "rvec": s.rvec.tolist(),
         "t": s.t.tolist(),
-        "H": s.H.tolist(),
         "reprojection_error": s.reprojection_error,
-        "conditioning": s.conditioning,
     }
+    if isinstance(s, Solution):
+        out["H"] = s.H.tolist()
+        out["conditioning"] = s.conditioning
+    else:
+        out["std"] = {k: (v if math.isfinite(v) else None) for k, v in s.std.items()}
+        out["covariance"] = [
+            [v if math.isfinite(v) else None for v in row] for row in s.covariance.tolist()
+        ]
+        out["iterations"] = s.iterations
+        out["converged"] = s.converged
+        out["start"] = s.start
+        out["warnings"] = list(s.warnings)
     if s.plane_origin is not None and s.plane_axes is not None:
         out["plane_origin"] = s.plane_origin.tolist()
         out["plane_axes"] = s.plane_axes.tolist()
@@ -47,15 +70,29 @@ def _fmt_row(v: Iterable[float]) -> str:
     return "[" + ", ".join(f"{x: .6f}" for x in v) + "]"
 
 
-def format_solution(s: Solution, problem: Problem) -> str:
+def _pm(value: float, fmt: str, std: float | None) -> str:
+    text = format(value, fmt)
+    if std is None:
+        return text
+    if not math.isfinite(std):
+        return f"{text} ± ?"
+    return f"{text} ± {std:.2g}" if std > 0 else f"{text} (fixed)"
+
+
+def format_solution(s: Result, problem: Problem) -> str:
     n = len(problem.image_points)
     cx, cy = s.principal_point
     r = s.R
+    sd: dict[str, float] = {} if isinstance(s, Solution) else s.std
+    method = (
+        "linear solver (Hu, Lei & Wu 2001)"
+        if isinstance(s, Solution)
+        else f"maximum likelihood, {s.iterations} iterations from the {s.start} start"
+    )
     lines = [
-        f"planecam {__version__}: {problem.name or 'input'}, {n} points, "
-        "linear solver (Hu, Lei & Wu 2001)",
-        f"  f                 {s.f:.3f} px",
-        f"  alpha (fy/fx)     {s.alpha:.6f}",
+        f"planecam {__version__}: {problem.name or 'input'}, {n} points, {method}",
+        f"  f                 {_pm(s.f, '.3f', sd.get('f'))} px",
+        f"  alpha (fy/fx)     {_pm(s.alpha, '.6f', sd.get('alpha'))}",
         f"  fx, fy            {s.fx:.3f}, {s.fy:.3f} px",
         f"  principal point   ({cx:.3f}, {cy:.3f}) px (given, not estimated)",
         f"  R (world->camera) {_fmt_row(r[0])}",
@@ -63,9 +100,20 @@ def format_solution(s: Solution, problem: Problem) -> str:
         f"                    {_fmt_row(r[2])}",
         f"  rvec              {_fmt_row(s.rvec)} rad",
         f"  t                 {_fmt_row(s.t)} (object units)",
-        f"  reprojection RMS  {s.reprojection_error:.4f} px",
-        f"  conditioning      {s.conditioning:.4g} (eq. 11; 0 = plane parallel to a camera axis)",
     ]
+    if sd:
+        rot = ", ".join(f"{sd[k]:.2g}" for k in ("rx", "ry", "rz"))
+        tr = ", ".join(f"{sd[k]:.2g}" for k in ("tx", "ty", "tz"))
+        lines.append(f"  std rotation      [{rot}] rad (about the camera axes)")
+        lines.append(f"  std t             [{tr}]")
+    lines.append(f"  reprojection RMS  {s.reprojection_error:.4f} px")
+    if isinstance(s, Solution):
+        lines.append(
+            f"  conditioning      {s.conditioning:.4g} (eq. 11; 0 = plane parallel to a camera "
+            "axis)"
+        )
+    else:
+        lines.extend(f"  warning: {w}" for w in s.warnings)
     return "\n".join(lines)
 
 
@@ -88,14 +136,31 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             "for the image centre (or put principal_point or image_size in the JSON file)",
             argument="principal_point",
         )
-    s = solve_p4p(
-        problem.object_points,
-        problem.image_points,
-        principal_point=pp,
-        image_size=size,
-        degeneracy_tol=args.degeneracy_tol,
-        planarity_tol=args.planarity_tol,
-    )
+    s: Result
+    if args.linear:
+        if args.fix_alpha is not None or args.sigma is not None:
+            raise InvalidInputError(
+                "--fix-alpha and --sigma apply to the refined estimate: drop --linear"
+            )
+        s = solve_p4p(
+            problem.object_points,
+            problem.image_points,
+            principal_point=pp,
+            image_size=size,
+            degeneracy_tol=args.degeneracy_tol,
+            planarity_tol=args.planarity_tol,
+        )
+    else:
+        s = estimate(
+            problem.object_points,
+            problem.image_points,
+            principal_point=pp,
+            image_size=size,
+            fix_alpha=args.fix_alpha,
+            sigma=args.sigma,
+            degeneracy_tol=args.degeneracy_tol,
+            planarity_tol=args.planarity_tol,
+        )
     if args.json:
         print(json.dumps(solution_to_dict(s, len(problem.image_points)), indent=2))
     else:
@@ -144,6 +209,17 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=DEFAULT_PLANARITY_TOL,
         help="relative coplanarity tolerance for 3-D points (default %(default)g)",
+    )
+    solve.add_argument(
+        "--linear",
+        action="store_true",
+        help="the paper's linear solver alone (default: maximum-likelihood refinement from it)",
+    )
+    solve.add_argument(
+        "--fix-alpha", type=float, metavar="A", help="estimate f alone with alpha = fy/fx fixed"
+    )
+    solve.add_argument(
+        "--sigma", type=float, metavar="PX", help="known pixel noise for the uncertainty"
     )
     solve.add_argument("--json", action="store_true", help="print machine-readable JSON")
     solve.set_defaults(func=_cmd_solve)

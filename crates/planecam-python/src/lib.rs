@@ -11,7 +11,7 @@ use pyo3::types::{PyDict, PyTuple, PyType};
 
 /// Point counts above which a single solve releases the GIL; below it the solve takes well
 /// under a microsecond and releasing would cost more than it frees.
-const DETACH_MIN_POINTS: usize = 64;
+pub(crate) const DETACH_MIN_POINTS: usize = 64;
 
 // ---------------------------------------------------------------------------------------------
 // Errors: the exception classes live in `planecam._errors` (pure Python, so they pickle and
@@ -41,7 +41,7 @@ fn error_argument(e: &Error) -> Option<Arg> {
     }
 }
 
-fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
+pub(crate) fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
     let build = || -> PyResult<PyErr> {
         let message = e.to_string();
         let kwargs = PyDict::new(py);
@@ -72,7 +72,7 @@ fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
     build().unwrap_or_else(|err| err)
 }
 
-fn shape_error(arg: Arg, expected: &'static str, shape: &[usize]) -> Error {
+pub(crate) fn shape_error(arg: Arg, expected: &'static str, shape: &[usize]) -> Error {
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
     let got = if dims.len() == 1 {
         format!("({},)", dims[0])
@@ -85,7 +85,7 @@ fn shape_error(arg: Arg, expected: &'static str, shape: &[usize]) -> Error {
 // ---------------------------------------------------------------------------------------------
 // Input conversion: any array-like of numbers, read as float64.
 
-fn read_array<'py>(
+pub(crate) fn read_array<'py>(
     py: Python<'py>,
     arg: Arg,
     obj: &Bound<'py, PyAny>,
@@ -105,12 +105,12 @@ fn read_array<'py>(
         })
 }
 
-enum ObjectPoints {
+pub(crate) enum ObjectPoints {
     Plane(Vec<Vector2<f64>>),
     Space(Vec<Vector3<f64>>),
 }
 
-fn read_object_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<ObjectPoints> {
+pub(crate) fn read_object_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<ObjectPoints> {
     const EXPECTED: &str =
         "an (N, 2) array of plane coordinates or an (N, 3) array of coplanar points";
     let arr = read_array(py, Arg::ObjectPoints, obj)?;
@@ -131,7 +131,10 @@ fn read_object_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Object
     }
 }
 
-fn read_image_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vector2<f64>>> {
+pub(crate) fn read_image_points(
+    py: Python<'_>,
+    obj: &Bound<'_, PyAny>,
+) -> PyResult<Vec<Vector2<f64>>> {
     let arr = read_array(py, Arg::ImagePoints, obj)?;
     let a = arr.as_array();
     match a.shape() {
@@ -143,7 +146,7 @@ fn read_image_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vec
     }
 }
 
-fn read_pair(
+pub(crate) fn read_pair(
     py: Python<'_>,
     arg: Arg,
     obj: &Bound<'_, PyAny>,
@@ -157,7 +160,7 @@ fn read_pair(
     }
 }
 
-fn principal_point(
+pub(crate) fn principal_point(
     py: Python<'_>,
     pp: Option<&Bound<'_, PyAny>>,
     size: Option<&Bound<'_, PyAny>>,
@@ -187,16 +190,16 @@ fn principal_point(
 // ---------------------------------------------------------------------------------------------
 // Output conversion.
 
-fn mat3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
+pub(crate) fn mat3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((3, 3), |(i, j)| m[(i, j)]).into_pyarray(py)
 }
 
-fn vec3<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, PyArray1<f64>> {
+pub(crate) fn vec3<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, PyArray1<f64>> {
     Array1::from_iter(v.iter().copied()).into_pyarray(py)
 }
 
 /// About six significant digits, in plain or exponent notation (like Python's `{:.6g}`).
-fn g(x: f64) -> String {
+pub(crate) fn g(x: f64) -> String {
     let a = x.abs();
     if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&a) {
         let digits = if a > 0.0 && a.is_finite() {
@@ -215,7 +218,7 @@ fn g(x: f64) -> String {
     }
 }
 
-fn fmt_vec(v: &Vector3<f64>) -> String {
+pub(crate) fn fmt_vec(v: &Vector3<f64>) -> String {
     format!("[{}, {}, {}]", g(v.x), g(v.y), g(v.z))
 }
 
@@ -382,8 +385,11 @@ fn homography<'py>(
     result.map(|h| mat3(py, &h)).map_err(|e| to_py_err(py, e))
 }
 
+mod estimate;
+
 #[pymodule]
 fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    estimate::register(m)?;
     m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_p4p, m)?)?;
     m.add_function(wrap_pyfunction!(homography, m)?)?;

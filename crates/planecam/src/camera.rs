@@ -39,6 +39,42 @@ impl Intrinsics {
         Matrix3::new(self.f, 0.0, self.cx, 0.0, self.fy(), self.cy, 0.0, 0.0, 1.0)
     }
 
+    /// The intrinsics of a calibration matrix [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (zero skew,
+    /// positive focal lengths; a matrix scaled by a positive factor is accepted).
+    pub fn from_k(k: &Matrix3<f64>) -> Result<Self> {
+        let bad = |problem: String| {
+            Err(Error::InvalidValue {
+                arg: Arg::CameraMatrix,
+                problem,
+            })
+        };
+        if !k.iter().all(|v| v.is_finite()) {
+            return bad("must be finite".into());
+        }
+        let w = k[(2, 2)];
+        if !(w > 0.0) || k[(1, 0)] != 0.0 || k[(2, 0)] != 0.0 || k[(2, 1)] != 0.0 {
+            return bad("must be upper triangular with K[2, 2] > 0, as [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]".into());
+        }
+        if k[(0, 1)] != 0.0 {
+            return bad(format!(
+                "has skew K[0, 1] = {}; planecam's camera model has zero skew",
+                k[(0, 1)]
+            ));
+        }
+        let (fx, fy) = (k[(0, 0)] / w, k[(1, 1)] / w);
+        if !(fx > 0.0 && fy > 0.0) {
+            return bad(format!(
+                "must have positive focal lengths; got fx = {fx}, fy = {fy}"
+            ));
+        }
+        Ok(Intrinsics {
+            f: fx,
+            alpha: fy / fx,
+            cx: k[(0, 2)] / w,
+            cy: k[(1, 2)] / w,
+        })
+    }
+
     /// Projects a point given in the camera frame to pixels. Returns `None` for points on the
     /// plane z = 0 of the camera frame.
     pub fn project(&self, x_cam: &Vector3<f64>) -> Option<Vector2<f64>> {

@@ -14,6 +14,7 @@ pub enum Arg {
     ImagePoints,
     PrincipalPoint,
     ImageSize,
+    CameraMatrix,
     Options,
 }
 
@@ -25,6 +26,7 @@ impl Arg {
             Arg::ImagePoints => "image_points",
             Arg::PrincipalPoint => "principal_point",
             Arg::ImageSize => "image_size",
+            Arg::CameraMatrix => "K",
             Arg::Options => "options",
         }
     }
@@ -139,13 +141,14 @@ impl fmt::Display for Degeneracy {
                 f,
                 "the object plane is parallel to the camera {axis} axis (paper eq. 11; \
                  conditioning {conditioning:.2e}): f and alpha are not both determined; \
-                 tilt the target about another axis, or fix alpha (e.g. alpha = 1)"
+                 tilt the target about another axis, or fix alpha: \
+                 estimate(..., fix_alpha=1.0) (or the known alpha) solves for f alone"
             ),
             Degeneracy::FrontoParallel { conditioning } => write!(
                 f,
                 "the object plane is parallel to the image plane (fronto-parallel; paper eq. 11; \
                  conditioning {conditioning:.2e}): f and alpha are not determined; \
-                 tilt the target, or fix f"
+                 tilt the target, or give the intrinsics and use estimate_pose"
             ),
             Degeneracy::PointsBehindCamera { count } => write!(
                 f,

@@ -28,8 +28,11 @@
 pub mod camera;
 pub mod degeneracy;
 pub mod error;
+pub mod estimate;
 pub mod homography;
 pub mod plane;
+pub mod pose;
+pub mod refine;
 pub mod rotation;
 pub mod sim;
 pub mod solvers;
@@ -39,6 +42,9 @@ use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 pub use camera::Intrinsics;
 pub use degeneracy::DEFAULT_DEGENERACY_TOL;
 pub use error::{Arg, Axis, Degeneracy, Error, ErrorKind, Result};
+pub use estimate::{
+    estimate, estimate_3d, estimate_pose, estimate_pose_3d, Estimate, EstimateOptions, Start,
+};
 pub use plane::{PlaneFrame, DEFAULT_PLANARITY_TOL};
 
 /// Tolerances of [`solve_p4p`] and [`solve_p4p_3d`].
@@ -144,7 +150,7 @@ fn check_counts<const D: usize>(object: &[SVector<f64, D>], image: &[Vector2<f64
     check_finite(Arg::ImagePoints, image)
 }
 
-fn check_inputs<const D: usize>(
+pub(crate) fn check_inputs<const D: usize>(
     object: &[SVector<f64, D>],
     image: &[Vector2<f64>],
     pp: &Vector2<f64>,

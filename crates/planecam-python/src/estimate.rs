@@ -1,0 +1,242 @@
+//! Bindings of the maximum-likelihood estimators (`planecam::estimate`): conversion only.
+
+use nalgebra::Matrix3;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use planecam::camera::Intrinsics;
+use planecam::refine::PARAM_NAMES;
+use planecam::{Arg, EstimateOptions, SolveOptions};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::{
+    fmt_vec, g, mat3, principal_point, read_array, read_image_points, read_object_points,
+    shape_error, to_py_err, vec3, ObjectPoints, DETACH_MIN_POINTS,
+};
+
+/// The result of `estimate` / `estimate_pose`: the maximum-likelihood intrinsics and pose
+/// with their uncertainty. Immutable; array attributes are fresh copies.
+#[pyclass(frozen, name = "Estimate", module = "planecam")]
+pub struct PyEstimate {
+    inner: planecam::Estimate,
+}
+
+#[pymethods]
+impl PyEstimate {
+    /// Focal length in pixels (= fx).
+    #[getter]
+    fn f(&self) -> f64 {
+        self.inner.intrinsics.f
+    }
+    /// Pixel aspect ratio fy / fx.
+    #[getter]
+    fn alpha(&self) -> f64 {
+        self.inner.intrinsics.alpha
+    }
+    #[getter]
+    fn fx(&self) -> f64 {
+        self.inner.intrinsics.fx()
+    }
+    #[getter]
+    fn fy(&self) -> f64 {
+        self.inner.intrinsics.fy()
+    }
+    /// The principal point (cx, cy) used.
+    #[getter]
+    fn principal_point(&self) -> (f64, f64) {
+        (self.inner.intrinsics.cx, self.inner.intrinsics.cy)
+    }
+    /// The calibration matrix.
+    #[getter(K)]
+    fn k<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        mat3(py, &self.inner.intrinsics.k())
+    }
+    /// World-to-camera rotation (3, 3).
+    #[getter(R)]
+    fn r<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        mat3(py, &self.inner.rotation)
+    }
+    /// World-to-camera translation (3,).
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec3(py, &self.inner.translation)
+    }
+    /// The rotation as an axis-angle vector (OpenCV rvec).
+    #[getter]
+    fn rvec<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec3(py, &self.inner.rvec())
+    }
+    /// RMS reprojection error over the input points, pixels.
+    #[getter]
+    fn reprojection_error(&self) -> f64 {
+        self.inner.reprojection_rms
+    }
+    /// Standard deviations by name: f, alpha (px, ratio), rx, ry, rz (rad, about the camera
+    /// axes), tx, ty, tz (object units). 0 for fixed parameters, NaN where undetermined.
+    #[getter]
+    fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, v) in PARAM_NAMES.iter().zip(self.inner.std()) {
+            d.set_item(*name, v)?;
+        }
+        Ok(d)
+    }
+    /// Covariance (8, 8) of (f, alpha, rx, ry, rz, tx, ty, tz), the order of `std`.
+    #[getter]
+    fn covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let c = &self.inner.covariance;
+        Array2::from_shape_fn((8, 8), |(i, j)| c[(i, j)]).into_pyarray(py)
+    }
+    /// Accepted refinement steps.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+    /// Whether the refinement met its convergence test.
+    #[getter]
+    fn converged(&self) -> bool {
+        self.inner.converged
+    }
+    /// How the refinement started: "linear", "fixed_alpha", "fallback" or "homography".
+    #[getter]
+    fn start(&self) -> &'static str {
+        self.inner.start.name()
+    }
+    /// Things the caller should know (fallback start used, no noise estimate, ...).
+    #[getter]
+    fn warnings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, &self.inner.warnings)
+    }
+    /// For (N, 3) object points: the origin of the fitted plane frame; None otherwise.
+    #[getter]
+    fn plane_origin<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner.plane.map(|p| vec3(py, &p.origin))
+    }
+    /// For (N, 3) object points: the plane frame's axes as columns; None otherwise.
+    #[getter]
+    fn plane_axes<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        self.inner.plane.map(|p| mat3(py, &p.axes))
+    }
+
+    fn __repr__(&self) -> String {
+        let e = &self.inner;
+        let sd = e.std();
+        format!(
+            "Estimate(f={} ± {}, alpha={} ± {}, principal_point=({}, {}), rvec={}, t={}, \
+             reprojection_error={}, iterations={}, start={:?}, warnings={})",
+            g(e.intrinsics.f),
+            g(sd[0]),
+            g(e.intrinsics.alpha),
+            g(sd[1]),
+            g(e.intrinsics.cx),
+            g(e.intrinsics.cy),
+            fmt_vec(&e.rvec()),
+            fmt_vec(&e.translation),
+            g(e.reprojection_rms),
+            e.iterations,
+            e.start.name(),
+            e.warnings.len(),
+        )
+    }
+}
+
+fn run<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Send) -> T {
+    if n >= DETACH_MIN_POINTS {
+        py.detach(f)
+    } else {
+        f()
+    }
+}
+
+/// Maximum-likelihood f, alpha, R, t from N >= 4 coplanar points (see planecam.estimate).
+#[pyfunction]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, fix_alpha=None, refine=true, sigma=None, max_iterations=100, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[allow(clippy::too_many_arguments)]
+fn estimate(
+    py: Python<'_>,
+    object_points: &Bound<'_, PyAny>,
+    image_points: &Bound<'_, PyAny>,
+    principal_point: Option<&Bound<'_, PyAny>>,
+    image_size: Option<&Bound<'_, PyAny>>,
+    fix_alpha: Option<f64>,
+    refine: bool,
+    sigma: Option<f64>,
+    max_iterations: usize,
+    degeneracy_tol: f64,
+    planarity_tol: f64,
+) -> PyResult<PyEstimate> {
+    let object = read_object_points(py, object_points)?;
+    let image = read_image_points(py, image_points)?;
+    let pp = self::principal_point(py, principal_point, image_size)?;
+    let opts = EstimateOptions {
+        fix_alpha,
+        refine,
+        sigma,
+        max_iterations,
+        solve: SolveOptions {
+            degeneracy_tol,
+            planarity_tol,
+        },
+    };
+    let result = run(py, image.len(), || match &object {
+        ObjectPoints::Plane(o) => planecam::estimate(o, &image, pp, &opts),
+        ObjectPoints::Space(o) => planecam::estimate_3d(o, &image, pp, &opts),
+    });
+    result
+        .map(|inner| PyEstimate { inner })
+        .map_err(|e| to_py_err(py, e))
+}
+
+/// Pose with known intrinsics K from N >= 4 coplanar points (see planecam.estimate_pose).
+#[pyfunction]
+#[pyo3(signature = (object_points, image_points, K, *, refine=true, sigma=None, max_iterations=100, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[allow(non_snake_case)]
+fn estimate_pose(
+    py: Python<'_>,
+    object_points: &Bound<'_, PyAny>,
+    image_points: &Bound<'_, PyAny>,
+    K: &Bound<'_, PyAny>,
+    refine: bool,
+    sigma: Option<f64>,
+    max_iterations: usize,
+    planarity_tol: f64,
+) -> PyResult<PyEstimate> {
+    let object = read_object_points(py, object_points)?;
+    let image = read_image_points(py, image_points)?;
+    let karr = read_array(py, Arg::CameraMatrix, K)?;
+    let a = karr.as_array();
+    if a.shape() != [3, 3] {
+        return Err(to_py_err(
+            py,
+            shape_error(Arg::CameraMatrix, "a (3, 3) calibration matrix", a.shape()),
+        ));
+    }
+    let km = Matrix3::from_fn(|i, j| a[[i, j]]);
+    let intrinsics = Intrinsics::from_k(&km).map_err(|e| to_py_err(py, e))?;
+    let solve = SolveOptions {
+        planarity_tol,
+        ..SolveOptions::default()
+    };
+    let opts = EstimateOptions {
+        fix_alpha: None,
+        refine,
+        sigma,
+        max_iterations,
+        solve,
+    };
+    let result = run(py, image.len(), || match &object {
+        ObjectPoints::Plane(o) => planecam::estimate_pose(o, &image, &intrinsics, &opts),
+        ObjectPoints::Space(o) => planecam::estimate_pose_3d(o, &image, &intrinsics, &opts),
+    });
+    result
+        .map(|inner| PyEstimate { inner })
+        .map_err(|e| to_py_err(py, e))
+}
+
+/// Registers the estimator classes and functions.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyEstimate>()?;
+    m.add_function(wrap_pyfunction!(estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(estimate_pose, m)?)?;
+    Ok(())
+}
