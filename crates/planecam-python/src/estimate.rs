@@ -151,7 +151,6 @@ fn run<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Send) -> T {
 /// Maximum-likelihood f, alpha, R, t from N >= 4 coplanar points (see planecam.estimate).
 #[pyfunction]
 #[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, fix_alpha=None, refine=true, sigma=None, max_iterations=100, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
-#[allow(clippy::too_many_arguments)]
 fn estimate(
     py: Python<'_>,
     object_points: &Bound<'_, PyAny>,

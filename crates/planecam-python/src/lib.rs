@@ -1,6 +1,9 @@
 //! Python bindings of the planecam core: array conversion, GIL release, error mapping.
 //! No geometry here: every number is computed by the `planecam` crate.
 
+// Python functions take their keyword arguments one by one, as Python callers see them.
+#![allow(clippy::too_many_arguments)]
+
 use nalgebra::{Matrix3, Vector2, Vector3};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn};
