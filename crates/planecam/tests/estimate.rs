@@ -166,21 +166,20 @@ fn without_a_real_linear_solution_the_fallback_still_answers() {
             .map(|q| q + Vector2::new(rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5)))
             .collect();
         let pp = CAM.principal_point();
-        match solve_p4p(&s.object, &img, pp, &SolveOptions::default()) {
-            Err(Error::NoRealSolution { .. }) => {
-                failed_linear += 1;
-                let e = estimate(&s.object, &img, pp, &EstimateOptions::default()).unwrap();
-                assert!(
-                    e.intrinsics.f.is_finite() && e.intrinsics.f > 0.0 && e.intrinsics.alpha > 0.0,
-                    "{k}"
-                );
-                assert_eq!(e.start, Start::Fallback);
-                assert!(e.warnings.iter().any(|w| w.contains("no real solution")));
-                // The refined answer fits the data at the noise level.
-                assert!(e.reprojection_rms < 1.5, "{k}: rms {}", e.reprojection_rms);
-                fallback_ok += 1;
-            }
-            _ => {}
+        if let Err(Error::NoRealSolution { .. }) =
+            solve_p4p(&s.object, &img, pp, &SolveOptions::default())
+        {
+            failed_linear += 1;
+            let e = estimate(&s.object, &img, pp, &EstimateOptions::default()).unwrap();
+            assert!(
+                e.intrinsics.f.is_finite() && e.intrinsics.f > 0.0 && e.intrinsics.alpha > 0.0,
+                "{k}"
+            );
+            assert_eq!(e.start, Start::Fallback);
+            assert!(e.warnings.iter().any(|w| w.contains("no real solution")));
+            // The refined answer fits the data at the noise level.
+            assert!(e.reprojection_rms < 1.5, "{k}: rms {}", e.reprojection_rms);
+            fallback_ok += 1;
         }
     }
     eprintln!("linear failed {failed_linear} of 300");
