@@ -6,9 +6,13 @@ import re
 from pathlib import Path
 
 
-def test_readme_python_example_runs(capsys):
+def test_readme_python_examples_run(capsys):
     text = (Path(__file__).parent.parent / "README.md").read_text()
-    code = re.findall(r"```python\n(.*?)```", text, re.S)[0]
-    exec(compile(code, "README.md", "exec"), {})
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert len(blocks) >= 2
+    namespace: dict[str, object] = {}
+    for code in blocks:  # later blocks use the variables of earlier ones
+        exec(compile(code, "README.md", "exec"), namespace)
+    assert namespace["e"].f > 0  # type: ignore[attr-defined]
     out = capsys.readouterr().out
     assert out.startswith("Solution(f=1101.07, alpha=0.9797")
