@@ -136,30 +136,23 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             "for the image centre (or put principal_point or image_size in the JSON file)",
             argument="principal_point",
         )
+    points = (problem.object_points, problem.image_points)
+    tols = {"degeneracy_tol": args.degeneracy_tol, "planarity_tol": args.planarity_tol}
     s: Result
     if args.linear:
         if args.fix_alpha is not None or args.sigma is not None:
             raise InvalidInputError(
                 "--fix-alpha and --sigma apply to the refined estimate: drop --linear"
             )
-        s = solve_p4p(
-            problem.object_points,
-            problem.image_points,
-            principal_point=pp,
-            image_size=size,
-            degeneracy_tol=args.degeneracy_tol,
-            planarity_tol=args.planarity_tol,
-        )
+        s = solve_p4p(*points, principal_point=pp, image_size=size, **tols)
     else:
         s = estimate(
-            problem.object_points,
-            problem.image_points,
+            *points,
             principal_point=pp,
             image_size=size,
             fix_alpha=args.fix_alpha,
             sigma=args.sigma,
-            degeneracy_tol=args.degeneracy_tol,
-            planarity_tol=args.planarity_tol,
+            **tols,
         )
     if args.json:
         print(json.dumps(solution_to_dict(s, len(problem.image_points)), indent=2))
