@@ -116,3 +116,52 @@ pub fn check_principal_point(pp: &Vector2<f64>) -> Result<()> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn k_round_trips_and_bad_matrices_are_refused() {
+        let c = Intrinsics {
+            f: 800.0,
+            alpha: 1.25,
+            cx: 320.0,
+            cy: 240.0,
+        };
+        assert_eq!(c.fy(), 1000.0);
+        assert_eq!(Intrinsics::from_k(&c.k()).unwrap(), c);
+        assert_eq!(Intrinsics::from_k(&(c.k() * 2.0)).unwrap(), c);
+        let mut skew = c.k();
+        skew[(0, 1)] = 1.0;
+        assert!(Intrinsics::from_k(&skew)
+            .unwrap_err()
+            .to_string()
+            .contains("skew"));
+        let mut neg = c.k();
+        neg[(1, 1)] = -5.0;
+        assert!(matches!(
+            Intrinsics::from_k(&neg),
+            Err(Error::InvalidValue {
+                arg: Arg::CameraMatrix,
+                ..
+            })
+        ));
+        assert_eq!(
+            c.project(&Vector3::new(0.0, 0.0, 1.0)).unwrap(),
+            c.principal_point()
+        );
+        assert!(c.project(&Vector3::new(1.0, 0.0, 0.0)).is_none());
+    }
+
+    #[test]
+    fn image_size_gives_the_pixel_centre_convention() {
+        assert_eq!(
+            principal_point_from_image_size(640.0, 480.0).unwrap(),
+            Vector2::new(319.5, 239.5)
+        );
+        assert!(principal_point_from_image_size(0.0, 480.0).is_err());
+        assert!(principal_point_from_image_size(f64::NAN, 480.0).is_err());
+        assert!(check_principal_point(&Vector2::new(1.0, f64::INFINITY)).is_err());
+    }
+}

@@ -112,3 +112,68 @@ pub fn classify(hc: &Matrix3<f64>, object: &[Vector2<f64>], conditioning: f64) -
     };
     Degeneracy::ParallelToAxis { axis, conditioning }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rotation::rvec_to_rotation;
+    use nalgebra::Vector3;
+
+    /// H_c = K0 (r1 r2 t) for a rotation, up to an arbitrary scale.
+    fn hc(r: &Matrix3<f64>, f: f64, alpha: f64, scale: f64) -> Matrix3<f64> {
+        let k0 = Matrix3::from_diagonal(&Vector3::new(f, alpha * f, 1.0));
+        k0 * Matrix3::from_columns(&[
+            r.column(0).into(),
+            r.column(1).into(),
+            Vector3::new(0.1, -0.2, 5.0),
+        ]) * scale
+    }
+
+    #[test]
+    fn conditioning_is_the_geometric_formula_and_scale_free() {
+        for rv in [
+            Vector3::new(0.3, 0.5, 0.2),
+            Vector3::new(-0.8, 0.1, 1.0),
+            Vector3::new(0.05, 0.6, -2.0),
+        ] {
+            let r = rvec_to_rotation(&rv);
+            let n = r.column(2);
+            let expect = 2.0 * (n.x * n.y * n.z).abs() / ((1.0 - n.x * n.x) * (1.0 - n.y * n.y));
+            for (f, alpha, scale) in [(500.0, 1.0, 1.0), (5000.0, 0.3, -1e-3), (50.0, 3.0, 7.0)] {
+                let k = conditioning(&hc(&r, f, alpha, scale));
+                assert!((k - expect).abs() < 1e-12, "{k} vs {expect}");
+            }
+        }
+    }
+
+    #[test]
+    fn classify_names_the_axis() {
+        let pts = [
+            Vector2::new(-1.0, -1.0),
+            Vector2::new(1.0, -1.0),
+            Vector2::new(1.0, 1.0),
+            Vector2::new(-1.0, 1.0),
+        ];
+        let cases = [
+            (
+                rvec_to_rotation(&Vector3::new(0.5, 0.0, 0.0))
+                    * rvec_to_rotation(&Vector3::new(0.0, 0.0, 0.3)),
+                "parallel_to_x_axis",
+            ),
+            (
+                rvec_to_rotation(&Vector3::new(0.0, 0.5, 0.0))
+                    * rvec_to_rotation(&Vector3::new(0.0, 0.0, 0.3)),
+                "parallel_to_y_axis",
+            ),
+            (
+                rvec_to_rotation(&Vector3::new(0.0, 0.0, 0.3)),
+                "fronto_parallel",
+            ),
+        ];
+        for (r, reason) in cases {
+            let h = hc(&r, 900.0, 1.1, 1.0);
+            assert!(conditioning(&h) < 1e-12);
+            assert_eq!(classify(&h, &pts, 0.0).reason(), reason);
+        }
+    }
+}

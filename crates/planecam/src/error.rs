@@ -234,3 +234,33 @@ impl Error {
 
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kinds_reasons_and_messages() {
+        let d = Degeneracy::ParallelToAxis {
+            axis: Axis::Y,
+            conditioning: 1e-9,
+        };
+        assert_eq!(d.reason(), "parallel_to_y_axis");
+        assert_eq!(d.axes(), &[Axis::Y]);
+        assert!(d.to_string().contains("camera y axis"));
+        assert_eq!(Error::Degenerate(d).kind(), ErrorKind::Degenerate);
+        assert_eq!(
+            Error::NoRealSolution { u: -1.0, w: 1.0 }.kind(),
+            ErrorKind::NoRealSolution
+        );
+        let e = Error::NonFinite {
+            arg: Arg::ImagePoints,
+            index: 2,
+            what: "NaN",
+        };
+        assert_eq!(e.kind(), ErrorKind::InvalidInput);
+        assert_eq!(e.to_string(), "image_points[2] is NaN");
+        assert_eq!(Arg::CameraMatrix.name(), "K");
+        assert_eq!(Degeneracy::PlaneThroughCentre.axes(), &[] as &[Axis]);
+    }
+}

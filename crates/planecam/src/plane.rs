@@ -100,3 +100,58 @@ impl PlaneFrame {
         (r, t)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rotation::rvec_to_rotation;
+
+    #[test]
+    fn fit_recovers_the_plane_and_pose_to_world_inverts_the_frame_change() {
+        let q = rvec_to_rotation(&Vector3::new(0.4, -1.1, 0.7));
+        let o = Vector3::new(3.0, -2.0, 10.0);
+        let plane: Vec<Vector2<f64>> = (0..7)
+            .map(|k| Vector2::new((k as f64).sin() * 2.0, (k as f64 * 1.7).cos()))
+            .collect();
+        let world: Vec<Vector3<f64>> = plane
+            .iter()
+            .map(|p| q * Vector3::new(p.x, p.y, 0.0) + o)
+            .collect();
+        let frame = PlaneFrame::fit(&world, DEFAULT_PLANARITY_TOL).unwrap();
+        assert!((frame.axes.determinant() - 1.0).abs() < 1e-12);
+        assert!(frame.axes.column(2).dot(&q.column(2)).abs() > 1.0 - 1e-12);
+        // A pose of the plane frame, mapped back, sends each world point where the plane pose does.
+        let (rp, tp) = (
+            rvec_to_rotation(&Vector3::new(0.1, 0.2, 0.3)),
+            Vector3::new(0.5, 0.1, 4.0),
+        );
+        let (r, t) = frame.pose_to_world(&rp, &tp);
+        for x in &world {
+            let p = frame.to_plane(x);
+            let via_plane = rp * Vector3::new(p.x, p.y, 0.0) + tp;
+            assert!((r * x + t - via_plane).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn off_plane_and_collinear_points_are_refused() {
+        let mut pts: Vec<Vector3<f64>> = (0..6)
+            .map(|k| Vector3::new(k as f64, (k * k) as f64 * 0.1, 0.0))
+            .collect();
+        pts[2].z = 0.5;
+        assert!(matches!(
+            PlaneFrame::fit(&pts, 1e-4),
+            Err(Error::NotCoplanar { .. })
+        ));
+        let line: Vec<Vector3<f64>> = (0..5).map(|k| Vector3::new(k as f64, 1.0, 2.0)).collect();
+        assert!(matches!(
+            PlaneFrame::fit(&line, 1e-4),
+            Err(Error::Degenerate(Degeneracy::AllCollinear { .. }))
+        ));
+        let same = vec![Vector3::new(1.0, 1.0, 1.0); 4];
+        assert!(matches!(
+            PlaneFrame::fit(&same, 1e-4),
+            Err(Error::Degenerate(Degeneracy::RepeatedPoints { .. }))
+        ));
+    }
+}

@@ -83,3 +83,41 @@ pub(crate) fn reprojection_cost(
         })
         .sum()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rotation::rvec_to_rotation;
+
+    #[test]
+    fn pose_from_an_exact_homography_and_its_flipped_twin() {
+        let (f, alpha) = (700.0, 0.9);
+        let r = rvec_to_rotation(&Vector3::new(0.3, -0.4, 0.2));
+        let t = Vector3::new(0.2, -0.1, 6.0);
+        let k0 = Matrix3::from_diagonal(&Vector3::new(f, alpha * f, 1.0));
+        let hc = k0 * Matrix3::from_columns(&[r.column(0).into(), r.column(1).into(), t]) * -0.01;
+        let pts = [
+            Vector2::new(-1.0, -1.0),
+            Vector2::new(1.0, -1.0),
+            Vector2::new(1.0, 1.0),
+            Vector2::new(-1.0, 1.0),
+        ];
+        let (r2, t2) = pose_from_homography(&hc, f, alpha, &pts).unwrap();
+        assert!((r2 - r).norm() < 1e-12 && (t2 - t).norm() < 1e-12);
+        assert!(in_front(&r2, &t2, &pts));
+        let (rf, tf) = flipped_pose(&r, &t, &pts);
+        assert!((rf.transpose() * rf - Matrix3::identity()).norm() < 1e-12);
+        // Same centroid position, different plane normal, still in front.
+        assert!((rf * Vector3::zeros() + tf - t).norm() < 1e-12);
+        assert!((rf.column(2) - r.column(2)).norm() > 1e-3);
+        assert!(in_front(&rf, &tf, &pts));
+        // Points straddling the camera plane have no pose.
+        let straddle = [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(1e4, 0.0),
+            Vector2::new(-1e4, 0.0),
+            Vector2::new(0.0, 1e4),
+        ];
+        assert!(pose_from_homography(&hc, f, alpha, &straddle).is_none());
+    }
+}
