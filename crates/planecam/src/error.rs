@@ -15,6 +15,18 @@ pub enum Arg {
     PrincipalPoint,
     ImageSize,
     Options,
+    /// The experiment's number of trials per noise level ([`crate::experiment`]).
+    Trials,
+    /// The number of points per simulated view ([`crate::sim::PaperSceneSpec`]).
+    Points,
+    /// The seed of a simulation.
+    Seed,
+    /// The noise model of a simulation (`uniform` or `gaussian`).
+    Noise,
+    /// The noise levels (amplitudes or sigmas, pixels) of a simulation.
+    NoiseLevels,
+    /// The estimation method of the experiment ([`crate::experiment::Method`]).
+    Method,
 }
 
 impl Arg {
@@ -26,6 +38,12 @@ impl Arg {
             Arg::PrincipalPoint => "principal_point",
             Arg::ImageSize => "image_size",
             Arg::Options => "options",
+            Arg::Trials => "trials",
+            Arg::Points => "points",
+            Arg::Seed => "seed",
+            Arg::Noise => "noise",
+            Arg::NoiseLevels => "noise_levels",
+            Arg::Method => "method",
         }
     }
 }
