@@ -28,6 +28,7 @@
 pub mod camera;
 pub mod degeneracy;
 pub mod error;
+pub mod experiment;
 pub mod homography;
 pub mod plane;
 pub mod rotation;
