@@ -9,6 +9,8 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
+mod experiment;
+
 /// Point counts above which a single solve releases the GIL; below it the solve takes well
 /// under a microsecond and releasing would cost more than it frees.
 const DETACH_MIN_POINTS: usize = 64;
@@ -41,7 +43,7 @@ fn error_argument(e: &Error) -> Option<Arg> {
     }
 }
 
-fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
+pub(crate) fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
     let build = || -> PyResult<PyErr> {
         let message = e.to_string();
         let kwargs = PyDict::new(py);
@@ -187,11 +189,11 @@ fn principal_point(
 // ---------------------------------------------------------------------------------------------
 // Output conversion.
 
-fn mat3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
+pub(crate) fn mat3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((3, 3), |(i, j)| m[(i, j)]).into_pyarray(py)
 }
 
-fn vec3<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, PyArray1<f64>> {
+pub(crate) fn vec3<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, PyArray1<f64>> {
     Array1::from_iter(v.iter().copied()).into_pyarray(py)
 }
 
@@ -387,6 +389,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_p4p, m)?)?;
     m.add_function(wrap_pyfunction!(homography, m)?)?;
+    experiment::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;
     m.add("DEFAULT_PLANARITY_TOL", planecam::DEFAULT_PLANARITY_TOL)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
