@@ -4,6 +4,7 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 >>> import planecam as pc
 >>> s = pc.solve_p4p(object_points, image_points, image_size=(640, 480))  # doctest: +SKIP
 >>> s.f, s.alpha, s.R, s.t                                                 # doctest: +SKIP
+>>> scene = pc.simulate(seed=0, trial=0, noise_level=0.5)                  # doctest: +SKIP
 """
 
 from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
@@ -13,6 +14,7 @@ from ._planecam import (
     Solution,
     __version__,
     homography,
+    simulate,
     solve_p4p,
 )
 
@@ -26,5 +28,6 @@ __all__ = [
     "Solution",
     "__version__",
     "homography",
+    "simulate",
     "solve_p4p",
 ]

@@ -1,7 +1,7 @@
 """Type stubs of the compiled extension ``planecam._planecam``."""
 
-from collections.abc import Sequence
-from typing import final
+from collections.abc import Callable, Sequence
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
@@ -15,7 +15,10 @@ __all__ = [
     "DEFAULT_PLANARITY_TOL",
     "Solution",
     "__version__",
+    "experiment",
     "homography",
+    "paper_setup",
+    "simulate",
     "solve_p4p",
 ]
 
@@ -75,3 +78,39 @@ def solve_p4p(
 
 def homography(object_points: _ArrayLike, image_points: _ArrayLike) -> _F64:
     """The (3, 3) homography taking plane points (x, y, 1) to pixels (unit Frobenius norm)."""
+
+def paper_setup() -> dict[str, Any]:
+    """The paper's set-up (section 5) and the experiment's defaults: ``f``, ``alpha``,
+    ``image_size``, ``principal_point``, ``plane_points``, ``points_per_trial``, ``trials``,
+    ``noise_levels``, ``noise``, ``method``, and the valid ``noise_models`` and ``methods``."""
+
+def simulate(
+    seed: int | None = None,
+    trial: int | None = None,
+    *,
+    noise_level: float = 0.0,
+    points: int | None = None,
+    noise: str = "uniform",
+) -> dict[str, Any]:
+    """Trial ``trial`` (default 0) of the paper's experiment for ``seed`` (default 0), exactly
+    as :func:`experiment` generates it: ``object_points`` (N, 2) on the plane z = 0,
+    ``image_points`` (N, 2) with noise of level ``noise_level``, ``image_points_exact``, the
+    truth ``f``, ``alpha``, ``principal_point``, ``R``, ``t``, ``conditioning`` (eq. 11), and
+    ``image_size`` and ``attempts`` (scene draws). ``points`` defaults to 4."""
+
+def experiment(
+    noise_levels: Sequence[float],
+    *,
+    trials: int | None = None,
+    seed: int | None = None,
+    points: int | None = None,
+    noise: str = "uniform",
+    method: str = "linear",
+    progress: Callable[[int, int], object] | None = None,
+) -> list[dict[str, Any]]:
+    """The paper's experiment (section 5) run in Rust: per noise level one dict with
+    ``noise``, the counts ``trials``, ``solved``, ``no_real_solution``, ``degenerate`` and the
+    statistics over the solved trials (``f_mean``, ``f_median``, ``alpha_mean``,
+    ``alpha_median``, ``r1_dot_mean``, ``r2_dot_mean``, ``r3_dot_mean``, ``t_rel_error_mean``,
+    ``f_rel_error_median``, ``alpha_abs_error_median``, ``t_rel_error_median``). Defaults: 200
+    trials, seed 0, 4 points. ``progress(done, total)`` is called after each level."""

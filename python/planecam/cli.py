@@ -11,7 +11,13 @@ from typing import Any
 
 from . import __version__
 from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
-from ._planecam import DEFAULT_DEGENERACY_TOL, DEFAULT_PLANARITY_TOL, Solution, solve_p4p
+from ._planecam import (
+    DEFAULT_DEGENERACY_TOL,
+    DEFAULT_PLANARITY_TOL,
+    Solution,
+    paper_setup,
+    solve_p4p,
+)
 from .io import Problem, read_problem
 
 EXIT_INPUT = 2
@@ -103,6 +109,71 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    from . import experiment
+
+    progress = experiment.ProgressBar(sys.stderr) if sys.stderr.isatty() else None
+    result = experiment.run(
+        trials=args.trials,
+        seed=args.seed,
+        points=args.points,
+        noise=args.noise,
+        method=args.method,
+        progress=progress,
+    )
+    try:
+        paths = experiment.write(result, args.out)
+    except OSError as e:
+        print(f"planecam: cannot write the results: {e}", file=sys.stderr)
+        return EXIT_INPUT
+    print(experiment.format_table(result))
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+def _add_experiment_parser(sub: Any) -> None:
+    setup = paper_setup()
+    exp = sub.add_parser(
+        "experiment",
+        help="run the paper's simulation experiment (section 5) and write JSON, CSV and a figure",
+        description="The simulation of Hu, Lei & Wu (2001), section 5: f = 1000, alpha = 0.8, "
+        "a 512 x 512 image, per trial a random plane with 100 points and a random camera, 4 of "
+        "the points inside the image; uniform noise of amplitude 0, 0.05, ..., 1.0 px on each "
+        "coordinate, the same scenes at every level. Writes DIR/experiment.json, "
+        "DIR/experiment.csv and DIR/experiment.png and prints a table.",
+    )
+    exp.add_argument(
+        "--trials",
+        type=int,
+        default=setup["trials"],
+        help="trials per noise level (default %(default)s)",
+    )
+    exp.add_argument("--seed", type=int, default=0, help="random seed (default %(default)s)")
+    exp.add_argument(
+        "--out",
+        default="results",
+        metavar="DIR",
+        help="output directory, created if needed (default %(default)s)",
+    )
+    exp.add_argument(
+        "--points",
+        type=int,
+        default=setup["points_per_trial"],
+        help="points per trial, 4 (the paper) to 100 (default %(default)s)",
+    )
+    exp.add_argument(
+        "--noise",
+        default=setup["noise"],
+        help="uniform (each coordinate in [-a, a]) or gaussian (sigma a) (default %(default)s)",
+    )
+    exp.add_argument(
+        "--method",
+        default=setup["method"],
+        help="the estimator: " + ", ".join(setup["methods"]) + " (default %(default)s)",
+    )
+    exp.set_defaults(func=_cmd_experiment)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="planecam",
@@ -147,6 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     solve.add_argument("--json", action="store_true", help="print machine-readable JSON")
     solve.set_defaults(func=_cmd_solve)
+    _add_experiment_parser(sub)
     return parser
 
 
