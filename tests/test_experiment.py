@@ -4,8 +4,10 @@ command, the scene generator exposed as ``planecam.simulate``, and bad arguments
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import planecam as pc
@@ -210,3 +212,18 @@ def test_command_errors_are_one_line_with_exit_code_2(tmp_path, args, message):
     assert r.returncode == 2 and r.stdout == ""
     assert message in r.stderr and r.stderr.count("\n") == 1
     assert not (tmp_path / "experiment.json").exists()
+
+
+def test_readme_table_and_figure_are_those_of_the_default_run(default_run):
+    root = Path(__file__).parent.parent
+    text = (root / "README.md").read_text()
+    section = text.split("## The paper's experiment", 1)[1].split("\n## ", 1)[0]
+    rows = [r.split("|")[1:-1] for r in section.splitlines() if re.match(r"\| \d\.\d\d \|", r)]
+    levels = json.loads((default_run / "experiment.json").read_text())["levels"]
+    assert len(rows) == len(levels) == 21
+    for row, lv in zip(rows, levels):
+        cells = [c.strip() for c in row]
+        assert cells[:3] == [f"{lv['noise']:.2f}", str(lv["solved"]), str(lv["no_real_solution"])]
+        assert cells[4] == f"{lv['f_median']:.2f}" and cells[7] == f"{lv['alpha_median']:.4f}"
+    assert "](docs/experiment.png)" in section
+    assert (root / "docs" / "experiment.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
