@@ -191,8 +191,9 @@ def test_bad_arguments_raise_invalid_input_naming_them(kwargs, argument, message
 def test_simulate_rejects_bad_arguments():
     with pytest.raises(pc.InvalidInputError, match="noise_levels must be finite"):
         pc.simulate(noise_level=-1.0)
-    with pytest.raises(pc.InvalidInputError, match="trials must be a whole number >= 0"):
+    with pytest.raises(pc.InvalidInputError, match="trial must be a whole number >= 0") as e:
         pc.simulate(trial=-1)
+    assert e.value.argument == "trial"
 
 
 @pytest.mark.parametrize(

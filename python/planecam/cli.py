@@ -146,9 +146,12 @@ def _add_experiment_parser(sub: Any) -> None:
         "--trials",
         type=int,
         default=setup["trials"],
+        metavar="N",
         help="trials per noise level (default %(default)s)",
     )
-    exp.add_argument("--seed", type=int, default=0, help="random seed (default %(default)s)")
+    exp.add_argument(
+        "--seed", type=int, default=0, metavar="S", help="random seed (default %(default)s)"
+    )
     exp.add_argument(
         "--out",
         default="results",
@@ -159,16 +162,19 @@ def _add_experiment_parser(sub: Any) -> None:
         "--points",
         type=int,
         default=setup["points_per_trial"],
+        metavar="N",
         help="points per trial, 4 (the paper) to 100 (default %(default)s)",
     )
     exp.add_argument(
         "--noise",
         default=setup["noise"],
+        metavar="|".join(setup["noise_models"]),
         help="uniform (each coordinate in [-a, a]) or gaussian (sigma a) (default %(default)s)",
     )
     exp.add_argument(
         "--method",
         default=setup["method"],
+        metavar="|".join(setup["methods"]),
         help="the estimator: " + ", ".join(setup["methods"]) + " (default %(default)s)",
     )
     exp.set_defaults(func=_cmd_experiment)

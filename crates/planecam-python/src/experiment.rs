@@ -132,7 +132,7 @@ fn simulate<'py>(
     )?;
     let k: u64 = read_int(
         py,
-        Arg::Trials,
+        Arg::Trial,
         trial,
         0,
         "a whole number >= 0 (the trial index)",

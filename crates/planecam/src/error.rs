@@ -17,6 +17,8 @@ pub enum Arg {
     Options,
     /// The experiment's number of trials per noise level ([`crate::experiment`]).
     Trials,
+    /// The index of one simulated trial.
+    Trial,
     /// The number of points per simulated view ([`crate::sim::PaperSceneSpec`]).
     Points,
     /// The seed of a simulation.
@@ -39,6 +41,7 @@ impl Arg {
             Arg::ImageSize => "image_size",
             Arg::Options => "options",
             Arg::Trials => "trials",
+            Arg::Trial => "trial",
             Arg::Points => "points",
             Arg::Seed => "seed",
             Arg::Noise => "noise",
