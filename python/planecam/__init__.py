@@ -4,6 +4,7 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 >>> import planecam as pc
 >>> s = pc.solve_p4p(object_points, image_points, image_size=(640, 480))  # doctest: +SKIP
 >>> s.f, s.alpha, s.R, s.t                                                 # doctest: +SKIP
+>>> scene = pc.simulate(seed=0, trial=0, noise_level=0.5)                  # doctest: +SKIP
 """
 
 from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
@@ -16,6 +17,7 @@ from ._planecam import (
     estimate,
     estimate_pose,
     homography,
+    simulate,
     solve_p4p,
 )
 
@@ -32,5 +34,6 @@ __all__ = [
     "estimate",
     "estimate_pose",
     "homography",
+    "simulate",
     "solve_p4p",
 ]

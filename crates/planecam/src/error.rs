@@ -16,6 +16,20 @@ pub enum Arg {
     ImageSize,
     CameraMatrix,
     Options,
+    /// The experiment's number of trials per noise level ([`crate::experiment`]).
+    Trials,
+    /// The index of one simulated trial.
+    Trial,
+    /// The number of points per simulated view ([`crate::sim::PaperSceneSpec`]).
+    Points,
+    /// The seed of a simulation.
+    Seed,
+    /// The noise model of a simulation (`uniform` or `gaussian`).
+    Noise,
+    /// The noise levels (amplitudes or sigmas, pixels) of a simulation.
+    NoiseLevels,
+    /// The estimation method of the experiment ([`crate::experiment::Method`]).
+    Method,
 }
 
 impl Arg {
@@ -28,6 +42,13 @@ impl Arg {
             Arg::ImageSize => "image_size",
             Arg::CameraMatrix => "K",
             Arg::Options => "options",
+            Arg::Trials => "trials",
+            Arg::Trial => "trial",
+            Arg::Points => "points",
+            Arg::Seed => "seed",
+            Arg::Noise => "noise",
+            Arg::NoiseLevels => "noise_levels",
+            Arg::Method => "method",
         }
     }
 }

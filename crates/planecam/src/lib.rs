@@ -29,6 +29,7 @@ pub mod camera;
 pub mod degeneracy;
 pub mod error;
 pub mod estimate;
+pub mod experiment;
 pub mod homography;
 pub mod plane;
 pub mod pose;
