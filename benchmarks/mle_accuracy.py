@@ -55,12 +55,14 @@ def efficiency(draws: int, seed: int) -> dict[str, float]:
         bound = crlb(sc, sigma)
         if np.sqrt(bound[0, 0]) < 0.03 * F:
             break
-    fs, alphas, stds = [], [], []
+    fs, alphas, stds, linear = [], [], [], []
     for _ in range(draws):
-        e = pc.estimate(sc.obj, sc.img + rng.normal(0, sigma, sc.img.shape), principal_point=PP)
+        noisy = sc.img + rng.normal(0, sigma, sc.img.shape)
+        e = pc.estimate(sc.obj, noisy, principal_point=PP)
         fs.append(e.f)
         alphas.append(e.alpha)
         stds.append(e.std["f"])
+        linear.append(pc.solve_p4p(sc.obj, noisy, principal_point=PP).f)
     rmse_f = float(np.sqrt(np.mean((np.array(fs) - F) ** 2)))
     rmse_a = float(np.sqrt(np.mean((np.array(alphas) - ALPHA) ** 2)))
     return {
@@ -72,6 +74,8 @@ def efficiency(draws: int, seed: int) -> dict[str, float]:
         "crlb_alpha": float(np.sqrt(bound[1, 1])),
         "rmse_alpha": rmse_a,
         "rmse_alpha_over_crlb": rmse_a / float(np.sqrt(bound[1, 1])),
+        "linear_rmse_f_over_crlb": float(np.sqrt(np.mean((np.array(linear) - F) ** 2)))
+        / float(np.sqrt(bound[0, 0])),
         "mean_reported_std_f": float(np.mean(stds)),
         "reported_std_over_rmse_f": float(np.mean(stds)) / rmse_f,
     }
@@ -117,6 +121,7 @@ def main() -> None:
         f"  f:     RMSE {eff['rmse_f']:.3f} px, CRLB {eff['crlb_f']:.3f} px, "
         f"ratio {eff['rmse_f_over_crlb']:.3f}"
     )
+    print(f"  (the linear solver alone: f RMSE {eff['linear_rmse_f_over_crlb']:.3f} x CRLB)")
     print(
         f"  alpha: RMSE {eff['rmse_alpha']:.2e}, CRLB {eff['crlb_alpha']:.2e}, "
         f"ratio {eff['rmse_alpha_over_crlb']:.3f}"

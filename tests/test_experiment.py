@@ -151,6 +151,21 @@ def test_more_points_and_gaussian_noise():
     assert r["levels"][1]["f_rel_error_median"] < four["f_rel_error_median"]
 
 
+def test_the_refined_method_answers_where_the_linear_solver_cannot():
+    lin = experiment.run(trials=100, noise_levels=[0.0, 1.0])
+    ref = experiment.run(trials=100, noise_levels=[0.0, 1.0], method="refined")
+    assert ref["config"]["method"] == "refined"
+    assert abs(ref["levels"][0]["f_mean"] / 1000 - 1) < 1e-9
+    assert lin["levels"][1]["no_real_solution"] > 0 and ref["levels"][1]["no_real_solution"] == 0
+    assert ref["levels"][1]["solved"] == 100
+    # With 20 points both are close to the Cramér-Rao bound (the 8-parameter camera and the
+    # 8-dof homography correspond one to one): the refined estimate is not worse.
+    lin20 = experiment.run(trials=60, points=20, noise_levels=[1.0])["levels"][0]
+    ref20 = experiment.run(trials=60, points=20, noise_levels=[1.0], method="refined")["levels"][0]
+    assert ref20["f_rel_error_median"] < 1.1 * lin20["f_rel_error_median"]
+    assert ref20["solved"] == 60
+
+
 def test_progress_is_reported_per_level_and_a_failing_callback_stops_the_run():
     calls: list[tuple[int, int]] = []
     experiment.run(
@@ -176,7 +191,7 @@ def test_progress_is_reported_per_level_and_a_failing_callback_stops_the_run():
         ({"noise_levels": [float("nan")]}, "noise_levels", "noise_levels[0] is NaN"),
         ({"noise_levels": "abc"}, "noise_levels", "must be a sequence of numbers"),
         ({"noise": "laplace"}, "noise", "noise must be 'uniform' or 'gaussian'"),
-        ({"method": "ml"}, "method", "method must be one of 'linear'"),
+        ({"method": "ml"}, "method", "method must be one of 'linear', 'refined'"),
         ({"seed": -1}, "seed", "seed must be a whole number in [0, 2**64)"),
     ],
 )

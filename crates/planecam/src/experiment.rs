@@ -18,8 +18,9 @@
 //! trials without a real solution (eq. 10) or with a degenerate configuration (eq. 11) are
 //! counted, not averaged.
 
-use nalgebra::Vector2;
+use nalgebra::{Matrix3, Vector2, Vector3};
 
+use crate::camera::Intrinsics;
 use crate::error::{Arg, Error, ErrorKind, Result};
 use crate::sim::{check_noise_level, paper_scene, NoiseModel, PaperScene, PaperSceneSpec, Rng};
 use crate::{solve_p4p, SolveOptions};
@@ -36,18 +37,21 @@ pub fn paper_noise_levels() -> Vec<f64> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Method {
     /// The paper's linear solver ([`crate::solve_p4p`]: homography, eq. 10, eq. 9).
-    /// A refined maximum-likelihood method will be added by another issue.
     Linear,
+    /// The maximum-likelihood estimator ([`crate::estimate`]): the linear solution (or the
+    /// fallback start when eq. 10 has no real solution) refined by Levenberg-Marquardt.
+    Refined,
 }
 
 impl Method {
     /// All methods.
-    pub const ALL: [Method; 1] = [Method::Linear];
+    pub const ALL: [Method; 2] = [Method::Linear, Method::Refined];
 
     /// The method's name as the command line spells it.
     pub fn name(self) -> &'static str {
         match self {
             Method::Linear => "linear",
+            Method::Refined => "refined",
         }
     }
 
@@ -68,15 +72,20 @@ impl Method {
             })
     }
 
-    fn solve(self, trial: &Trial) -> Result<crate::Solution> {
+    /// Intrinsics, rotation and translation estimated from a trial.
+    fn solve(self, trial: &Trial) -> Result<(Intrinsics, Matrix3<f64>, Vector3<f64>)> {
         let s = &trial.scene.scene;
+        let pp = s.intrinsics.principal_point();
         match self {
-            Method::Linear => solve_p4p(
+            Method::Linear => solve_p4p(&s.object, &trial.image, pp, &SolveOptions::default())
+                .map(|r| (r.intrinsics, r.rotation, r.translation)),
+            Method::Refined => crate::estimate(
                 &s.object,
                 &trial.image,
-                s.intrinsics.principal_point(),
-                &SolveOptions::default(),
-            ),
+                pp,
+                &crate::EstimateOptions::default(),
+            )
+            .map(|r| (r.intrinsics, r.rotation, r.translation)),
         }
     }
 }
@@ -186,13 +195,13 @@ pub enum Outcome {
 pub fn solve_trial(config: &ExperimentConfig, trial: &Trial) -> Result<Outcome> {
     let truth = &trial.scene.scene;
     match config.method.solve(trial) {
-        Ok(s) => {
-            let dot = |i: usize| s.rotation.column(i).dot(&truth.rotation.column(i));
+        Ok((k, rotation, translation)) => {
+            let dot = |i: usize| rotation.column(i).dot(&truth.rotation.column(i));
             Ok(Outcome::Solved {
-                f: s.intrinsics.f,
-                alpha: s.intrinsics.alpha,
+                f: k.f,
+                alpha: k.alpha,
                 dots: [dot(0), dot(1), dot(2)],
-                t_rel_error: (s.translation - truth.translation).norm() / truth.translation.norm(),
+                t_rel_error: (translation - truth.translation).norm() / truth.translation.norm(),
             })
         }
         Err(e) => match e.kind() {
@@ -438,13 +447,33 @@ mod tests {
     }
 
     #[test]
+    fn the_refined_method_answers_every_trial_and_is_exact_without_noise() {
+        let c = ExperimentConfig {
+            method: Method::Refined,
+            ..small(100)
+        };
+        let zero = run_level(&c, 0.0).unwrap();
+        assert_eq!(zero.solved, 100);
+        assert!((zero.f_mean - 1000.0).abs() < 1e-6 && (zero.alpha_mean - 0.8).abs() < 1e-9);
+        let linear = run_level(&small(100), 1.0).unwrap();
+        let refined = run_level(&c, 1.0).unwrap();
+        assert!(linear.no_real_solution > 0);
+        assert_eq!(refined.no_real_solution, 0);
+        assert_eq!(refined.solved + refined.degenerate, 100);
+        assert_eq!(Method::from_name("refined").unwrap(), Method::Refined);
+    }
+
+    #[test]
     fn bad_arguments_are_named() {
         let e = run(&small(0), &[0.0]).unwrap_err();
         assert_eq!(e.to_string(), "trials must be at least 1; got 0");
         let e = run(&small(1), &[0.0, -1.0]).unwrap_err();
         assert!(e.to_string().ends_with("noise_levels[1] is -1"), "{e}");
         let e = Method::from_name("ml").unwrap_err();
-        assert_eq!(e.to_string(), "method must be one of 'linear'; got 'ml'");
+        assert_eq!(
+            e.to_string(),
+            "method must be one of 'linear', 'refined'; got 'ml'"
+        );
         let mut stopped = 0;
         let out = run_with(&small(2), &[0.0, 0.1, 0.2], |i, _| {
             stopped = i;
