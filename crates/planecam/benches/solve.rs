@@ -1,0 +1,76 @@
+//! Criterion benchmarks of the core: `cargo bench -p planecam`.
+//!
+//! The inputs are the same seeded random scenes as the property tests (f log-uniform in
+//! [100, 10 000], alpha in [0.3, 3], principal point in [-2000, 3000]^2), cycled so that the
+//! branch predictor does not learn one problem.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::Vector2;
+use planecam::camera::Intrinsics;
+use planecam::sim::{general_scene, GeneralSceneSpec, Rng, Scene};
+use planecam::{homography, solve_p4p, SolveOptions};
+use std::hint::black_box;
+
+const SCENES: usize = 64;
+
+fn scenes(points: usize) -> Vec<(Scene, Vector2<f64>)> {
+    let mut rng = Rng::new(points as u64);
+    (0..SCENES)
+        .map(|_| {
+            let intrinsics = Intrinsics {
+                f: rng.uniform(100f64.ln(), 10_000f64.ln()).exp(),
+                alpha: rng.uniform(0.3, 3.0),
+                cx: rng.uniform(-2000.0, 3000.0),
+                cy: rng.uniform(-2000.0, 3000.0),
+            };
+            let spec = GeneralSceneSpec {
+                intrinsics,
+                points,
+                tilt: (0.3, 1.2),
+            };
+            let s = general_scene(&mut rng, &spec);
+            (s, Vector2::new(intrinsics.cx, intrinsics.cy))
+        })
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let four = scenes(4);
+    let fifty = scenes(50);
+    let opts = SolveOptions::default();
+
+    let mut k = 0;
+    c.bench_function("homography 4-point", |b| {
+        b.iter(|| {
+            k = (k + 1) % SCENES;
+            let (s, _) = &four[k];
+            let o: &[Vector2<f64>; 4] = black_box(&s.object[..]).try_into().unwrap();
+            let i: &[Vector2<f64>; 4] = black_box(&s.image[..]).try_into().unwrap();
+            homography::homography_4pt(o, i)
+        })
+    });
+    c.bench_function("solve_p4p 4 points", |b| {
+        b.iter(|| {
+            k = (k + 1) % SCENES;
+            let (s, pp) = &four[k];
+            solve_p4p(black_box(&s.object), black_box(&s.image), *pp, &opts)
+        })
+    });
+    c.bench_function("homography DLT 50 points", |b| {
+        b.iter(|| {
+            k = (k + 1) % SCENES;
+            let (s, _) = &fifty[k];
+            homography::homography_dlt(black_box(&s.object), black_box(&s.image))
+        })
+    });
+    c.bench_function("solve_p4p 50 points", |b| {
+        b.iter(|| {
+            k = (k + 1) % SCENES;
+            let (s, pp) = &fifty[k];
+            solve_p4p(black_box(&s.object), black_box(&s.image), *pp, &opts)
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
