@@ -3,13 +3,33 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+/// Largest deviation from orthogonality, ||M^T M - I||_F, for which [`nearest_rotation`] uses
+/// the Newton-Schulz iteration rather than an SVD. From 0.1 the iteration reaches rounding in
+/// at most four steps (the error is squared, times 3/4, at each step).
+const NEWTON_SCHULZ_MAX_DEVIATION: f64 = 0.1;
+
+/// Deviation ||X^T X - I||_F at which the iteration stops: a few units of rounding of a
+/// product of 3 x 3 matrices with entries below 1 (an SVD-based result is no closer).
+const ORTHOGONAL_TOL: f64 = 8.0 * f64::EPSILON;
+
 /// The rotation matrix nearest to `m` in the Frobenius norm (Golub & Van Loan, the paper's
 /// reference [11]): with m = U S V^T, R = U diag(1, 1, det(U V^T)) V^T, so det R = +1.
+///
+/// This is the orthogonal factor of the polar decomposition m = R P when det m > 0. For such an
+/// `m` that is already nearly orthogonal (the solver's case: its columns are orthonormal to
+/// rounding) it is computed by the Newton-Schulz iteration X <- X (3 I - X^T X) / 2, which
+/// converges quadratically to that polar factor, keeps det X > 0 while ||X^T X - I|| < 1, and
+/// costs two 3 x 3 products per step; any other `m` takes the SVD.
 ///
 /// Returns `None` if `m` is not finite or the decomposition fails.
 pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     if !m.iter().all(|v| v.is_finite()) {
         return None;
+    }
+    if m.determinant() > 0.0 {
+        if let Some(r) = newton_schulz(m) {
+            return Some(r);
+        }
     }
     let svd = m.svd_unordered(true, true);
     let (u, v_t) = (svd.u?, svd.v_t?);
@@ -18,6 +38,25 @@ pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
         d[(2, 2)] = -1.0;
     }
     Some(u * d * v_t)
+}
+
+/// The polar factor of a nearly orthogonal `m` with det m > 0 (see [`nearest_rotation`]);
+/// `None` if `m` is too far from orthogonal for the iteration to be used.
+fn newton_schulz(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let mut x = *m;
+    for _ in 0..6 {
+        let e = x.transpose() * x - Matrix3::identity();
+        let deviation = e.norm();
+        if deviation <= ORTHOGONAL_TOL {
+            return Some(x);
+        }
+        if !(deviation < NEWTON_SCHULZ_MAX_DEVIATION) {
+            return None;
+        }
+        // X (3 I - X^T X) / 2 = X - X E / 2.
+        x -= x * e * 0.5;
+    }
+    None
 }
 
 /// The axis-angle vector (axis times angle in radians) of a rotation matrix, as OpenCV's
