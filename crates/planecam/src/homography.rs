@@ -29,23 +29,36 @@ fn hartley(points: &[Vector2<f64>]) -> Option<(Vector2<f64>, f64)> {
     (mean > 0.0 && s.is_finite()).then_some((c, s))
 }
 
-/// The matrix of the similarity p -> s (p - c).
-fn similarity(c: &Vector2<f64>, s: f64) -> Matrix3<f64> {
-    Matrix3::new(s, 0.0, -s * c.x, 0.0, s, -s * c.y, 0.0, 0.0, 1.0)
-}
-
-/// The inverse of [`similarity`].
-fn similarity_inv(c: &Vector2<f64>, s: f64) -> Matrix3<f64> {
-    Matrix3::new(1.0 / s, 0.0, c.x, 0.0, 1.0 / s, c.y, 0.0, 0.0, 1.0)
-}
-
 fn normalized(p: &Vector2<f64>, c: &Vector2<f64>, s: f64) -> Vector3<f64> {
     Vector3::new(s * (p.x - c.x), s * (p.y - c.y), 1.0)
 }
 
 fn unit_frobenius(h: Matrix3<f64>) -> Option<Matrix3<f64>> {
     let n = h.norm();
-    (n > 0.0 && n.is_finite()).then(|| h / n)
+    (n > 0.0 && n.is_finite()).then(|| h * (1.0 / n))
+}
+
+/// The homography of the original points from the one `hn` of the normalized points:
+/// Ti^-1 hn To with the similarities To: p -> so (p - co) and Ti: q -> si (q - ci), that is
+/// To = [[so, 0, -so cox], [0, so, -so coy], [0, 0, 1]] and
+/// Ti^-1 = [[1/si, 0, cix], [0, 1/si, ciy], [0, 0, 1]], multiplied out using their zeros.
+fn denormalize(
+    hn: &Matrix3<f64>,
+    co: &Vector2<f64>,
+    so: f64,
+    ci: &Vector2<f64>,
+    si: f64,
+) -> Matrix3<f64> {
+    let (c0, c1) = (hn.column(0) * so, hn.column(1) * so);
+    let c2 = hn.column(2) - c0 * co.x - c1 * co.y;
+    let mut h = Matrix3::from_columns(&[c0, c1, c2]);
+    let inv = 1.0 / si;
+    for j in 0..3 {
+        let z = h[(2, j)];
+        h[(0, j)] = h[(0, j)] * inv + ci.x * z;
+        h[(1, j)] = h[(1, j)] * inv + ci.y * z;
+    }
+    h
 }
 
 /// Explains why a point set cannot fix a homography: a repeated point, a collinear triple
@@ -187,8 +200,7 @@ pub fn homography_4pt_about(
         b0.cross(&b1).transpose(),
     ]);
     let hn = bi * adj;
-    unit_frobenius(similarity_inv(&(ci - image_origin), si) * hn * similarity(&co, so))
-        .ok_or_else(fail)
+    unit_frobenius(denormalize(&hn, &co, so, &(ci - image_origin), si)).ok_or_else(fail)
 }
 
 /// Quality figures of a DLT fit.
@@ -265,8 +277,7 @@ pub fn homography_dlt_about(
     let hn = Matrix3::new(
         hv[0], hv[1], hv[2], hv[3], hv[4], hv[5], hv[6], hv[7], hv[8],
     );
-    let h = unit_frobenius(similarity_inv(&(ci - image_origin), si) * hn * similarity(&co, so))
-        .ok_or_else(fail)?;
+    let h = unit_frobenius(denormalize(&hn, &co, so, &(ci - image_origin), si)).ok_or_else(fail)?;
     Ok(DltFit {
         h,
         residual_ratio: smin / smax,

@@ -111,6 +111,14 @@ impl Solution {
 }
 
 fn check_finite<const D: usize>(arg: Arg, points: &[SVector<f64, D>]) -> Result<()> {
+    // Branch-free scan first (`&`, not `&&`); the search for the culprit only on failure.
+    let all_finite = points
+        .iter()
+        .flat_map(|p| p.iter())
+        .fold(true, |ok, v| ok & v.is_finite());
+    if all_finite {
+        return Ok(());
+    }
     for (index, p) in points.iter().enumerate() {
         if let Some(v) = p.iter().find(|v| !v.is_finite()) {
             let what = if v.is_nan() { "NaN" } else { "infinite" };

@@ -45,12 +45,12 @@ pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
 fn newton_schulz(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     let mut x = *m;
     for _ in 0..6 {
-        let e = x.transpose() * x - Matrix3::identity();
-        let deviation = e.norm();
-        if deviation <= ORTHOGONAL_TOL {
+        let e = x.tr_mul(&x) - Matrix3::identity();
+        let deviation2 = e.norm_squared();
+        if deviation2 <= ORTHOGONAL_TOL * ORTHOGONAL_TOL {
             return Some(x);
         }
-        if !(deviation < NEWTON_SCHULZ_MAX_DEVIATION) {
+        if !(deviation2 < NEWTON_SCHULZ_MAX_DEVIATION * NEWTON_SCHULZ_MAX_DEVIATION) {
             return None;
         }
         // X (3 I - X^T X) / 2 = X - X E / 2.

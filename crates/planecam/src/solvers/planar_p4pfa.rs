@@ -63,8 +63,10 @@ pub fn solve_from_homography(
     // Which side of the camera: the depth of a point is s^-1 (h31 x + h32 y + h33), so all points
     // must give this the same sign (eq. 9); the sign of s is chosen to make them positive.
     let depth = |p: &Vector2<f64>| hc[(2, 0)] * p.x + hc[(2, 1)] * p.y + hc[(2, 2)];
-    let positive = object.iter().filter(|p| depth(p) > 0.0).count();
-    let negative = object.iter().filter(|p| depth(p) < 0.0).count();
+    let (positive, negative) = object.iter().fold((0, 0), |(pos, neg), p| {
+        let d = depth(p);
+        (pos + usize::from(d > 0.0), neg + usize::from(d < 0.0))
+    });
     let behind = positive.min(negative) + (object.len() - positive - negative);
     if behind > 0 {
         return Err(Error::Degenerate(Degeneracy::PointsBehindCamera {
@@ -93,15 +95,16 @@ pub fn solve_from_homography(
     if !(u > 0.0 && w > 0.0 && u.is_finite() && w.is_finite()) {
         return Err(Error::NoRealSolution { u, w });
     }
-    let f = 1.0 / u.sqrt();
-    let alpha = (u / w).sqrt();
-    let fy = alpha * f;
+    // 1/f = sqrt(u) and 1/fy = sqrt(w): K0^-1 is diag(sqrt u, sqrt w, 1), no division needed.
+    let (su, sw) = (u.sqrt(), w.sqrt());
+    let f = 1.0 / su;
+    let alpha = su / sw;
 
     // Eq. (9): the columns of K0^-1 H_c are proportional to r1, r2, t.
-    let m1 = Vector3::new(h11 / f, h21 / fy, h31);
-    let m2 = Vector3::new(h12 / f, h22 / fy, h32);
-    let m3 = Vector3::new(h13 / f, h23 / fy, h33);
-    let scale = side / (m1.norm() * m2.norm()).sqrt();
+    let m1 = Vector3::new(h11 * su, h21 * sw, h31);
+    let m2 = Vector3::new(h12 * su, h22 * sw, h32);
+    let m3 = Vector3::new(h13 * su, h23 * sw, h33);
+    let scale = side / (m1.norm_squared() * m2.norm_squared()).sqrt().sqrt();
 
     let r1 = m1 * scale;
     let r2 = m2 * scale;
