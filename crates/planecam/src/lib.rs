@@ -25,6 +25,7 @@
 // `!(x > tol)` is used on purpose throughout: unlike `x <= tol` it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod batch;
 pub mod camera;
 pub mod degeneracy;
 pub mod error;
@@ -36,6 +37,7 @@ pub mod solvers;
 
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
+pub use batch::{solve_batch, Status};
 pub use camera::Intrinsics;
 pub use degeneracy::DEFAULT_DEGENERACY_TOL;
 pub use error::{Arg, Axis, Degeneracy, Error, ErrorKind, Result};
@@ -62,7 +64,7 @@ impl Default for SolveOptions {
 }
 
 impl SolveOptions {
-    fn check(&self) -> Result<()> {
+    pub(crate) fn check(&self) -> Result<()> {
         for (name, v) in [
             ("degeneracy_tol", self.degeneracy_tol),
             ("planarity_tol", self.planarity_tol),

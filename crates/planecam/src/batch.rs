@@ -1,0 +1,281 @@
+//! Many independent problems at once: one status code per problem instead of one error, results
+//! written into caller-provided arrays (so a front end can hand in its own buffers), and all
+//! cores used for large batches (feature `parallel`, on by default).
+//!
+//! Every problem is solved by [`crate::solve_p4p`] or [`crate::solve_p4p_3d`], the same code as
+//! a single call, so a batch row equals the single solve of that row bit for bit.
+
+use nalgebra::{Vector2, Vector3};
+
+use crate::error::{Arg, Error, ErrorKind, Result};
+use crate::{solve_p4p, solve_p4p_3d, Solution, SolveOptions};
+
+/// Problems per chunk of work: large enough that the scratch buffers and the scheduling are
+/// amortized, small enough to balance the load between threads.
+const CHUNK: usize = 1024;
+
+/// Batches smaller than this are solved on the calling thread: below it, waking the thread
+/// pool costs more than it saves (a 4-point solve takes about 0.2 us).
+pub const PARALLEL_MIN_PROBLEMS: usize = 4096;
+
+/// The outcome of one problem of a batch; the values are those of `planecam.Status` in Python.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(i8)]
+pub enum Status {
+    Ok = 0,
+    /// See [`ErrorKind::InvalidInput`].
+    InvalidInput = 1,
+    /// See [`ErrorKind::Degenerate`].
+    Degenerate = 2,
+    /// See [`ErrorKind::NoRealSolution`].
+    NoRealSolution = 3,
+}
+
+impl From<ErrorKind> for Status {
+    fn from(kind: ErrorKind) -> Self {
+        match kind {
+            ErrorKind::InvalidInput => Status::InvalidInput,
+            ErrorKind::Degenerate => Status::Degenerate,
+            ErrorKind::NoRealSolution => Status::NoRealSolution,
+        }
+    }
+}
+
+impl<T> From<&Result<T>> for Status {
+    fn from(r: &Result<T>) -> Self {
+        r.as_ref().map_or_else(|e| e.kind().into(), |_| Status::Ok)
+    }
+}
+
+/// An input that is either one array shared by all problems or one array per problem, stored
+/// row after row (C order).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PerProblem<'a> {
+    Shared(&'a [f64]),
+    Each(&'a [f64]),
+}
+
+impl<'a> PerProblem<'a> {
+    fn row(&self, i: usize, len: usize) -> &'a [f64] {
+        match *self {
+            PerProblem::Shared(s) => s,
+            PerProblem::Each(s) => &s[i * len..(i + 1) * len],
+        }
+    }
+
+    fn check(&self, arg: Arg, problems: usize, len: usize) -> Result<()> {
+        let (got, want) = match *self {
+            PerProblem::Shared(s) => (s.len(), len),
+            PerProblem::Each(s) => (s.len(), problems * len),
+        };
+        if got == want {
+            Ok(())
+        } else {
+            Err(Error::InvalidValue {
+                arg,
+                problem: format!("has {got} numbers; expected {want}"),
+            })
+        }
+    }
+}
+
+/// A batch of problems with the same number of points each, as flat float64 arrays.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Problems<'a> {
+    /// Number of problems B.
+    pub count: usize,
+    /// Points per problem N.
+    pub points: usize,
+    /// Object points: N x `object_dim` numbers, shared or per problem.
+    pub object: PerProblem<'a>,
+    /// 2 (plane coordinates, [`solve_p4p`]) or 3 (coplanar points, [`solve_p4p_3d`]).
+    pub object_dim: usize,
+    /// Image points: B x N x 2 numbers.
+    pub image: &'a [f64],
+    /// Principal points: 2 numbers, shared or per problem.
+    pub principal_point: PerProblem<'a>,
+}
+
+/// Where [`solve_batch`] writes: f, alpha (B), R (B x 3 x 3, row-major), t (B x 3) and the
+/// status (B). Failed problems get NaN in every number.
+#[derive(Debug)]
+pub struct Outputs<'a> {
+    pub f: &'a mut [f64],
+    pub alpha: &'a mut [f64],
+    pub rotation: &'a mut [f64],
+    pub translation: &'a mut [f64],
+    pub status: &'a mut [i8],
+}
+
+/// Scratch point buffers, reused across the problems of a chunk (no allocation per solve).
+#[derive(Default)]
+struct Scratch {
+    plane: Vec<Vector2<f64>>,
+    space: Vec<Vector3<f64>>,
+    image: Vec<Vector2<f64>>,
+}
+
+impl<'a> Problems<'a> {
+    /// Checks that the arrays have the lengths the counts imply.
+    pub fn check(&self) -> Result<()> {
+        if !(self.object_dim == 2 || self.object_dim == 3) {
+            return Err(Error::InvalidValue {
+                arg: Arg::ObjectPoints,
+                problem: format!("must have 2 or 3 coordinates; got {}", self.object_dim),
+            });
+        }
+        self.object
+            .check(Arg::ObjectPoints, self.count, self.points * self.object_dim)?;
+        PerProblem::Each(self.image).check(Arg::ImagePoints, self.count, self.points * 2)?;
+        self.principal_point
+            .check(Arg::PrincipalPoint, self.count, 2)
+    }
+
+    /// Solves problem `i` exactly as a single call would.
+    ///
+    /// Panics if `i >= self.count` or the arrays are shorter than [`Problems::check`] requires.
+    pub fn solve(&self, i: usize, opts: &SolveOptions) -> Result<Solution> {
+        self.solve_with(i, opts, &mut Scratch::default())
+    }
+
+    fn solve_with(&self, i: usize, opts: &SolveOptions, scratch: &mut Scratch) -> Result<Solution> {
+        let n = self.points;
+        let pp = self.principal_point.row(i, 2);
+        let pp = Vector2::new(pp[0], pp[1]);
+        scratch.image.clear();
+        scratch.image.extend(
+            self.image[i * n * 2..(i + 1) * n * 2]
+                .chunks_exact(2)
+                .map(|q| Vector2::new(q[0], q[1])),
+        );
+        let object = self.object.row(i, n * self.object_dim);
+        if self.object_dim == 2 {
+            scratch.plane.clear();
+            scratch
+                .plane
+                .extend(object.chunks_exact(2).map(|p| Vector2::new(p[0], p[1])));
+            solve_p4p(&scratch.plane, &scratch.image, pp, opts)
+        } else {
+            scratch.space.clear();
+            scratch.space.extend(
+                object
+                    .chunks_exact(3)
+                    .map(|p| Vector3::new(p[0], p[1], p[2])),
+            );
+            solve_p4p_3d(&scratch.space, &scratch.image, pp, opts)
+        }
+    }
+}
+
+impl Outputs<'_> {
+    fn check(&self, count: usize) -> Result<()> {
+        let lengths = [
+            (self.f.len(), count),
+            (self.alpha.len(), count),
+            (self.rotation.len(), 9 * count),
+            (self.translation.len(), 3 * count),
+            (self.status.len(), count),
+        ];
+        if lengths.iter().all(|(got, want)| got == want) {
+            Ok(())
+        } else {
+            Err(Error::InvalidValue {
+                arg: Arg::Options,
+                problem: format!("output buffers do not match {count} problems"),
+            })
+        }
+    }
+
+    /// Solves the problems `first..first + self.f.len()` into these (chunk-sized) buffers.
+    fn fill(&mut self, problems: &Problems<'_>, first: usize, opts: &SolveOptions) {
+        let mut scratch = Scratch::default();
+        for k in 0..self.f.len() {
+            let result = problems.solve_with(first + k, opts, &mut scratch);
+            self.status[k] = Status::from(&result) as i8;
+            let r = &mut self.rotation[9 * k..9 * k + 9];
+            let t = &mut self.translation[3 * k..3 * k + 3];
+            match result {
+                Ok(s) => {
+                    self.f[k] = s.intrinsics.f;
+                    self.alpha[k] = s.intrinsics.alpha;
+                    // nalgebra is column-major; the output is row-major.
+                    r.copy_from_slice(s.rotation.transpose().as_slice());
+                    t.copy_from_slice(s.translation.as_slice());
+                }
+                Err(_) => {
+                    self.f[k] = f64::NAN;
+                    self.alpha[k] = f64::NAN;
+                    r.fill(f64::NAN);
+                    t.fill(f64::NAN);
+                }
+            }
+        }
+    }
+}
+
+/// Solves every problem of the batch into `out`; one problem's failure only sets its status
+/// (and NaN results). Returns an error only for invalid options or arrays that do not have the
+/// lengths the counts imply. Uses all cores (rayon's global pool) from [`PARALLEL_MIN_PROBLEMS`] problems on, if
+/// the `parallel` feature is on.
+pub fn solve_batch(
+    problems: &Problems<'_>,
+    opts: &SolveOptions,
+    mut out: Outputs<'_>,
+) -> Result<()> {
+    opts.check()?;
+    problems.check()?;
+    out.check(problems.count)?;
+    #[cfg(feature = "parallel")]
+    if problems.count >= PARALLEL_MIN_PROBLEMS {
+        use rayon::prelude::*;
+        out.f
+            .par_chunks_mut(CHUNK)
+            .zip(out.alpha.par_chunks_mut(CHUNK))
+            .zip(out.rotation.par_chunks_mut(9 * CHUNK))
+            .zip(out.translation.par_chunks_mut(3 * CHUNK))
+            .zip(out.status.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, ((((f, alpha), rotation), translation), status))| {
+                let mut chunk = Outputs {
+                    f,
+                    alpha,
+                    rotation,
+                    translation,
+                    status,
+                };
+                chunk.fill(problems, c * CHUNK, opts);
+            });
+        return Ok(());
+    }
+    out.fill(problems, 0, opts);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_codes_follow_the_error_kinds() {
+        assert_eq!(Status::from(ErrorKind::InvalidInput) as i8, 1);
+        assert_eq!(Status::from(ErrorKind::Degenerate) as i8, 2);
+        assert_eq!(Status::from(ErrorKind::NoRealSolution) as i8, 3);
+        assert_eq!(Status::from(&Ok::<(), Error>(())) as i8, 0);
+    }
+
+    #[test]
+    fn wrong_lengths_are_refused() {
+        let image = [0.0; 16];
+        let problems = Problems {
+            count: 2,
+            points: 4,
+            object: PerProblem::Shared(&[0.0; 8]),
+            object_dim: 2,
+            image: &image[..15],
+            principal_point: PerProblem::Shared(&[0.0, 0.0]),
+        };
+        let err = problems.check().unwrap_err();
+        assert_eq!(err.kind(), ErrorKind::InvalidInput);
+        assert!(err.to_string().starts_with("image_points has 15 numbers"));
+    }
+}
