@@ -6,6 +6,7 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 >>> s.f, s.alpha, s.R, s.t                                                 # doctest: +SKIP
 """
 
+from ._batch import BatchResult, Status, solve_p4p_batch
 from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
@@ -17,6 +18,7 @@ from ._planecam import (
 )
 
 __all__ = [
+    "BatchResult",
     "DEFAULT_DEGENERACY_TOL",
     "DEFAULT_PLANARITY_TOL",
     "DegenerateError",
@@ -24,7 +26,9 @@ __all__ = [
     "NoRealSolutionError",
     "PlanecamError",
     "Solution",
+    "Status",
     "__version__",
     "homography",
     "solve_p4p",
+    "solve_p4p_batch",
 ]

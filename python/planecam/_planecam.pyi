@@ -15,6 +15,7 @@ __all__ = [
     "DEFAULT_PLANARITY_TOL",
     "Solution",
     "__version__",
+    "_solve_p4p_batch",
     "homography",
     "solve_p4p",
 ]
@@ -72,6 +73,16 @@ def solve_p4p(
     principal_point: (cx, cy); or image_size=(w, h) for ((w - 1) / 2, (h - 1) / 2).
     Raises InvalidInputError, DegenerateError or NoRealSolutionError (all ValueError).
     """
+
+def _solve_p4p_batch(
+    object_points: _ArrayLike,
+    image_points: _ArrayLike,
+    principal_point: _ArrayLike,
+    *,
+    degeneracy_tol: float = ...,
+    planarity_tol: float = ...,
+) -> tuple[_F64, _F64, _F64, _F64, npt.NDArray[np.int8]]:
+    """(f, alpha, R, t, status) for B problems; see ``planecam.solve_p4p_batch``."""
 
 def homography(object_points: _ArrayLike, image_points: _ArrayLike) -> _F64:
     """The (3, 3) homography taking plane points (x, y, 1) to pixels (unit Frobenius norm)."""

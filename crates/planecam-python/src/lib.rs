@@ -1,6 +1,8 @@
 //! Python bindings of the planecam core: array conversion, GIL release, error mapping.
 //! No geometry here: every number is computed by the `planecam` crate.
 
+mod batch;
+
 use nalgebra::{Matrix3, Vector2, Vector3};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn};
@@ -149,6 +151,12 @@ fn read_pair(
     obj: &Bound<'_, PyAny>,
     expected: &'static str,
 ) -> PyResult<Vector2<f64>> {
+    // Fast path for the common `(cx, cy)` tuple of numbers: the same float64 values numpy's
+    // conversion would give, without building an array (about 0.5 us). Anything else (lists,
+    // arrays, strings, wrong lengths) takes the general path and its error messages.
+    if let Ok((x, y)) = obj.extract::<(f64, f64)>() {
+        return Ok(Vector2::new(x, y));
+    }
     let arr = read_array(py, arg, obj)?;
     let a = arr.as_array();
     match a.shape() {
@@ -387,6 +395,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_p4p, m)?)?;
     m.add_function(wrap_pyfunction!(homography, m)?)?;
+    batch::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;
     m.add("DEFAULT_PLANARITY_TOL", planecam::DEFAULT_PLANARITY_TOL)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
