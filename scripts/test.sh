@@ -17,8 +17,8 @@ step "cargo test (core crate; no Python needed)"
 cargo test --quiet
 
 step "python lint, types, stubs"
-python3 -m ruff check python tests
-python3 -m ruff format --check python tests
+python3 -m ruff check python tests benchmarks
+python3 -m ruff format --check python tests benchmarks
 python3 -m mypy
 python3 -m mypy.stubtest planecam._planecam
 
