@@ -140,8 +140,11 @@ fn diagnose(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Degeneracy {
 }
 
 /// The determinants of the four triples of four homogeneous points, D[k] omitting point k.
+/// The points have third coordinate 1, so det [a b c] = (b - a) x (c - a) (twice the area).
 fn triple_dets(p: &[Vector3<f64>; 4]) -> [f64; 4] {
-    let det = |a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>| a.dot(&b.cross(c));
+    let det = |a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>| {
+        (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)
+    };
     [
         det(&p[1], &p[2], &p[3]),
         det(&p[0], &p[2], &p[3]),

@@ -116,8 +116,7 @@ fn check_finite<const D: usize>(arg: Arg, points: &[SVector<f64, D>]) -> Result<
     // Branch-free scan first (`&`, not `&&`); the search for the culprit only on failure.
     let all_finite = points
         .iter()
-        .flat_map(|p| p.iter())
-        .fold(true, |ok, v| ok & v.is_finite());
+        .fold(true, |ok, p| p.iter().fold(ok, |ok, v| ok & v.is_finite()));
     if all_finite {
         return Ok(());
     }

@@ -45,8 +45,11 @@ pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
 fn newton_schulz(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     let mut x = *m;
     for _ in 0..6 {
-        let e = x.tr_mul(&x) - Matrix3::identity();
-        let deviation2 = e.norm_squared();
+        // E = X^T X - I is symmetric: its six distinct entries are the columns' dot products.
+        let (c0, c1, c2) = (x.column(0), x.column(1), x.column(2));
+        let (d0, d1, d2) = (c0.dot(&c0) - 1.0, c1.dot(&c1) - 1.0, c2.dot(&c2) - 1.0);
+        let (o01, o02, o12) = (c0.dot(&c1), c0.dot(&c2), c1.dot(&c2));
+        let deviation2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (o01 * o01 + o02 * o02 + o12 * o12);
         if deviation2 <= ORTHOGONAL_TOL * ORTHOGONAL_TOL {
             return Some(x);
         }
@@ -54,6 +57,7 @@ fn newton_schulz(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
             return None;
         }
         // X (3 I - X^T X) / 2 = X - X E / 2.
+        let e = Matrix3::new(d0, o01, o02, o01, d1, o12, o02, o12, d2);
         x -= x * e * 0.5;
     }
     None
