@@ -22,14 +22,21 @@ const ORTHOGONAL_TOL: f64 = 8.0 * f64::EPSILON;
 /// costs two 3 x 3 products per step; any other `m` takes the SVD.
 ///
 /// Returns `None` if `m` is not finite or the decomposition fails.
+#[inline]
 pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-    if !m.iter().all(|v| v.is_finite()) {
-        return None;
-    }
+    // A NaN or infinite entry makes the deviation NaN, which newton_schulz refuses.
     if m.determinant() > 0.0 {
         if let Some(r) = newton_schulz(m) {
             return Some(r);
         }
+    }
+    nearest_rotation_svd(m)
+}
+
+/// [`nearest_rotation`] by the SVD, for any matrix.
+fn nearest_rotation_svd(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return None;
     }
     let svd = m.svd_unordered(true, true);
     let (u, v_t) = (svd.u?, svd.v_t?);
@@ -42,6 +49,7 @@ pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
 
 /// The polar factor of a nearly orthogonal `m` with det m > 0 (see [`nearest_rotation`]);
 /// `None` if `m` is too far from orthogonal for the iteration to be used.
+#[inline]
 fn newton_schulz(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     let mut x = *m;
     for _ in 0..6 {
