@@ -138,7 +138,8 @@ def test_simulate_is_the_experiments_trial():
     first = pc.simulate(seed=2, trial=0, noise_level=0.5)
     sol = pc.solve_p4p(first["object_points"], first["image_points"], image_size=(512, 512))
     assert lv["f_mean"] == sol.f and lv["alpha_median"] == sol.alpha
-    assert lv["r1_dot_mean"] == float(sol.R[:, 0] @ first["R"][:, 0])
+    # (the dot product is summed in another order by numpy: equal to rounding)
+    assert lv["r1_dot_mean"] == pytest.approx(float(sol.R[:, 0] @ first["R"][:, 0]), rel=1e-14)
 
 
 def test_more_points_and_gaussian_noise():

@@ -16,3 +16,4 @@ def test_readme_python_examples_run(capsys):
     assert namespace["e"].f > 0  # type: ignore[attr-defined]
     out = capsys.readouterr().out
     assert out.startswith("Solution(f=1101.07, alpha=0.9797")
+    assert "[ True  True False] ['OK', 'OK', 'INVALID_INPUT']" in out

@@ -7,6 +7,7 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 >>> scene = pc.simulate(seed=0, trial=0, noise_level=0.5)                  # doctest: +SKIP
 """
 
+from ._batch import BatchResult, Status, solve_p4p_batch
 from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
@@ -22,6 +23,7 @@ from ._planecam import (
 )
 
 __all__ = [
+    "BatchResult",
     "DEFAULT_DEGENERACY_TOL",
     "DEFAULT_PLANARITY_TOL",
     "DegenerateError",
@@ -30,10 +32,12 @@ __all__ = [
     "NoRealSolutionError",
     "PlanecamError",
     "Solution",
+    "Status",
     "__version__",
     "estimate",
     "estimate_pose",
     "homography",
     "simulate",
     "solve_p4p",
+    "solve_p4p_batch",
 ]

@@ -4,6 +4,10 @@
 // Python functions take their keyword arguments one by one, as Python callers see them.
 #![allow(clippy::too_many_arguments)]
 
+mod batch;
+mod estimate;
+mod experiment;
+
 use nalgebra::{Matrix3, Vector2, Vector3};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn};
@@ -12,7 +16,6 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
-mod experiment;
 
 /// Point counts above which a single solve releases the GIL; below it the solve takes well
 /// under a microsecond and releasing would cost more than it frees.
@@ -157,6 +160,12 @@ pub(crate) fn read_pair(
     obj: &Bound<'_, PyAny>,
     expected: &'static str,
 ) -> PyResult<Vector2<f64>> {
+    // Fast path for the common `(cx, cy)` tuple of numbers: the same float64 values numpy's
+    // conversion would give, without building an array (about 0.5 us). Anything else (lists,
+    // arrays, strings, wrong lengths) takes the general path and its error messages.
+    if let Ok((x, y)) = obj.extract::<(f64, f64)>() {
+        return Ok(Vector2::new(x, y));
+    }
     let arr = read_array(py, arg, obj)?;
     let a = arr.as_array();
     match a.shape() {
@@ -390,8 +399,6 @@ fn homography<'py>(
     result.map(|h| mat3(py, &h)).map_err(|e| to_py_err(py, e))
 }
 
-mod estimate;
-
 #[pymodule]
 fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     estimate::register(m)?;
@@ -399,6 +406,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_p4p, m)?)?;
     m.add_function(wrap_pyfunction!(homography, m)?)?;
     experiment::register(m)?;
+    batch::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;
     m.add("DEFAULT_PLANARITY_TOL", planecam::DEFAULT_PLANARITY_TOL)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -25,6 +25,7 @@
 // `!(x > tol)` is used on purpose throughout: unlike `x <= tol` it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod batch;
 pub mod camera;
 pub mod degeneracy;
 pub mod error;
@@ -40,6 +41,7 @@ pub mod solvers;
 
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
+pub use batch::{solve_batch, Status};
 pub use camera::Intrinsics;
 pub use degeneracy::DEFAULT_DEGENERACY_TOL;
 pub use error::{Arg, Axis, Degeneracy, Error, ErrorKind, Result};
@@ -69,7 +71,7 @@ impl Default for SolveOptions {
 }
 
 impl SolveOptions {
-    fn check(&self) -> Result<()> {
+    pub(crate) fn check(&self) -> Result<()> {
         for (name, v) in [
             ("degeneracy_tol", self.degeneracy_tol),
             ("planarity_tol", self.planarity_tol),
@@ -118,6 +120,13 @@ impl Solution {
 }
 
 fn check_finite<const D: usize>(arg: Arg, points: &[SVector<f64, D>]) -> Result<()> {
+    // Branch-free scan first (`&`, not `&&`); the search for the culprit only on failure.
+    let all_finite = points
+        .iter()
+        .fold(true, |ok, p| p.iter().fold(ok, |ok, v| ok & v.is_finite()));
+    if all_finite {
+        return Ok(());
+    }
     for (index, p) in points.iter().enumerate() {
         if let Some(v) = p.iter().find(|v| !v.is_finite()) {
             let what = if v.is_nan() { "NaN" } else { "infinite" };
