@@ -9,9 +9,10 @@ use planecam::{Arg, EstimateOptions, SolveOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+use crate::result::{camera_result_class, CameraView, HasCamera};
 use crate::{
-    fmt_vec, g, mat3, principal_point, read_array, read_image_points, read_object_points,
-    shape_error, to_py_err, vec3, ObjectPoints, DETACH_MIN_POINTS,
+    fmt_vec, g, principal_point, read_array, read_image_points, read_object_points, shape_error,
+    to_py_err, ObjectPoints, DETACH_MIN_POINTS,
 };
 
 /// The result of `estimate` / `estimate_pose`: the maximum-likelihood intrinsics and pose
@@ -21,56 +22,20 @@ pub struct PyEstimate {
     inner: planecam::Estimate,
 }
 
-#[pymethods]
-impl PyEstimate {
-    /// Focal length in pixels (= fx).
-    #[getter]
-    fn f(&self) -> f64 {
-        self.inner.intrinsics.f
+impl HasCamera for PyEstimate {
+    fn camera(&self) -> CameraView<'_> {
+        let e = &self.inner;
+        CameraView {
+            intrinsics: &e.intrinsics,
+            rotation: &e.rotation,
+            translation: &e.translation,
+            reprojection_rms: e.reprojection_rms,
+            plane: e.plane.as_ref(),
+        }
     }
-    /// Pixel aspect ratio fy / fx.
-    #[getter]
-    fn alpha(&self) -> f64 {
-        self.inner.intrinsics.alpha
-    }
-    #[getter]
-    fn fx(&self) -> f64 {
-        self.inner.intrinsics.fx()
-    }
-    #[getter]
-    fn fy(&self) -> f64 {
-        self.inner.intrinsics.fy()
-    }
-    /// The principal point (cx, cy) used.
-    #[getter]
-    fn principal_point(&self) -> (f64, f64) {
-        (self.inner.intrinsics.cx, self.inner.intrinsics.cy)
-    }
-    /// The calibration matrix.
-    #[getter(K)]
-    fn k<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        mat3(py, &self.inner.intrinsics.k())
-    }
-    /// World-to-camera rotation (3, 3).
-    #[getter(R)]
-    fn r<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        mat3(py, &self.inner.rotation)
-    }
-    /// World-to-camera translation (3,).
-    #[getter]
-    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec3(py, &self.inner.translation)
-    }
-    /// The rotation as an axis-angle vector (OpenCV rvec).
-    #[getter]
-    fn rvec<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec3(py, &self.inner.rvec())
-    }
-    /// RMS reprojection error over the input points, pixels.
-    #[getter]
-    fn reprojection_error(&self) -> f64 {
-        self.inner.reprojection_rms
-    }
+}
+
+camera_result_class!(PyEstimate, {
     /// Standard deviations by name: f, alpha (px, ratio), rx, ry, rz (rad, about the camera
     /// axes), tx, ty, tz (object units). 0 for fixed parameters, NaN where undetermined.
     #[getter]
@@ -107,17 +72,6 @@ impl PyEstimate {
     fn warnings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         PyTuple::new(py, &self.inner.warnings)
     }
-    /// For (N, 3) object points: the origin of the fitted plane frame; None otherwise.
-    #[getter]
-    fn plane_origin<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.inner.plane.map(|p| vec3(py, &p.origin))
-    }
-    /// For (N, 3) object points: the plane frame's axes as columns; None otherwise.
-    #[getter]
-    fn plane_axes<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
-        self.inner.plane.map(|p| mat3(py, &p.axes))
-    }
-
     fn __repr__(&self) -> String {
         let e = &self.inner;
         let sd = e.std();
@@ -138,7 +92,7 @@ impl PyEstimate {
             e.warnings.len(),
         )
     }
-}
+});
 
 fn run<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Send) -> T {
     if n >= DETACH_MIN_POINTS {

@@ -7,6 +7,9 @@
 mod batch;
 mod estimate;
 mod experiment;
+mod result;
+
+use result::HasCamera;
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 use numpy::ndarray::{Array1, Array2};
@@ -15,7 +18,6 @@ use planecam::{Arg, Degeneracy, Error, SolveOptions};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
-
 
 /// Point counts above which a single solve releases the GIL; below it the solve takes well
 /// under a microsecond and releasing would cost more than it frees.
@@ -243,77 +245,30 @@ struct PySolution {
     inner: planecam::Solution,
 }
 
-#[pymethods]
-impl PySolution {
-    /// Focal length in pixels (= fx).
-    #[getter]
-    fn f(&self) -> f64 {
-        self.inner.intrinsics.f
+impl result::HasCamera for PySolution {
+    fn camera(&self) -> result::CameraView<'_> {
+        let s = &self.inner;
+        result::CameraView {
+            intrinsics: &s.intrinsics,
+            rotation: &s.rotation,
+            translation: &s.translation,
+            reprojection_rms: s.reprojection_rms,
+            plane: s.plane.as_ref(),
+        }
     }
-    /// Pixel aspect ratio fy / fx.
-    #[getter]
-    fn alpha(&self) -> f64 {
-        self.inner.intrinsics.alpha
-    }
-    #[getter]
-    fn fx(&self) -> f64 {
-        self.inner.intrinsics.fx()
-    }
-    #[getter]
-    fn fy(&self) -> f64 {
-        self.inner.intrinsics.fy()
-    }
-    /// The principal point (cx, cy) used.
-    #[getter]
-    fn principal_point(&self) -> (f64, f64) {
-        (self.inner.intrinsics.cx, self.inner.intrinsics.cy)
-    }
-    /// The calibration matrix [[f, 0, cx], [0, alpha f, cy], [0, 0, 1]].
-    #[getter(K)]
-    fn k<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        mat3(py, &self.inner.k())
-    }
-    /// World-to-camera rotation (3, 3).
-    #[getter(R)]
-    fn r<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        mat3(py, &self.inner.rotation)
-    }
-    /// World-to-camera translation (3,).
-    #[getter]
-    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec3(py, &self.inner.translation)
-    }
-    /// The rotation as an axis-angle vector (OpenCV rvec).
-    #[getter]
-    fn rvec<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec3(py, &self.inner.rvec())
-    }
+}
+
+result::camera_result_class!(PySolution, {
     /// The homography used, plane (x, y, 1) to pixels, unit Frobenius norm.
     #[getter(H)]
     fn h<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         mat3(py, &self.inner.homography)
-    }
-    /// RMS reprojection error over the input points, pixels.
-    #[getter]
-    fn reprojection_error(&self) -> f64 {
-        self.inner.reprojection_rms
     }
     /// The conditioning kappa of the paper's 2x2 system (eq. 10/11), in [0, 1]: 0 means the
     /// plane is parallel to a camera axis; relative errors in f grow like 1 / kappa.
     #[getter]
     fn conditioning(&self) -> f64 {
         self.inner.conditioning
-    }
-    /// For (N, 3) object points: the origin of the fitted plane frame (the centroid); None otherwise.
-    #[getter]
-    fn plane_origin<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.inner.plane.map(|p| vec3(py, &p.origin))
-    }
-    /// For (N, 3) object points: the plane frame's axes as columns (two in-plane axes, then the
-    /// normal); plane coordinates are axes.T @ (X - origin). None otherwise.
-    #[getter]
-    fn plane_axes<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
-        self.inner.plane.map(|p| mat3(py, &p.axes))
     }
 
     fn __repr__(&self) -> String {
@@ -333,7 +288,7 @@ impl PySolution {
             g(s.conditioning),
         )
     }
-}
+});
 
 /// Focal length, aspect ratio and pose from N >= 4 coplanar points (Hu, Lei & Wu 2001).
 #[pyfunction]

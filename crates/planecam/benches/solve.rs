@@ -8,7 +8,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector2;
 use planecam::camera::Intrinsics;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng, Scene};
-use planecam::{homography, solve_p4p, SolveOptions};
+use planecam::{estimate, homography, solve_p4p, EstimateOptions, SolveOptions};
 use std::hint::black_box;
 
 const SCENES: usize = 64;
@@ -68,6 +68,25 @@ fn bench(c: &mut Criterion) {
             k = (k + 1) % SCENES;
             let (s, pp) = &fifty[k];
             solve_p4p(black_box(&s.object), black_box(&s.image), *pp, &opts)
+        })
+    });
+    // The maximum-likelihood estimate iterates only on noisy data: 0.5 px Gaussian noise.
+    let mut rng = Rng::new(99);
+    let noisy: Vec<Vec<Vector2<f64>>> = fifty
+        .iter()
+        .map(|(s, _)| {
+            s.image
+                .iter()
+                .map(|q| q + Vector2::new(rng.normal(), rng.normal()) * 0.5)
+                .collect()
+        })
+        .collect();
+    let eopts = EstimateOptions::default();
+    c.bench_function("estimate (LM) 50 points, 0.5 px noise", |b| {
+        b.iter(|| {
+            k = (k + 1) % SCENES;
+            let (s, pp) = &fifty[k];
+            estimate(black_box(&s.object), black_box(&noisy[k]), *pp, &eopts)
         })
     });
 }
