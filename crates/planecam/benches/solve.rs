@@ -8,7 +8,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector2;
 use planecam::camera::Intrinsics;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng, Scene};
-use planecam::{estimate, homography, solve_p4p, EstimateOptions, SolveOptions};
+use planecam::{estimate, homography, solve_p4p, solvers, EstimateOptions, SolveOptions};
 use std::hint::black_box;
 
 const SCENES: usize = 64;
@@ -54,6 +54,18 @@ fn bench(c: &mut Criterion) {
             k = (k + 1) % SCENES;
             let (s, pp) = &four[k];
             solve_p4p(black_box(&s.object), black_box(&s.image), *pp, &opts)
+        })
+    });
+    // What the 150 ns target names: H, f, alpha, R, t (no input checks, no
+    // reprojection error).
+    c.bench_function("4-point core: H, f, alpha, R, t", |b| {
+        b.iter(|| {
+            k = (k + 1) % SCENES;
+            let (s, pp) = &four[k];
+            let o: &[Vector2<f64>; 4] = black_box(&s.object[..]).try_into().unwrap();
+            let i: &[Vector2<f64>; 4] = black_box(&s.image[..]).try_into().unwrap();
+            let hc = homography::homography_4pt_about(o, i, pp).unwrap();
+            solvers::solve_from_homography(&hc, pp, o, opts.degeneracy_tol)
         })
     });
     c.bench_function("homography DLT 50 points", |b| {

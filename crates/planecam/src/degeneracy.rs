@@ -57,7 +57,7 @@ pub(crate) fn eq10_columns(hc: &Matrix3<f64>) -> (Vector2<f64>, Vector2<f64>) {
 /// The conditioning kappa of eq. (10) for a homography relative to the principal point.
 pub fn conditioning(hc: &Matrix3<f64>) -> f64 {
     let (m1, m2) = eq10_columns(hc);
-    let denom = m1.norm() * m2.norm();
+    let denom = (m1.norm_squared() * m2.norm_squared()).sqrt();
     if denom > 0.0 {
         (m1.perp(&m2).abs() / denom).min(1.0)
     } else {

@@ -1,6 +1,6 @@
 //! The plane-to-image homography H of paper eq. (8): s_i (u_i, v_i, 1)^T = H (x_i, y_i, 1)^T.
 //!
-//! Two estimators, both on Hartley-normalized coordinates (centroid at the origin, mean distance
+//! Two estimators, both on Hartley-normalized coordinates (centroid at the origin, RMS distance
 //! sqrt 2), so their accuracy does not depend on the units of either point set:
 //! - [`homography_4pt`]: the exact closed form for four points (projective bases, no
 //!   iteration, no allocation);
@@ -16,17 +16,19 @@ use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
 use crate::error::{Arg, Degeneracy, Error, Result};
 
 /// Relative tolerance below which a triangle of normalized points counts as degenerate
-/// (twice its area, in units where the points have mean distance sqrt 2 from their centroid).
+/// (twice its area, in units where the points have RMS distance sqrt 2 from their centroid).
 pub const COLLINEAR_TOL: f64 = 1e-10;
 
-/// Hartley normalization of a point set: the centroid and the scale that brings the mean
+/// Hartley normalization of a point set: the centroid and the scale that brings the RMS
 /// distance from the centroid to sqrt 2. `None` if all points coincide.
 fn hartley(points: &[Vector2<f64>]) -> Option<(Vector2<f64>, f64)> {
     let n = points.len() as f64;
     let c = points.iter().fold(Vector2::zeros(), |a, p| a + p) / n;
-    let mean = points.iter().map(|p| (p - c).norm()).sum::<f64>() / n;
-    let s = std::f64::consts::SQRT_2 / mean;
-    (mean > 0.0 && s.is_finite()).then_some((c, s))
+    // The RMS distance (one square root) rather than Hartley's mean distance: either brings the
+    // points to unit scale, and this one costs one sqrt instead of N.
+    let rms = (points.iter().map(|p| (p - c).norm_squared()).sum::<f64>() / n).sqrt();
+    let s = std::f64::consts::SQRT_2 / rms;
+    (rms > 0.0 && s.is_finite()).then_some((c, s))
 }
 
 fn normalized(p: &Vector2<f64>, c: &Vector2<f64>, s: f64) -> Vector3<f64> {

@@ -183,12 +183,19 @@ fn solve_plane(
 ) -> Result<Solution> {
     let hc = homography::homography_about(object, image, pp)?;
     let s = solvers::solve_from_homography(&hc, pp, object, opts.degeneracy_tol)?;
+    // Plane points have z = 0: X_cam = r1 x + r2 y + t.
+    let (r1, r2) = (s.rotation.column(0), s.rotation.column(1));
+    let k = &s.intrinsics;
+    let (f, fy) = (k.f, k.fy());
     let reprojection_rms = rms(
         object.iter().zip(image).map(|(p, q)| {
-            let xc = s.rotation * Vector3::new(p.x, p.y, 0.0) + s.translation;
-            s.intrinsics
-                .project(&xc)
-                .map_or(f64::INFINITY, |uv| (uv - q).norm_squared())
+            let xc = r1 * p.x + r2 * p.y + s.translation;
+            if !(xc.z > 0.0) {
+                return f64::INFINITY;
+            }
+            let iz = 1.0 / xc.z;
+            let (du, dv) = (k.cx + f * xc.x * iz - q.x, k.cy + fy * xc.y * iz - q.y);
+            du * du + dv * dv
         }),
         object.len(),
     );
