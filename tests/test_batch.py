@@ -30,6 +30,8 @@ def assert_rows_equal_single(r: pc.BatchResult, obj, img, pp, rows) -> None:
         assert r.f[i] == s.f and r.alpha[i] == s.alpha
         np.testing.assert_array_equal(r.R[i], s.R)
         np.testing.assert_array_equal(r.t[i], s.t)
+        assert r.reprojection_error[i] == s.reprojection_error
+        assert r.conditioning[i] == s.conditioning
 
 
 def test_shapes_and_bitwise_equality_with_single_solves(rng):
@@ -98,6 +100,7 @@ def test_bad_rows_get_a_status_and_nan_never_an_exception(rng):
     for i in range(1, 5):
         assert np.isnan(r.f[i]) and np.isnan(r.alpha[i])
         assert np.isnan(r.R[i]).all() and np.isnan(r.t[i]).all()
+        assert np.isnan(r.reprojection_error[i]) and np.isnan(r.conditioning[i])
     assert np.isfinite(r.R[0]).all()
     # The codes match the exceptions solve_p4p raises on the same rows.
     codes = {

@@ -34,15 +34,18 @@ class BatchResult:
     """Results of :func:`solve_p4p_batch` for B problems, as arrays indexed by problem.
 
     ``f`` (B,) and ``alpha`` (B,) the intrinsics, ``R`` (B, 3, 3) and ``t`` (B, 3) the pose
-    (world to camera, X_cam = R X + t), ``status`` (B,) int8 :class:`Status` codes and ``ok``
-    (B,) bool (``status == Status.OK``). Rows that failed hold NaN in ``f``, ``alpha``, ``R``
-    and ``t``.
+    (world to camera, X_cam = R X + t), ``reprojection_error`` (B,) the RMS reprojection error
+    in pixels, ``conditioning`` (B,) the eq. (11) conditioning kappa (as ``Solution``),
+    ``status`` (B,) int8 :class:`Status` codes and ``ok`` (B,) bool (``status == Status.OK``).
+    Rows that failed hold NaN in every float array.
     """
 
     f: npt.NDArray[np.float64]
     alpha: npt.NDArray[np.float64]
     R: npt.NDArray[np.float64]
     t: npt.NDArray[np.float64]
+    reprojection_error: npt.NDArray[np.float64]
+    conditioning: npt.NDArray[np.float64]
     status: npt.NDArray[np.int8]
     ok: npt.NDArray[np.bool_]
 
@@ -69,11 +72,20 @@ def solve_p4p_batch(
     for arrays of the wrong shape (or options out of range). Large batches run on all cores
     with the GIL released.
     """
-    f, alpha, r, t, status = _planecam._solve_p4p_batch(
+    f, alpha, r, t, rms, kappa, status = _planecam._solve_p4p_batch(
         object_points,
         image_points,
         principal_point,
         degeneracy_tol=degeneracy_tol,
         planarity_tol=planarity_tol,
     )
-    return BatchResult(f=f, alpha=alpha, R=r, t=t, status=status, ok=status == Status.OK)
+    return BatchResult(
+        f=f,
+        alpha=alpha,
+        R=r,
+        t=t,
+        reprojection_error=rms,
+        conditioning=kappa,
+        status=status,
+        ok=status == Status.OK,
+    )

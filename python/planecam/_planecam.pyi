@@ -87,8 +87,9 @@ def _solve_p4p_batch(
     *,
     degeneracy_tol: float = ...,
     planarity_tol: float = ...,
-) -> tuple[_F64, _F64, _F64, _F64, npt.NDArray[np.int8]]:
-    """(f, alpha, R, t, status) for B problems; see ``planecam.solve_p4p_batch``."""
+) -> tuple[_F64, _F64, _F64, _F64, _F64, _F64, npt.NDArray[np.int8]]:
+    """(f, alpha, R, t, reprojection_error, conditioning, status) for B problems; see
+    ``planecam.solve_p4p_batch``."""
 
 def homography(object_points: _ArrayLike, image_points: _ArrayLike) -> _F64:
     """The (3, 3) homography taking plane points (x, y, 1) to pixels (unit Frobenius norm)."""

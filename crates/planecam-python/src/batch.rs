@@ -33,7 +33,8 @@ fn batch_size(py: Python<'_>, arg: Arg, b: usize, seen: &mut Option<(usize, Arg)
     }
 }
 
-/// Solves B problems: returns (f, alpha, R, t, status) as arrays (B,), (B,), (B, 3, 3),
+/// Solves B problems: returns (f, alpha, R, t, reprojection_error, conditioning, status) as
+/// arrays (B,), (B,), (B, 3, 3),
 /// (B, 3) float64 and (B,) int8.
 #[pyfunction]
 #[pyo3(signature = (object_points, image_points, principal_point, *, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
@@ -148,13 +149,17 @@ fn _solve_p4p_batch<'py>(
     let alpha = PyArray1::<f64>::zeros(py, b, false);
     let rotation = PyArray3::<f64>::zeros(py, [b, 3, 3], false);
     let translation = PyArray2::<f64>::zeros(py, [b, 3], false);
+    let reprojection_error = PyArray1::<f64>::zeros(py, b, false);
+    let conditioning = PyArray1::<f64>::zeros(py, b, false);
     let status = PyArray1::<i8>::zeros(py, b, false);
     {
-        let (mut fw, mut aw, mut rw, mut tw, mut sw) = (
+        let (mut fw, mut aw, mut rw, mut tw, mut ew, mut cw, mut sw) = (
             f.readwrite(),
             alpha.readwrite(),
             rotation.readwrite(),
             translation.readwrite(),
+            reprojection_error.readwrite(),
+            conditioning.readwrite(),
             status.readwrite(),
         );
         // Fresh arrays are contiguous, so as_slice_mut cannot fail.
@@ -164,6 +169,8 @@ fn _solve_p4p_batch<'py>(
             alpha: aw.as_slice_mut().expect(contiguous),
             rotation: rw.as_slice_mut().expect(contiguous),
             translation: tw.as_slice_mut().expect(contiguous),
+            reprojection_error: ew.as_slice_mut().expect(contiguous),
+            conditioning: cw.as_slice_mut().expect(contiguous),
             status: sw.as_slice_mut().expect(contiguous),
         };
         py.detach(|| planecam::solve_batch(&problems, &opts, out))
@@ -176,6 +183,8 @@ fn _solve_p4p_batch<'py>(
             alpha.into_any(),
             rotation.into_any(),
             translation.into_any(),
+            reprojection_error.into_any(),
+            conditioning.into_any(),
             status.into_any(),
         ],
     )

@@ -104,6 +104,10 @@ pub struct Outputs<'a> {
     pub alpha: &'a mut [f64],
     pub rotation: &'a mut [f64],
     pub translation: &'a mut [f64],
+    /// RMS reprojection error of each problem, pixels.
+    pub reprojection_error: &'a mut [f64],
+    /// The conditioning kappa of eq. (11) of each problem.
+    pub conditioning: &'a mut [f64],
     pub status: &'a mut [i8],
 }
 
@@ -167,13 +171,15 @@ impl<'a> Problems<'a> {
     }
 }
 
-impl Outputs<'_> {
+impl<'a> Outputs<'a> {
     fn check(&self, count: usize) -> Result<()> {
         let lengths = [
             (self.f.len(), count),
             (self.alpha.len(), count),
             (self.rotation.len(), 9 * count),
             (self.translation.len(), 3 * count),
+            (self.reprojection_error.len(), count),
+            (self.conditioning.len(), count),
             (self.status.len(), count),
         ];
         if lengths.iter().all(|(got, want)| got == want) {
@@ -184,6 +190,30 @@ impl Outputs<'_> {
                 problem: format!("output buffers do not match {count} problems"),
             })
         }
+    }
+
+    /// The buffers cut into consecutive pieces of [`CHUNK`] problems (lengths already checked).
+    #[cfg(feature = "parallel")]
+    fn into_chunks(self) -> Vec<Outputs<'a>> {
+        const CHECKED: &str = "output lengths were checked against the problem count";
+        let mut alpha = self.alpha.chunks_mut(CHUNK);
+        let mut rotation = self.rotation.chunks_mut(9 * CHUNK);
+        let mut translation = self.translation.chunks_mut(3 * CHUNK);
+        let mut reprojection_error = self.reprojection_error.chunks_mut(CHUNK);
+        let mut conditioning = self.conditioning.chunks_mut(CHUNK);
+        let mut status = self.status.chunks_mut(CHUNK);
+        self.f
+            .chunks_mut(CHUNK)
+            .map(|f| Outputs {
+                f,
+                alpha: alpha.next().expect(CHECKED),
+                rotation: rotation.next().expect(CHECKED),
+                translation: translation.next().expect(CHECKED),
+                reprojection_error: reprojection_error.next().expect(CHECKED),
+                conditioning: conditioning.next().expect(CHECKED),
+                status: status.next().expect(CHECKED),
+            })
+            .collect()
     }
 
     /// Solves the problems `first..first + self.f.len()` into these (chunk-sized) buffers.
@@ -201,10 +231,14 @@ impl Outputs<'_> {
                     // nalgebra is column-major; the output is row-major.
                     r.copy_from_slice(s.rotation.transpose().as_slice());
                     t.copy_from_slice(s.translation.as_slice());
+                    self.reprojection_error[k] = s.reprojection_rms;
+                    self.conditioning[k] = s.conditioning;
                 }
                 Err(_) => {
                     self.f[k] = f64::NAN;
                     self.alpha[k] = f64::NAN;
+                    self.reprojection_error[k] = f64::NAN;
+                    self.conditioning[k] = f64::NAN;
                     r.fill(f64::NAN);
                     t.fill(f64::NAN);
                 }
@@ -228,23 +262,10 @@ pub fn solve_batch(
     #[cfg(feature = "parallel")]
     if problems.count >= PARALLEL_MIN_PROBLEMS {
         use rayon::prelude::*;
-        out.f
-            .par_chunks_mut(CHUNK)
-            .zip(out.alpha.par_chunks_mut(CHUNK))
-            .zip(out.rotation.par_chunks_mut(9 * CHUNK))
-            .zip(out.translation.par_chunks_mut(3 * CHUNK))
-            .zip(out.status.par_chunks_mut(CHUNK))
+        out.into_chunks()
+            .into_par_iter()
             .enumerate()
-            .for_each(|(c, ((((f, alpha), rotation), translation), status))| {
-                let mut chunk = Outputs {
-                    f,
-                    alpha,
-                    rotation,
-                    translation,
-                    status,
-                };
-                chunk.fill(problems, c * CHUNK, opts);
-            });
+            .for_each(|(c, mut chunk)| chunk.fill(problems, c * CHUNK, opts));
         return Ok(());
     }
     out.fill(problems, 0, opts);

@@ -40,6 +40,8 @@ struct Out {
     alpha: Vec<f64>,
     r: Vec<f64>,
     t: Vec<f64>,
+    rms: Vec<f64>,
+    kappa: Vec<f64>,
     status: Vec<i8>,
 }
 
@@ -50,6 +52,8 @@ fn run(p: &Problems<'_>) -> Out {
         alpha: vec![0.0; b],
         r: vec![0.0; 9 * b],
         t: vec![0.0; 3 * b],
+        rms: vec![0.0; b],
+        kappa: vec![0.0; b],
         status: vec![-1; b],
     };
     solve_batch(
@@ -60,6 +64,8 @@ fn run(p: &Problems<'_>) -> Out {
             alpha: &mut o.alpha,
             rotation: &mut o.r,
             translation: &mut o.t,
+            reprojection_error: &mut o.rms,
+            conditioning: &mut o.kappa,
             status: &mut o.status,
         },
     )
@@ -92,6 +98,8 @@ fn assert_row_equals_single(flat: &Flat, out: &Out, i: usize) {
     assert_eq!(out.status[i], Status::Ok as i8);
     assert_eq!(out.f[i].to_bits(), s.intrinsics.f.to_bits());
     assert_eq!(out.alpha[i].to_bits(), s.intrinsics.alpha.to_bits());
+    assert_eq!(out.rms[i].to_bits(), s.reprojection_rms.to_bits());
+    assert_eq!(out.kappa[i].to_bits(), s.conditioning.to_bits());
     for r in 0..3 {
         assert_eq!(out.t[3 * i + r].to_bits(), s.translation[r].to_bits());
         for c in 0..3 {
@@ -127,7 +135,7 @@ fn mixed_rows_get_their_status_and_nan_results() {
     for (i, w) in want.iter().enumerate() {
         assert_eq!(out.status[i], *w as i8, "row {i}");
         let failed = *w != Status::Ok;
-        let values = [out.f[i], out.alpha[i]]
+        let values = [out.f[i], out.alpha[i], out.rms[i], out.kappa[i]]
             .into_iter()
             .chain(out.r[9 * i..9 * i + 9].iter().copied())
             .chain(out.t[3 * i..3 * i + 3].iter().copied());
