@@ -120,20 +120,29 @@ pub(crate) enum ObjectPoints {
     Space(Vec<Vector3<f64>>),
 }
 
+/// The rows of a 2-D array through `f`: straight from the buffer when it is C-contiguous (the
+/// common case, and much cheaper than ndarray's generic row iterator), else row by row.
+fn rows<T>(a: &numpy::ndarray::ArrayViewD<'_, f64>, f: impl Fn(&[f64]) -> T) -> Vec<T> {
+    let width = a.shape()[1];
+    match a.as_slice() {
+        Some(flat) if width > 0 => flat.chunks_exact(width).map(f).collect(),
+        _ => a
+            .outer_iter()
+            .map(|r| f(&r.iter().copied().collect::<Vec<f64>>()))
+            .collect(),
+    }
+}
+
 pub(crate) fn read_object_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<ObjectPoints> {
     const EXPECTED: &str =
         "an (N, 2) array of plane coordinates or an (N, 3) array of coplanar points";
     let arr = read_array(py, Arg::ObjectPoints, obj)?;
     let a = arr.as_array();
     match a.shape() {
-        [_, 2] => Ok(ObjectPoints::Plane(
-            a.outer_iter().map(|r| Vector2::new(r[0], r[1])).collect(),
-        )),
-        [_, 3] => Ok(ObjectPoints::Space(
-            a.outer_iter()
-                .map(|r| Vector3::new(r[0], r[1], r[2]))
-                .collect(),
-        )),
+        [_, 2] => Ok(ObjectPoints::Plane(rows(&a, |r| Vector2::new(r[0], r[1])))),
+        [_, 3] => Ok(ObjectPoints::Space(rows(&a, |r| {
+            Vector3::new(r[0], r[1], r[2])
+        }))),
         shape => Err(to_py_err(
             py,
             shape_error(Arg::ObjectPoints, EXPECTED, shape),
@@ -148,7 +157,7 @@ pub(crate) fn read_image_points(
     let arr = read_array(py, Arg::ImagePoints, obj)?;
     let a = arr.as_array();
     match a.shape() {
-        [_, 2] => Ok(a.outer_iter().map(|r| Vector2::new(r[0], r[1])).collect()),
+        [_, 2] => Ok(rows(&a, |r| Vector2::new(r[0], r[1]))),
         shape => Err(to_py_err(
             py,
             shape_error(Arg::ImagePoints, "an (N, 2) array of pixels", shape),
