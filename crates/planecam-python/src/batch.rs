@@ -34,8 +34,7 @@ fn batch_size(py: Python<'_>, arg: Arg, b: usize, seen: &mut Option<(usize, Arg)
 }
 
 /// Solves B problems: returns (f, alpha, R, t, reprojection_error, conditioning, status) as
-/// arrays (B,), (B,), (B, 3, 3),
-/// (B, 3) float64 and (B,) int8.
+/// arrays (B,), (B,), (B, 3, 3), (B, 3), (B,), (B,) float64 and (B,) int8.
 #[pyfunction]
 #[pyo3(signature = (object_points, image_points, principal_point, *, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
 fn _solve_p4p_batch<'py>(
