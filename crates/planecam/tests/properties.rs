@@ -66,7 +66,10 @@ proptest! {
         // A random world frame: X = Q [x, y, 0] + o, so X_cam = R Q^T (X - o) + t.
         let mut rng = Rng::new(frame_seed);
         let q = rng.rotation();
-        let o = Vector3::new(rng.uniform(-50.0, 50.0), rng.uniform(-50.0, 50.0), rng.uniform(-50.0, 50.0));
+        // The frame origin within a few target sizes: world coordinates far from the target carry
+        // rounding of eps |o| relative to its size, and at |o| ~ 50 that alone moves f by up to
+        // 2e-9 for four points (measured), however the plane is then fitted.
+        let o = Vector3::new(rng.uniform(-5.0, 5.0), rng.uniform(-5.0, 5.0), rng.uniform(-5.0, 5.0));
         let world: Vec<Vector3<f64>> = s.object.iter().map(|p| q * Vector3::new(p.x, p.y, 0.0) + o).collect();
         let r_world = s.rotation * q.transpose();
         let t_world = s.translation - r_world * o;
