@@ -30,7 +30,7 @@
 //!   detect scale-free as a relative depth variation across the points below
 //!   [`FRONTO_DEPTH_TOL`].
 
-use nalgebra::{Matrix3, Vector2};
+use nalgebra::{Matrix2, Matrix3, Vector2};
 
 use crate::error::{Axis, Degeneracy};
 
@@ -45,24 +45,43 @@ pub const DEFAULT_DEGENERACY_TOL: f64 = 1e-6;
 /// parallel to the image plane rather than to one axis.
 pub const FRONTO_DEPTH_TOL: f64 = 1e-6;
 
-/// The coefficient columns of eq. (10) (first equation doubled), see the module docs.
-pub(crate) fn eq10_columns(hc: &Matrix3<f64>) -> (Vector2<f64>, Vector2<f64>) {
+/// The linear system of eq. (10) in (u, w) = (1/f^2, 1/(alpha f)^2), `a (u, w)^T = b`:
+///
+///   [h11 h12,          h21 h22         ] (u)   [-h31 h32       ]
+///   [h11^2 - h12^2,    h21^2 - h22^2   ] (w) = [h32^2 - h31^2  ]
+///
+/// for a homography relative to the principal point. The one place these coefficients are
+/// formed: the solver, its fixed-alpha variant and the conditioning all start here.
+pub(crate) fn eq10_system(hc: &Matrix3<f64>) -> (Matrix2<f64>, Vector2<f64>) {
     let (h11, h12, h21, h22) = (hc[(0, 0)], hc[(0, 1)], hc[(1, 0)], hc[(1, 1)]);
+    let (h31, h32) = (hc[(2, 0)], hc[(2, 1)]);
     (
-        Vector2::new(2.0 * h11 * h12, h11 * h11 - h12 * h12),
-        Vector2::new(2.0 * h21 * h22, h21 * h21 - h22 * h22),
+        Matrix2::new(
+            h11 * h12,
+            h21 * h22,
+            h11 * h11 - h12 * h12,
+            h21 * h21 - h22 * h22,
+        ),
+        Vector2::new(-h31 * h32, h32 * h32 - h31 * h31),
     )
 }
 
-/// The conditioning kappa of eq. (10) for a homography relative to the principal point.
-pub fn conditioning(hc: &Matrix3<f64>) -> f64 {
-    let (m1, m2) = eq10_columns(hc);
+/// The conditioning kappa of an eq. (10) matrix (see the module docs): the sine of the angle
+/// between its columns once the first equation is doubled.
+pub(crate) fn system_conditioning(a: &Matrix2<f64>) -> f64 {
+    let m1 = Vector2::new(2.0 * a[(0, 0)], a[(1, 0)]);
+    let m2 = Vector2::new(2.0 * a[(0, 1)], a[(1, 1)]);
     let denom = (m1.norm_squared() * m2.norm_squared()).sqrt();
     if denom > 0.0 {
         (m1.perp(&m2).abs() / denom).min(1.0)
     } else {
         0.0
     }
+}
+
+/// The conditioning kappa of eq. (10) for a homography relative to the principal point.
+pub fn conditioning(hc: &Matrix3<f64>) -> f64 {
+    system_conditioning(&eq10_system(hc).0)
 }
 
 fn abs_cos(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {

@@ -17,7 +17,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use crate::camera::Intrinsics;
-use crate::degeneracy::classify;
+use crate::degeneracy::{classify, eq10_system};
 use crate::error::{Arg, Degeneracy, Error, Result};
 use crate::homography::homography_about;
 use crate::plane::PlaneFrame;
@@ -134,28 +134,17 @@ fn fixed_alpha_focal(
     object: &[Vector2<f64>],
     tol: f64,
 ) -> Result<Option<f64>> {
-    let (h11, h12, h21, h22, h31, h32) = (
-        hc[(0, 0)],
-        hc[(0, 1)],
-        hc[(1, 0)],
-        hc[(1, 1)],
-        hc[(2, 0)],
-        hc[(2, 1)],
-    );
+    let (a, b) = eq10_system(hc);
     let ia2 = 1.0 / (alpha * alpha);
-    // Scale-free: both equations normalised by the size of their terms.
-    let rows = [
-        (
-            h11 * h12 + h21 * h22 * ia2,
-            -h31 * h32,
-            (h11 * h12).abs() + (h21 * h22 * ia2).abs(),
-        ),
-        (
-            (h11 * h11 - h12 * h12) + (h21 * h21 - h22 * h22) * ia2,
-            h32 * h32 - h31 * h31,
-            (h11 * h11 + h12 * h12) + (h21 * h21 + h22 * h22) * ia2,
-        ),
+    let (h11, h12, h21, h22) = (hc[(0, 0)], hc[(0, 1)], hc[(1, 0)], hc[(1, 1)]);
+    // With w = u / alpha^2 each equation reads (a_i0 + a_i1 / alpha^2) u = b_i. Scale-free:
+    // each is normalised by the size of its terms (for the second, h11^2 + h12^2 etc., as its
+    // coefficients are differences that may cancel).
+    let sizes = [
+        a[(0, 0)].abs() + a[(0, 1)].abs() * ia2,
+        (h11 * h11 + h12 * h12) + (h21 * h21 + h22 * h22) * ia2,
     ];
+    let rows = [0, 1].map(|i| (a[(i, 0)] + a[(i, 1)] * ia2, b[i], sizes[i]));
     let (mut num, mut den, mut size) = (0.0, 0.0, 0.0f64);
     for (c, b, s) in rows {
         let w = 1.0 / (s * s).max(1e-300);

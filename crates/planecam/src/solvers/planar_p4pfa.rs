@@ -27,7 +27,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use crate::camera::Intrinsics;
-use crate::degeneracy::{classify, conditioning};
+use crate::degeneracy::{classify, eq10_system, system_conditioning};
 use crate::error::{Degeneracy, Error, Result};
 use crate::rotation::nearest_rotation;
 
@@ -75,23 +75,15 @@ pub fn solve_from_homography(
     }
     let side = if negative > positive { -1.0 } else { 1.0 };
     // Eq. (11): is the system of eq. (10) regular?
-    let kappa = conditioning(&hc);
+    let (a, b) = eq10_system(&hc);
+    let kappa = system_conditioning(&a);
     if !(kappa > degeneracy_tol) {
         return Err(Error::Degenerate(classify(&hc, object, kappa)));
     }
     // Eq. (10), by Cramer's rule.
-    let (h11, h12, h13) = (hc[(0, 0)], hc[(0, 1)], hc[(0, 2)]);
-    let (h21, h22, h23) = (hc[(1, 0)], hc[(1, 1)], hc[(1, 2)]);
-    let (h31, h32, h33) = (hc[(2, 0)], hc[(2, 1)], hc[(2, 2)]);
-    let (a11, a12, b1) = (h11 * h12, h21 * h22, -h31 * h32);
-    let (a21, a22, b2) = (
-        h11 * h11 - h12 * h12,
-        h21 * h21 - h22 * h22,
-        h32 * h32 - h31 * h31,
-    );
-    let det = a11 * a22 - a12 * a21;
-    let u = (b1 * a22 - a12 * b2) / det;
-    let w = (a11 * b2 - b1 * a21) / det;
+    let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
+    let u = (b[0] * a[(1, 1)] - a[(0, 1)] * b[1]) / det;
+    let w = (a[(0, 0)] * b[1] - b[0] * a[(1, 0)]) / det;
     if !(u > 0.0 && w > 0.0 && u.is_finite() && w.is_finite()) {
         return Err(Error::NoRealSolution { u, w });
     }
@@ -101,6 +93,9 @@ pub fn solve_from_homography(
     let alpha = su / sw;
 
     // Eq. (9): the columns of K0^-1 H_c are proportional to r1, r2, t.
+    let (h11, h12, h13) = (hc[(0, 0)], hc[(0, 1)], hc[(0, 2)]);
+    let (h21, h22, h23) = (hc[(1, 0)], hc[(1, 1)], hc[(1, 2)]);
+    let (h31, h32, h33) = (hc[(2, 0)], hc[(2, 1)], hc[(2, 2)]);
     let m1 = Vector3::new(h11 * su, h21 * sw, h31);
     let m2 = Vector3::new(h12 * su, h22 * sw, h32);
     let m3 = Vector3::new(h13 * su, h23 * sw, h33);
