@@ -108,9 +108,9 @@ pub(crate) fn diagnose_point_set(arg: Arg, points: &[Vector2<f64>]) -> Option<De
     None
 }
 
-/// Whether a point set lies on one line: its thinner principal axis is below
-/// sqrt([`COLLINEAR_TOL`]) of the thicker one (O(N), no allocation).
-pub(crate) fn is_collinear(points: &[Vector2<f64>]) -> bool {
+/// The variances of a point set along its two principal axes, (thinner, thicker) (O(N), no
+/// allocation).
+pub fn principal_spread(points: &[Vector2<f64>]) -> (f64, f64) {
     let n = points.len() as f64;
     let c = points.iter().fold(Vector2::zeros(), |a, p| a + p) / n;
     let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
@@ -120,10 +120,16 @@ pub(crate) fn is_collinear(points: &[Vector2<f64>]) -> bool {
         sxy += d.x * d.y;
         syy += d.y * d.y;
     }
+    let (sxx, sxy, syy) = (sxx / n, sxy / n, syy / n);
     let half_tr = 0.5 * (sxx + syy);
     let disc = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
-    let lmin = (half_tr - disc).max(0.0);
-    let lmax = half_tr + disc;
+    ((half_tr - disc).max(0.0), half_tr + disc)
+}
+
+/// Whether a point set lies on one line: its thinner principal axis is below
+/// sqrt([`COLLINEAR_TOL`]) of the thicker one.
+pub(crate) fn is_collinear(points: &[Vector2<f64>]) -> bool {
+    let (lmin, lmax) = principal_spread(points);
     !(lmin > COLLINEAR_TOL * lmax)
 }
 

@@ -36,16 +36,8 @@ pub fn spread_quality(points: &[Vector2<f64>]) -> f64 {
         let r2 = points.iter().map(|p| (p - c).norm_squared()).sum::<f64>() / n;
         return areas.iter().cloned().fold(f64::INFINITY, f64::min) / r2;
     }
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for p in points {
-        let d = p - c;
-        sxx += d.x * d.x;
-        sxy += d.x * d.y;
-        syy += d.y * d.y;
-    }
-    let ht = 0.5 * (sxx + syy);
-    let disc = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
-    ((ht - disc).max(0.0) / (ht + disc)).sqrt()
+    let (thin, thick) = planecam::homography::principal_spread(points);
+    (thin / thick).sqrt()
 }
 
 /// The RMS distance of points from their centroid.
