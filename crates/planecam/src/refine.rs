@@ -256,15 +256,14 @@ pub fn covariance(
     let s = Vec8::from_fn(|i, _| 1.0 / a[(i, i)].max(1e-300).sqrt());
     let scaled = Mat8::from_fn(|i, j| a[(i, j)] * s[i] * s[j]);
     let inv = scaled.cholesky()?.inverse();
-    let mut cov = Mat8::from_fn(|i, j| inv[(i, j)] * s[i] * s[j] * sigma2);
-    for i in 0..8 {
-        if !mask[i] {
-            for j in 0..8 {
-                cov[(i, j)] = 0.0;
-                cov[(j, i)] = 0.0;
-            }
+    // Fixed parameters have no variance (their identity rows only kept the inverse regular).
+    let cov = Mat8::from_fn(|i, j| {
+        if mask[i] && mask[j] {
+            inv[(i, j)] * s[i] * s[j] * sigma2
+        } else {
+            0.0
         }
-    }
+    });
     cov.iter().all(|v| v.is_finite()).then_some(cov)
 }
 
