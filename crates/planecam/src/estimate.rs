@@ -196,10 +196,6 @@ fn search_focal(
     best.map(|(_, m)| m)
 }
 
-fn rms(model: &Model, object: &[Vector2<f64>], image: &[Vector2<f64>]) -> f64 {
-    (crate::refine::cost(model, object, image) / object.len() as f64).sqrt()
-}
-
 fn finish(
     start_model: Model,
     start: Start,
@@ -253,7 +249,7 @@ fn finish(
         rotation: model.rotation,
         translation: model.translation,
         covariance,
-        reprojection_rms: rms(&model, object, image),
+        reprojection_rms: (cost / n as f64).sqrt(),
         iterations,
         converged,
         start,
