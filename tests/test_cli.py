@@ -79,7 +79,9 @@ def test_csv_and_principal_point_override(capsys):
         == 0
     )
     b = json.loads(capsys.readouterr().out)
-    assert a["principal_point"] == [319.5, 239.5] and b["principal_point"] == [337.3, 245.2]
+    # The image centre is the prior's mean; one plane view moves it by rounding only.
+    assert a["principal_point"] == pytest.approx([319.5, 239.5])
+    assert b["principal_point"] == [337.3, 245.2]
     assert a["f"] != b["f"]
 
 

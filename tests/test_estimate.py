@@ -8,7 +8,10 @@ import planecam as pc
 import pytest
 from conftest import project, random_scene, rodrigues, rotation_angle
 
-NAMES = ("f", "alpha", "rx", "ry", "rz", "tx", "ty", "tz")
+NAMES = (
+    "f", "alpha", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "rx", "ry", "rz", "tx", "ty", "tz",
+)  # fmt: skip
+ESTIMATED = ("f", "alpha", "rx", "ry", "rz", "tx", "ty", "tz")  # with a known principal point
 
 
 def test_exact_data_gives_the_truth_and_matches_solve_p4p():
@@ -30,10 +33,13 @@ def test_estimate_result_shape_and_keys():
     noisy = sc.img + np.random.default_rng(1).normal(0, 0.5, sc.img.shape)
     e = pc.estimate(sc.obj, noisy, principal_point=sc.pp)
     assert tuple(e.std) == NAMES
-    assert e.covariance.shape == (8, 8)
+    assert e.covariance.shape == (15, 15)
     np.testing.assert_allclose(np.sqrt(np.diag(e.covariance)), [e.std[k] for k in NAMES])
     np.testing.assert_allclose(e.covariance, e.covariance.T, rtol=1e-9, atol=1e-18)
-    assert all(v > 0 for v in e.std.values())
+    assert all(e.std[k] > 0 for k in ESTIMATED)
+    assert all(e.std[k] == 0 for k in NAMES if k not in ESTIMATED)
+    assert e.modes == {k: "free" if k in ("f", "alpha") else "fixed" for k in NAMES[:9]}
+    assert e.dist.tolist() == [0.0] * 5
     assert (
         e.K.shape == (3, 3) and e.R.shape == (3, 3) and e.t.shape == (3,) and e.rvec.shape == (3,)
     )
@@ -107,7 +113,7 @@ def test_four_points_need_sigma_for_uncertainty():
     assert all(np.isnan(v) for v in e.std.values())
     assert any("pass sigma" in w for w in e.warnings)
     e = pc.estimate(sc.obj, sc.img, principal_point=sc.pp, sigma=0.5)
-    assert all(np.isfinite(v) and v > 0 for v in e.std.values()) and e.warnings == ()
+    assert all(np.isfinite(e.std[k]) and e.std[k] > 0 for k in ESTIMATED) and e.warnings == ()
     with pytest.raises(pc.InvalidInputError, match="sigma must be a positive finite number"):
         pc.estimate(sc.obj, sc.img, principal_point=sc.pp, sigma=0.0)
     with pytest.raises(pc.InvalidInputError, match="fix_alpha must be a positive"):

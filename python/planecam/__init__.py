@@ -18,8 +18,10 @@ from ._planecam import (
     estimate,
     estimate_pose,
     homography,
+    project_points,
     simulate,
     solve_p4p,
+    undistort_points,
 )
 
 __all__ = [
@@ -37,7 +39,9 @@ __all__ = [
     "estimate",
     "estimate_pose",
     "homography",
+    "project_points",
     "simulate",
     "solve_p4p",
     "solve_p4p_batch",
+    "undistort_points",
 ]

@@ -12,7 +12,10 @@ _F64 = npt.NDArray[np.float64]
 
 __all__ = [
     "DEFAULT_DEGENERACY_TOL",
+    "DEFAULT_DISTORTION",
     "DEFAULT_PLANARITY_TOL",
+    "DISTORTION_SIGMA",
+    "PRINCIPAL_POINT_SIGMA_FRACTION",
     "Estimate",
     "Solution",
     "__version__",
@@ -22,12 +25,17 @@ __all__ = [
     "_solve_p4p_batch",
     "homography",
     "paper_setup",
+    "project_points",
     "simulate",
     "solve_p4p",
+    "undistort_points",
 ]
 
 DEFAULT_DEGENERACY_TOL: float
 DEFAULT_PLANARITY_TOL: float
+DEFAULT_DISTORTION: str
+DISTORTION_SIGMA: list[float]
+PRINCIPAL_POINT_SIGMA_FRACTION: float
 __version__: str
 
 @final
@@ -120,6 +128,12 @@ class Estimate:
     @property
     def reprojection_error(self) -> float: ...
     @property
+    def dist(self) -> _F64: ...
+    @property
+    def modes(self) -> dict[str, str]: ...
+    @property
+    def pixel_sigma(self) -> float: ...
+    @property
     def std(self) -> dict[str, float]: ...
     @property
     def covariance(self) -> _F64: ...
@@ -142,6 +156,9 @@ def estimate(
     principal_point: _Pair | None = None,
     image_size: _Pair | None = None,
     *,
+    principal_point_sigma: float | None = None,
+    distortion: str | Sequence[float] | npt.NDArray[np.floating] | None = None,
+    distortion_sigma: tuple[float, float] | None = None,
     fix_alpha: float | None = None,
     refine: bool = True,
     sigma: float | None = None,
@@ -149,22 +166,38 @@ def estimate(
     degeneracy_tol: float = ...,
     planarity_tol: float = ...,
 ) -> Estimate:
-    """Maximum-likelihood f, alpha (or f alone with fix_alpha), R, t from N >= 4 coplanar
-    points: the paper's linear solution (or a feasible fallback) refined by Levenberg-Marquardt,
-    with covariance sigma^2 (J^T J)^-1."""
+    """f, alpha (or f alone with fix_alpha), R, t and, under Gaussian priors, the principal
+    point and lens distortion, from N >= 4 coplanar points: the paper's linear solution (or a
+    feasible fallback) refined by Levenberg-Marquardt, with its covariance."""
 
 def estimate_pose(
     object_points: _ArrayLike,
     image_points: _ArrayLike,
     K: _ArrayLike,
+    dist: _ArrayLike | None = None,
     *,
     refine: bool = True,
     sigma: float | None = None,
     max_iterations: int = 100,
     planarity_tol: float = ...,
 ) -> Estimate:
-    """Pose with known intrinsics K from N >= 4 coplanar points; both planar-pose candidates
-    are refined and the better one is returned."""
+    """Pose of a calibrated camera (K and distortion (k1, k2, p1, p2, k3) known) from N >= 4
+    coplanar points; both planar-pose candidates are refined and the better one is returned."""
+
+def project_points(
+    object_points: _ArrayLike,
+    K: _ArrayLike,
+    dist: _ArrayLike | None,
+    R: _ArrayLike,
+    t: _ArrayLike,
+) -> _F64:
+    """Pixels (N, 2) of object points (N, 3), or (N, 2) on the plane z = 0, seen by the camera
+    K with distortion dist (k1, k2, p1, p2, k3; None for none) at pose X_cam = R X + t, as
+    cv2.projectPoints."""
+
+def undistort_points(image_points: _ArrayLike, K: _ArrayLike, dist: _ArrayLike | None) -> _F64:
+    """Undistorted pixel coordinates (N, 2) of image points, as cv2.undistortPoints with P=K,
+    iterated to full precision."""
 
 def paper_setup() -> dict[str, Any]:
     """The paper's set-up (section 5) and the experiment's defaults: ``f``, ``alpha``,

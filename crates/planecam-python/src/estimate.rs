@@ -1,18 +1,19 @@
 //! Bindings of the maximum-likelihood estimators (`planecam::estimate`): conversion only.
 
-use nalgebra::Matrix3;
-use numpy::ndarray::Array2;
+use nalgebra::Vector2;
+use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use planecam::camera::Intrinsics;
-use planecam::refine::PARAM_NAMES;
-use planecam::{Arg, EstimateOptions, SolveOptions};
+use planecam::camera::{Distortion, INTRINSIC_NAMES};
+use planecam::estimate::{principal_point_prior_sigma, PARAM_NAMES};
+use planecam::refine::Mode;
+use planecam::{Arg, DistortionModel, Error, EstimateOptions, SolveOptions};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple};
 
 use crate::result::{camera_result_class, CameraView, HasCamera};
 use crate::{
-    fmt_vec, g, principal_point, read_array, read_image_points, read_object_points, shape_error,
-    to_py_err, ObjectPoints, DETACH_MIN_POINTS,
+    fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, to_py_err,
+    ObjectPoints, DETACH_MIN_POINTS,
 };
 
 /// The result of `estimate` / `estimate_pose`: the maximum-likelihood intrinsics and pose
@@ -36,8 +37,34 @@ impl HasCamera for PyEstimate {
 }
 
 camera_result_class!(PyEstimate, {
-    /// Standard deviations by name: f, alpha (px, ratio), rx, ry, rz (rad, about the camera
-    /// axes), tx, ty, tz (object units). 0 for fixed parameters, NaN where undetermined.
+    /// Distortion coefficients (k1, k2, p1, p2, k3), OpenCV's order (zeros without distortion).
+    #[getter]
+    fn dist<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from_iter(self.inner.distortion.to_array()).into_pyarray(py)
+    }
+    /// How each intrinsic was treated: {"f": "free", "cx": "prior", "k3": "fixed", ...}.
+    #[getter]
+    fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, mode) in INTRINSIC_NAMES.iter().zip(self.inner.modes.0) {
+            let m = match mode {
+                Mode::Fixed => "fixed",
+                Mode::Free => "free",
+                Mode::Prior { .. } => "prior",
+            };
+            d.set_item(*name, m)?;
+        }
+        Ok(d)
+    }
+    /// The pixel noise (px per coordinate) behind the covariance: the given sigma, or the
+    /// estimate from the residuals; NaN when it could not be estimated.
+    #[getter]
+    fn pixel_sigma(&self) -> f64 {
+        self.inner.pixel_sigma
+    }
+    /// Standard deviations by name: f, alpha (px, ratio), cx, cy (px), k1, k2, p1, p2, k3,
+    /// rx, ry, rz (rad, about the camera axes), tx, ty, tz (object units). 0 for fixed
+    /// parameters, NaN where undetermined.
     #[getter]
     fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -46,11 +73,12 @@ camera_result_class!(PyEstimate, {
         }
         Ok(d)
     }
-    /// Covariance (8, 8) of (f, alpha, rx, ry, rz, tx, ty, tz), the order of `std`.
+    /// Covariance (15, 15) of (f, alpha, cx, cy, k1, k2, p1, p2, k3, rx, ry, rz, tx, ty, tz),
+    /// the order of `std`.
     #[getter]
     fn covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let c = &self.inner.covariance;
-        Array2::from_shape_fn((8, 8), |(i, j)| c[(i, j)]).into_pyarray(py)
+        Array2::from_shape_fn((15, 15), |(i, j)| c[(i, j)]).into_pyarray(py)
     }
     /// Accepted refinement steps.
     #[getter]
@@ -76,14 +104,17 @@ camera_result_class!(PyEstimate, {
         let e = &self.inner;
         let sd = e.std();
         format!(
-            "Estimate(f={} ± {}, alpha={} ± {}, principal_point=({}, {}), rvec={}, t={}, \
-             reprojection_error={}, iterations={}, start={:?}, warnings={})",
+            "Estimate(f={} ± {}, alpha={} ± {}, principal_point=({} ± {}, {} ± {}), k1={}, \
+             rvec={}, t={}, reprojection_error={}, iterations={}, start={:?}, warnings={})",
             g(e.intrinsics.f),
             g(sd[0]),
             g(e.intrinsics.alpha),
             g(sd[1]),
             g(e.intrinsics.cx),
+            g(sd[2]),
             g(e.intrinsics.cy),
+            g(sd[3]),
+            g(e.distortion.k1),
             fmt_vec(&e.rvec()),
             fmt_vec(&e.translation),
             g(e.reprojection_rms),
@@ -102,15 +133,102 @@ fn run<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Send) -> T {
     }
 }
 
-/// Maximum-likelihood f, alpha, R, t from N >= 4 coplanar points (see planecam.estimate).
+/// Five distortion coefficients (k1, k2, p1, p2, k3) from an array-like.
+pub(crate) fn read_distortion(
+    py: Python<'_>,
+    arg: Arg,
+    obj: &Bound<'_, PyAny>,
+) -> PyResult<Distortion> {
+    let arr = read_array(py, arg, obj)?;
+    let a = arr.as_array();
+    let values: Vec<f64> = a.iter().copied().collect();
+    match <[f64; 5]>::try_from(values.as_slice()) {
+        Ok(k) if a.ndim() <= 2 && k.iter().all(|v| v.is_finite()) => Ok(Distortion::from_array(k)),
+        Ok(k) if a.ndim() <= 2 => Err(to_py_err(
+            py,
+            Error::InvalidValue {
+                arg,
+                problem: format!("must be five finite numbers (k1, k2, p1, p2, k3); got {k:?}"),
+            },
+        )),
+        _ => Err(to_py_err(
+            py,
+            Error::InvalidValue {
+                arg,
+                problem: format!(
+                    "must be five numbers (k1, k2, p1, p2, k3, OpenCV's order); got {} number(s) in shape {:?}",
+                    values.len(),
+                    a.shape()
+                ),
+            },
+        )),
+    }
+}
+
+/// The `distortion=` option: a model name or five fixed coefficients.
+fn read_distortion_model(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<DistortionModel> {
+    if let Ok(name) = obj.cast::<PyString>() {
+        return DistortionModel::from_name(&name.to_cow()?).map_err(|e| to_py_err(py, e));
+    }
+    read_distortion(py, Arg::Distortion, obj).map(DistortionModel::Fixed)
+}
+
+/// What `estimate`'s principal-point arguments mean: the point, its prior sigma (0 = known) and
+/// the image size if given.
+type PrincipalPointSetup = (Vector2<f64>, f64, Option<(f64, f64)>);
+
+/// The principal point, its prior sigma and the image size from `estimate`'s arguments:
+/// `principal_point` given means known (sigma 0 unless `principal_point_sigma`); `image_size`
+/// alone means the image centre under the default prior.
+fn principal_point_setup(
+    py: Python<'_>,
+    pp: Option<&Bound<'_, PyAny>>,
+    size: Option<&Bound<'_, PyAny>>,
+    sigma: Option<f64>,
+) -> PyResult<PrincipalPointSetup> {
+    let size = size
+        .map(|s| read_pair(py, Arg::ImageSize, s, "a pair (width, height)"))
+        .transpose()?;
+    let centre = size
+        .map(|wh| planecam::camera::principal_point_from_image_size(wh.x, wh.y))
+        .transpose()
+        .map_err(|e| to_py_err(py, e))?;
+    let given = pp
+        .map(|p| read_pair(py, Arg::PrincipalPoint, p, "a pair (cx, cy)"))
+        .transpose()?;
+    let (point, default_sigma) = match (given, centre, size) {
+        (Some(p), _, _) => (p, 0.0),
+        (None, Some(c), Some(wh)) => (c, principal_point_prior_sigma(wh.x, wh.y)),
+        _ => {
+            return Err(to_py_err(
+                py,
+                Error::InvalidValue {
+                    arg: Arg::PrincipalPoint,
+                    problem: "is needed: pass principal_point=(cx, cy) if it is known, or image_size=(width, height) to estimate it under a prior centred on the image centre".into(),
+                },
+            ))
+        }
+    };
+    Ok((
+        point,
+        sigma.unwrap_or(default_sigma),
+        size.map(|wh| (wh.x, wh.y)),
+    ))
+}
+
+/// f, alpha, R, t and, under priors, the principal point and distortion from N >= 4 coplanar
+/// points (see planecam.estimate).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, fix_alpha=None, refine=true, sigma=None, max_iterations=100, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=true, sigma=None, max_iterations=100, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
 fn estimate(
     py: Python<'_>,
     object_points: &Bound<'_, PyAny>,
     image_points: &Bound<'_, PyAny>,
     principal_point: Option<&Bound<'_, PyAny>>,
     image_size: Option<&Bound<'_, PyAny>>,
+    principal_point_sigma: Option<f64>,
+    distortion: Option<&Bound<'_, PyAny>>,
+    distortion_sigma: Option<(f64, f64)>,
     fix_alpha: Option<f64>,
     refine: bool,
     sigma: Option<f64>,
@@ -120,7 +238,12 @@ fn estimate(
 ) -> PyResult<PyEstimate> {
     let object = read_object_points(py, object_points)?;
     let image = read_image_points(py, image_points)?;
-    let pp = self::principal_point(py, principal_point, image_size)?;
+    let (pp, pp_sigma, size) =
+        principal_point_setup(py, principal_point, image_size, principal_point_sigma)?;
+    let distortion = match distortion {
+        Some(d) => read_distortion_model(py, d)?,
+        None => planecam::estimate::DEFAULT_DISTORTION_MODEL,
+    };
     let opts = EstimateOptions {
         fix_alpha,
         refine,
@@ -130,6 +253,12 @@ fn estimate(
             degeneracy_tol,
             planarity_tol,
         },
+        principal_point_sigma: pp_sigma,
+        distortion,
+        distortion_sigma: distortion_sigma
+            .map(|(a, b)| [a, b])
+            .unwrap_or(planecam::estimate::DEFAULT_DISTORTION_SIGMA),
+        image_size: size,
     };
     let result = run(py, image.len(), || match &object {
         ObjectPoints::Plane(o) => planecam::estimate(o, &image, pp, &opts),
@@ -140,15 +269,17 @@ fn estimate(
         .map_err(|e| to_py_err(py, e))
 }
 
-/// Pose with known intrinsics K from N >= 4 coplanar points (see planecam.estimate_pose).
+/// Pose of a calibrated camera (K and distortion known) from N >= 4 coplanar points (see
+/// planecam.estimate_pose).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, K, *, refine=true, sigma=None, max_iterations=100, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[pyo3(signature = (object_points, image_points, K, dist=None, *, refine=true, sigma=None, max_iterations=100, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
 #[allow(non_snake_case)]
 fn estimate_pose(
     py: Python<'_>,
     object_points: &Bound<'_, PyAny>,
     image_points: &Bound<'_, PyAny>,
     K: &Bound<'_, PyAny>,
+    dist: Option<&Bound<'_, PyAny>>,
     refine: bool,
     sigma: Option<f64>,
     max_iterations: usize,
@@ -156,30 +287,21 @@ fn estimate_pose(
 ) -> PyResult<PyEstimate> {
     let object = read_object_points(py, object_points)?;
     let image = read_image_points(py, image_points)?;
-    let karr = read_array(py, Arg::CameraMatrix, K)?;
-    let a = karr.as_array();
-    if a.shape() != [3, 3] {
-        return Err(to_py_err(
-            py,
-            shape_error(Arg::CameraMatrix, "a (3, 3) calibration matrix", a.shape()),
-        ));
-    }
-    let km = Matrix3::from_fn(|i, j| a[[i, j]]);
-    let intrinsics = Intrinsics::from_k(&km).map_err(|e| to_py_err(py, e))?;
+    let camera = crate::camera::read_camera(py, K, dist)?;
     let solve = SolveOptions {
         planarity_tol,
         ..SolveOptions::default()
     };
     let opts = EstimateOptions {
-        fix_alpha: None,
         refine,
         sigma,
         max_iterations,
         solve,
+        ..EstimateOptions::default()
     };
     let result = run(py, image.len(), || match &object {
-        ObjectPoints::Plane(o) => planecam::estimate_pose(o, &image, &intrinsics, &opts),
-        ObjectPoints::Space(o) => planecam::estimate_pose_3d(o, &image, &intrinsics, &opts),
+        ObjectPoints::Plane(o) => planecam::estimate_pose(o, &image, &camera, &opts),
+        ObjectPoints::Space(o) => planecam::estimate_pose_3d(o, &image, &camera, &opts),
     });
     result
         .map(|inner| PyEstimate { inner })
@@ -191,5 +313,17 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEstimate>()?;
     m.add_function(wrap_pyfunction!(estimate, m)?)?;
     m.add_function(wrap_pyfunction!(estimate_pose, m)?)?;
+    m.add(
+        "PRINCIPAL_POINT_SIGMA_FRACTION",
+        planecam::estimate::DEFAULT_PRINCIPAL_POINT_SIGMA_FRACTION,
+    )?;
+    m.add(
+        "DISTORTION_SIGMA",
+        planecam::estimate::DEFAULT_DISTORTION_SIGMA.to_vec(),
+    )?;
+    m.add(
+        "DEFAULT_DISTORTION",
+        planecam::estimate::DEFAULT_DISTORTION_MODEL.name(),
+    )?;
     Ok(())
 }

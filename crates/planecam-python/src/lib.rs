@@ -5,6 +5,7 @@
 #![allow(clippy::too_many_arguments)]
 
 mod batch;
+mod camera;
 mod estimate;
 mod experiment;
 mod result;
@@ -366,6 +367,7 @@ fn homography<'py>(
 #[pymodule]
 fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     estimate::register(m)?;
+    camera::register(m)?;
     m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_p4p, m)?)?;
     m.add_function(wrap_pyfunction!(homography, m)?)?;

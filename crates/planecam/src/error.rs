@@ -30,6 +30,18 @@ pub enum Arg {
     NoiseLevels,
     /// The estimation method of the experiment ([`crate::experiment::Method`]).
     Method,
+    /// The lens distortion model or coefficients to estimate with.
+    Distortion,
+    /// Known distortion coefficients (k1, k2, p1, p2, k3) of a calibrated camera.
+    Dist,
+    /// The prior's standard deviation of the principal point, pixels.
+    PrincipalPointSigma,
+    /// The prior's standard deviations of the estimated distortion coefficients.
+    DistortionSigma,
+    /// A world-to-camera rotation matrix.
+    Rotation,
+    /// A world-to-camera translation.
+    Translation,
 }
 
 impl Arg {
@@ -49,6 +61,12 @@ impl Arg {
             Arg::Noise => "noise",
             Arg::NoiseLevels => "noise_levels",
             Arg::Method => "method",
+            Arg::Distortion => "distortion",
+            Arg::Dist => "dist",
+            Arg::PrincipalPointSigma => "principal_point_sigma",
+            Arg::DistortionSigma => "distortion_sigma",
+            Arg::Rotation => "R",
+            Arg::Translation => "t",
         }
     }
 }

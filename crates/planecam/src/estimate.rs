@@ -1,44 +1,145 @@
-//! The estimator users call (beyond the paper): a start from the paper's linear solver (or a
-//! feasible fallback when eq. 10 has no real solution), Levenberg-Marquardt refinement to the
-//! maximum-likelihood estimate under Gaussian pixel noise, and its covariance.
+//! The estimators users call (beyond the paper): a start from the paper's linear solver (or a
+//! feasible fallback when eq. 10 has no real solution), then the refinement engine
+//! ([`crate::refine`]) to the maximum-likelihood estimate under Gaussian pixel noise, or the
+//! maximum a posteriori one where some intrinsics are under a prior, and its covariance.
 //!
 //! - [`estimate`] / [`estimate_3d`]: f, alpha (or f alone with `fix_alpha`, the paper's
-//!   reference [10], Abidi & Chandra 1995), R, t.
-//! - [`estimate_pose`] / [`estimate_pose_3d`]: R, t with known intrinsics; both poses of the
-//!   planar two-fold ambiguity are refined and the better one is returned.
+//!   reference [10], Abidi & Chandra 1995), R, t; and, beyond the paper's camera, the principal
+//!   point under a Gaussian prior ([`EstimateOptions::principal_point_sigma`]) and lens
+//!   distortion in OpenCV's model ([`EstimateOptions::distortion`]).
+//! - [`estimate_pose`] / [`estimate_pose_3d`]: R, t of a calibrated camera (intrinsics and
+//!   distortion known); both poses of the planar two-fold ambiguity are refined and the better
+//!   one is returned.
 //!
-//! Uncertainty: covariance = s^2 (J^T J)^-1 at the solution, J the Jacobian of the 2N residuals
-//! with respect to the free parameters among (f, alpha, rx, ry, rz, tx, ty, tz) (rx, ry, rz are
-//! small rotation angles about the camera axes: R_true ~ exp([r]x) R). s^2 is the given
-//! `sigma`^2 if there is one, else the residual variance with 2N - p degrees of freedom (p free
-//! parameters). With no degrees of freedom left (N = 4 with f and alpha free) and no `sigma`,
-//! the standard deviations are NaN and a warning says so.
+//! Uncertainty: the covariance is the inverse of J^T W J at the solution, W = 1 / s^2 on the
+//! pixel residuals and the priors' information on the parameters under a prior, so the prior
+//! uncertainty of the principal point and the distortion flows into the std of everything else.
+//! s is the given `sigma` if there is one, else estimated from the residuals with the degrees of
+//! freedom 2N - p_eff, where p_eff counts the 6 pose parameters, the free intrinsics, and, for
+//! each parameter under a prior, the share of its information that comes from the data
+//! (1 - posterior variance / prior variance; the trace of the hat matrix). With no degree of
+//! freedom left and no `sigma`, the std are NaN and a warning says what the priors alone imply.
+//!
+//! The plane coordinates are centred on their centroid before anything else, so the answer does
+//! not depend on where the origin of the object coordinates lies.
 
-use nalgebra::{Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
 
-use crate::camera::Intrinsics;
+use crate::camera::{Camera, Distortion, Intrinsics};
 use crate::degeneracy::{classify, eq10_system};
 use crate::error::{Arg, Degeneracy, Error, Result};
 use crate::homography::homography_about;
 use crate::plane::PlaneFrame;
 use crate::pose::{flipped_pose, in_front, pose_from_homography};
-use crate::refine::{covariance, refine, Free, Mat8, Model};
+use crate::refine::{covariance, refine, Mode, Modes, Pose, Problem, ViewData};
 use crate::solvers::solve_from_homography;
 use crate::{check_inputs, SolveOptions};
+
+/// Names of the estimate's parameters, in covariance order: the nine intrinsics of
+/// [`crate::camera::INTRINSIC_NAMES`], then the pose (rx, ry, rz, tx, ty, tz).
+pub const PARAM_NAMES: [&str; 15] = [
+    "f", "alpha", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "rx", "ry", "rz", "tx", "ty", "tz",
+];
+
+/// The covariance of the 15 parameters of [`PARAM_NAMES`].
+pub type Mat15 = SMatrix<f64, 15, 15>;
+
+/// Default standard deviation of the principal point's prior, as a fraction of the image
+/// diagonal, per axis (see [`principal_point_prior_sigma`]).
+pub const DEFAULT_PRINCIPAL_POINT_SIGMA_FRACTION: f64 = 0.03;
+
+/// Default standard deviations of the zero-mean priors on k1 and k2 when they are estimated.
+pub const DEFAULT_DISTORTION_SIGMA: [f64; 2] = [0.25, 0.5];
+
+/// The distortion model of the Python API's `estimate` when none is given.
+pub const DEFAULT_DISTORTION_MODEL: DistortionModel = DistortionModel::None;
+
+/// The largest `max_iterations` accepted (the refinement converges in tens of steps).
+pub const MAX_ITERATIONS_LIMIT: usize = 10_000;
+
+/// The least number of points, and the least spread of the points (their largest distance from
+/// the principal point as a fraction of the image's half-diagonal, or, without an image size,
+/// as a normalized radius x / f), for which distortion is estimated rather than kept fixed.
+pub const DISTORTION_MIN_POINTS: [usize; 2] = [8, 12];
+pub const DISTORTION_MIN_SPREAD: f64 = 0.35;
+
+/// The default prior sigma of the principal point of a `width` x `height` image, pixels:
+/// [`DEFAULT_PRINCIPAL_POINT_SIGMA_FRACTION`] of the diagonal.
+pub fn principal_point_prior_sigma(width: f64, height: f64) -> f64 {
+    DEFAULT_PRINCIPAL_POINT_SIGMA_FRACTION * width.hypot(height)
+}
+
+/// Which lens distortion [`estimate`] models.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DistortionModel {
+    /// The pinhole camera (the paper's model).
+    None,
+    /// k1 estimated under a zero-mean prior (when the points allow it).
+    K1,
+    /// k1 and k2 estimated under zero-mean priors (when the points allow it).
+    K1K2,
+    /// Known coefficients, kept fixed.
+    Fixed(Distortion),
+}
+
+impl DistortionModel {
+    /// The model's name, as the Python API spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            DistortionModel::None => "none",
+            DistortionModel::K1 => "k1",
+            DistortionModel::K1K2 => "k1k2",
+            DistortionModel::Fixed(_) => "fixed",
+        }
+    }
+
+    /// The model of a name: "none", "k1" or "k1k2".
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "none" => Ok(DistortionModel::None),
+            "k1" => Ok(DistortionModel::K1),
+            "k1k2" => Ok(DistortionModel::K1K2),
+            other => Err(Error::InvalidValue {
+                arg: Arg::Distortion,
+                problem: format!(
+                    "must be \"none\", \"k1\", \"k1k2\" or five coefficients (k1, k2, p1, p2, k3); got {other:?}"
+                ),
+            }),
+        }
+    }
+
+    fn estimated(&self) -> usize {
+        match self {
+            DistortionModel::K1 => 1,
+            DistortionModel::K1K2 => 2,
+            _ => 0,
+        }
+    }
+}
 
 /// Options of the estimators.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EstimateOptions {
     /// Estimate f alone, with alpha fixed to this value.
     pub fix_alpha: Option<f64>,
-    /// Run the maximum-likelihood refinement (otherwise return the start).
+    /// Run the refinement (otherwise return the start).
     pub refine: bool,
     /// Known pixel noise (standard deviation per coordinate) for the covariance.
     pub sigma: Option<f64>,
-    /// Iteration limit of the refinement.
+    /// Iteration limit of the refinement, at most [`MAX_ITERATIONS_LIMIT`].
     pub max_iterations: usize,
     /// Tolerances shared with the linear solver.
     pub solve: SolveOptions,
+    /// Standard deviation (pixels, per axis) of a Gaussian prior on the principal point,
+    /// centred on the given one; 0 means the principal point is known exactly.
+    pub principal_point_sigma: f64,
+    /// The distortion model.
+    pub distortion: DistortionModel,
+    /// Standard deviations of the zero-mean priors on k1 and k2 when estimated.
+    pub distortion_sigma: [f64; 2],
+    /// The image size (width, height), pixels, if known: used to judge whether the points
+    /// spread enough to estimate distortion, and whether it folds over inside the image.
+    pub image_size: Option<(f64, f64)>,
 }
 
 impl Default for EstimateOptions {
@@ -49,21 +150,65 @@ impl Default for EstimateOptions {
             sigma: None,
             max_iterations: 100,
             solve: SolveOptions::default(),
+            principal_point_sigma: 0.0,
+            distortion: DistortionModel::None,
+            distortion_sigma: DEFAULT_DISTORTION_SIGMA,
+            image_size: None,
         }
     }
+}
+
+fn invalid(arg: Arg, problem: String) -> Error {
+    Error::InvalidValue { arg, problem }
 }
 
 impl EstimateOptions {
     fn check(&self) -> Result<()> {
         let positive = |name: &str, v: Option<f64>| match v {
-            Some(x) if !(x.is_finite() && x > 0.0) => Err(Error::InvalidValue {
-                arg: Arg::Options,
-                problem: format!("{name} must be a positive finite number; got {x}"),
-            }),
+            Some(x) if !(x.is_finite() && x > 0.0) => Err(invalid(
+                Arg::Options,
+                format!("{name} must be a positive finite number; got {x}"),
+            )),
             _ => Ok(()),
         };
         positive("fix_alpha", self.fix_alpha)?;
-        positive("sigma", self.sigma)
+        positive("sigma", self.sigma)?;
+        if self.max_iterations > MAX_ITERATIONS_LIMIT {
+            return Err(invalid(
+                Arg::Options,
+                format!(
+                    "max_iterations must be at most {MAX_ITERATIONS_LIMIT} (the refinement converges in tens of steps); got {}",
+                    self.max_iterations
+                ),
+            ));
+        }
+        let s = self.principal_point_sigma;
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(invalid(
+                Arg::PrincipalPointSigma,
+                format!("must be a finite number >= 0 (pixels; 0 = known exactly); got {s}"),
+            ));
+        }
+        for s in self.distortion_sigma {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(invalid(
+                    Arg::DistortionSigma,
+                    format!("must be two positive finite numbers (the prior sigma of k1 and k2); got {s}"),
+                ));
+            }
+        }
+        if let DistortionModel::Fixed(d) = self.distortion {
+            if !d.to_array().iter().all(|k| k.is_finite()) {
+                return Err(invalid(
+                    Arg::Distortion,
+                    format!("coefficients must be finite; got {:?}", d.to_array()),
+                ));
+            }
+        }
+        if let Some((w, h)) = self.image_size {
+            crate::camera::principal_point_from_image_size(w, h)?;
+        }
+        Ok(())
     }
 }
 
@@ -95,13 +240,19 @@ impl Start {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimate {
     pub intrinsics: Intrinsics,
+    pub distortion: Distortion,
     /// World to camera rotation.
     pub rotation: Matrix3<f64>,
     /// World to camera translation.
     pub translation: Vector3<f64>,
-    /// Covariance of (f, alpha, rx, ry, rz, tx, ty, tz); NaN where undetermined, zero rows
-    /// for fixed parameters.
-    pub covariance: Mat8,
+    /// Covariance of the parameters of [`PARAM_NAMES`]; NaN where undetermined, zero rows for
+    /// fixed parameters.
+    pub covariance: Mat15,
+    /// How each intrinsic was treated: fixed, free or under a prior.
+    pub modes: Modes,
+    /// The pixel noise used for the covariance: the given `sigma`, or the estimate from the
+    /// residuals (NaN when there is no degree of freedom to estimate it).
+    pub pixel_sigma: f64,
     /// RMS reprojection error, px.
     pub reprojection_rms: f64,
     /// Accepted refinement steps.
@@ -115,14 +266,37 @@ pub struct Estimate {
 }
 
 impl Estimate {
-    /// Standard deviations, in the order of [`crate::refine::PARAM_NAMES`].
-    pub fn std(&self) -> [f64; 8] {
+    /// Standard deviations, in the order of [`PARAM_NAMES`].
+    pub fn std(&self) -> [f64; 15] {
         std::array::from_fn(|i| self.covariance[(i, i)].sqrt())
     }
 
     /// The rotation as an axis-angle vector.
     pub fn rvec(&self) -> Vector3<f64> {
         crate::rotation::rotation_to_rvec(&self.rotation)
+    }
+
+    /// The camera (intrinsics and distortion).
+    pub fn camera(&self) -> Camera {
+        Camera {
+            intrinsics: self.intrinsics,
+            distortion: self.distortion,
+        }
+    }
+
+    /// Moves the object frame: the points given to the estimator were X - offset in the frame
+    /// X (a rotation `axes` applied first for 3-D input); brings pose and covariance to X.
+    fn change_frame(&mut self, axes: &Matrix3<f64>, offset: &Vector3<f64>) {
+        // X_cam = R_p A^T (X - o) + t_p, so R = R_p A^T and t = t_p - R o. A rotation error d
+        // (about the camera axes) moves t by (R o) x d.
+        let r = self.rotation * axes.transpose();
+        let t = self.translation - r * offset;
+        let s = (r * offset).cross_matrix();
+        let mut a = Mat15::identity();
+        a.fixed_view_mut::<3, 3>(12, 9).copy_from(&s);
+        self.covariance = a * self.covariance * a.transpose();
+        self.rotation = r;
+        self.translation = t;
     }
 }
 
@@ -159,6 +333,15 @@ fn fixed_alpha_focal(
     Ok((u > 0.0 && u.is_finite()).then(|| 1.0 / u.sqrt()))
 }
 
+fn pinhole(f: f64, alpha: f64, pp: &Vector2<f64>) -> Intrinsics {
+    Intrinsics {
+        f,
+        alpha,
+        cx: pp.x,
+        cy: pp.y,
+    }
+}
+
 /// The best f on a logarithmic search, for a fixed alpha, poses from the homography.
 fn search_focal(
     hc: &Matrix3<f64>,
@@ -167,88 +350,311 @@ fn search_focal(
     object: &[Vector2<f64>],
     image: &[Vector2<f64>],
     hint: Option<f64>,
-) -> Option<Model> {
+) -> Option<(Intrinsics, Pose)> {
     let n = image.len() as f64;
     let radius = (image.iter().map(|q| (q - pp).norm_squared()).sum::<f64>() / n)
         .sqrt()
         .max(1.0);
     let grid = (0..=90).map(|k| radius * 10f64.powf(-1.0 + k as f64 / 30.0)); // 0.1 to 1000 radii
-    let mut best: Option<(f64, Model)> = None;
+    let mut best: Option<(f64, Intrinsics, Pose)> = None;
     for f in grid.chain(hint) {
-        let Some((r, t)) = pose_from_homography(hc, f, alpha, object) else {
+        let Some((rotation, translation)) = pose_from_homography(hc, f, alpha, object) else {
             continue;
         };
-        let m = Model {
-            intrinsics: Intrinsics {
-                f,
-                alpha,
-                cx: pp.x,
-                cy: pp.y,
-            },
-            rotation: r,
-            translation: t,
-        };
-        let c = crate::refine::cost(&m, object, image);
-        if c.is_finite() && best.as_ref().is_none_or(|(bc, _)| c < *bc) {
-            best = Some((c, m));
+        let k = pinhole(f, alpha, pp);
+        let c = crate::pose::reprojection_cost(&k, &rotation, &translation, object, image);
+        if c.is_finite() && best.as_ref().is_none_or(|(bc, _, _)| c < *bc) {
+            let pose = Pose {
+                rotation,
+                translation,
+            };
+            best = Some((c, k, pose));
         }
     }
-    best.map(|(_, m)| m)
+    best.map(|(_, k, p)| (k, p))
 }
 
+/// The paper's linear start (or the fixed-alpha one, or the fallback search) from the
+/// homography of `image` (pixels, already undistorted if the distortion is known).
+fn linear_start(
+    object: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+    pp: &Vector2<f64>,
+    opts: &EstimateOptions,
+    warnings: &mut Vec<String>,
+) -> Result<(Intrinsics, Pose, Start)> {
+    let hc = homography_about(object, image, pp)?;
+    let behind = || {
+        Error::Degenerate(Degeneracy::PointsBehindCamera {
+            count: object.len(),
+        })
+    };
+    let pose = |(rotation, translation)| Pose {
+        rotation,
+        translation,
+    };
+    match opts.fix_alpha {
+        Some(alpha) => {
+            let f = fixed_alpha_focal(&hc, alpha, object, opts.solve.degeneracy_tol)?;
+            match f.and_then(|f| pose_from_homography(&hc, f, alpha, object).map(|p| (f, p))) {
+                Some((f, p)) => Ok((pinhole(f, alpha, pp), pose(p), Start::FixedAlpha)),
+                None => {
+                    warnings.push(format!("eq. (10) with alpha = {alpha} has no positive 1/f^2; started from a search over f"));
+                    let (k, p) =
+                        search_focal(&hc, alpha, pp, object, image, None).ok_or_else(behind)?;
+                    Ok((k, p, Start::Fallback))
+                }
+            }
+        }
+        None => match solve_from_homography(&hc, pp, object, opts.solve.degeneracy_tol) {
+            Ok(s) => Ok((
+                s.intrinsics,
+                Pose {
+                    rotation: s.rotation,
+                    translation: s.translation,
+                },
+                Start::Linear,
+            )),
+            Err(Error::NoRealSolution { u, w }) => {
+                warnings.push(format!(
+                    "the linear solver had no real solution (u = {u:.3e}, w = {w:.3e}); started from the best alpha = 1 solution of eq. (10) and a search over f"
+                ));
+                let hint = fixed_alpha_focal(&hc, 1.0, object, 0.0).ok().flatten();
+                let (k, p) = search_focal(&hc, 1.0, pp, object, image, hint).ok_or_else(behind)?;
+                Ok((k, p, Start::Fallback))
+            }
+            Err(e) => Err(e),
+        },
+    }
+}
+
+/// Undistorts pixels with a known camera (for the linear start of a known lens).
+fn undistort_all(camera: &Camera, image: &[Vector2<f64>]) -> Result<Vec<Vector2<f64>>> {
+    image
+        .iter()
+        .enumerate()
+        .map(|(i, q)| camera.undistort_pixel(q, Arg::ImagePoints, i))
+        .collect()
+}
+
+/// The modes of the intrinsics for the options, with the reason distortion is kept fixed when
+/// the points do not allow estimating it.
+fn modes_for(
+    opts: &EstimateOptions,
+    pp: &Vector2<f64>,
+    f: f64,
+    image: &[Vector2<f64>],
+) -> (Modes, Option<String>) {
+    let mut modes = Modes::FIXED;
+    modes.0[0] = Mode::Free;
+    if opts.fix_alpha.is_none() {
+        modes.0[1] = Mode::Free;
+    }
+    if opts.principal_point_sigma > 0.0 {
+        let sigma = opts.principal_point_sigma;
+        modes.0[2] = Mode::Prior { mean: pp.x, sigma };
+        modes.0[3] = Mode::Prior { mean: pp.y, sigma };
+    }
+    let wanted = opts.distortion.estimated();
+    if wanted == 0 {
+        return (modes, None);
+    }
+    let n = image.len();
+    let reach = image.iter().map(|q| (q - pp).norm()).fold(0.0f64, f64::max);
+    let (spread, of_what) = match opts.image_size {
+        Some((w, h)) => (reach / (0.5 * w.hypot(h)), "of the image half-diagonal"),
+        None => (reach / f, "in normalized radius (x / f)"),
+    };
+    let min_points = DISTORTION_MIN_POINTS[wanted - 1];
+    let reason = if n < min_points {
+        Some(format!(
+            "{n} points (distortion \"{}\" needs at least {min_points})",
+            opts.distortion.name()
+        ))
+    } else if spread < DISTORTION_MIN_SPREAD {
+        Some(format!(
+            "the points reach {:.0} % {of_what} from the principal point (at least {:.0} % needed)",
+            100.0 * spread,
+            100.0 * DISTORTION_MIN_SPREAD
+        ))
+    } else {
+        None
+    };
+    if let Some(reason) = reason {
+        return (
+            modes,
+            Some(format!(
+                "distortion kept fixed at zero: {reason}; the std do not include the lens distortion"
+            )),
+        );
+    }
+    for k in 0..wanted {
+        modes.0[4 + k] = Mode::Prior {
+            mean: 0.0,
+            sigma: opts.distortion_sigma[k],
+        };
+    }
+    (modes, None)
+}
+
+/// The degrees of freedom left for the noise estimate: 2N minus the pose, the free intrinsics
+/// and, for parameters under a prior, the data's share of their information.
+fn degrees_of_freedom(problem: &Problem<'_>, cov: Option<&crate::refine::Covariance>) -> f64 {
+    let mut p = 6.0;
+    for (i, mode) in problem.modes.0.iter().enumerate() {
+        p += match *mode {
+            Mode::Fixed => 0.0,
+            Mode::Free => 1.0,
+            Mode::Prior { sigma, .. } => match cov {
+                Some(c) => (1.0 - c.intrinsics[(i, i)] / (sigma * sigma)).clamp(0.0, 1.0),
+                None => 1.0,
+            },
+        };
+    }
+    problem.residuals() as f64 - p
+}
+
+/// Refines from a start and computes the covariance, estimating the pixel noise where it is not
+/// given (see the module docs).
 fn finish(
-    start_model: Model,
-    start: Start,
-    free: Free,
+    (camera, pose, start): (Camera, Pose, Start),
+    modes: Modes,
     object: &[Vector2<f64>],
     image: &[Vector2<f64>],
     opts: &EstimateOptions,
     mut warnings: Vec<String>,
 ) -> Estimate {
-    let (model, iterations, converged) = if opts.refine {
-        let r = refine(&start_model, free, object, image, opts.max_iterations);
-        if !r.converged {
-            warnings.push(format!(
-                "the refinement did not converge in {} iterations",
-                opts.max_iterations
-            ));
-        }
-        (r.model, r.iterations, r.converged)
-    } else {
-        (start_model, 0, true)
-    };
+    let views = [ViewData { object, image }];
     let n = object.len();
-    let dof = (2 * n).saturating_sub(free.count());
-    let cost = crate::refine::cost(&model, object, image);
-    let sigma2 = match opts.sigma {
-        Some(s) => s * s,
-        None if dof > 0 => cost / dof as f64,
+    let has_prior = modes.0.iter().any(|m| matches!(m, Mode::Prior { .. }));
+    let mut camera = camera;
+    let mut pose = pose;
+    let (mut iterations, mut converged) = (0, true);
+    let mut run = |problem: &Problem<'_>, camera: &mut Camera, pose: &mut Pose| {
+        if opts.refine {
+            let r = refine(problem, camera, &[*pose], opts.max_iterations);
+            if r.pixel_cost.is_finite() {
+                *camera = r.camera;
+                *pose = r.poses[0];
+            }
+            iterations += r.iterations;
+            converged = r.converged;
+        }
+    };
+    // Pass 1: the parameters under a prior held at their means (the paper's camera when the
+    // principal point is known and there is no distortion to estimate).
+    let held = Modes(modes.0.map(|m| match m {
+        Mode::Prior { .. } => Mode::Fixed,
+        other => other,
+    }));
+    let first = Problem::new(&views, held, 1.0);
+    run(&first, &mut camera, &mut pose);
+    let pixel_cost = |camera: &Camera, pose: &Pose| {
+        Problem::new(&views, modes, 1.0)
+            .pixel_cost(camera, &[*pose])
+            .unwrap_or(f64::INFINITY)
+    };
+    fn noise(
+        problem: &Problem<'_>,
+        cost: f64,
+        cov: Option<&crate::refine::Covariance>,
+    ) -> Option<f64> {
+        let dof = degrees_of_freedom(problem, cov);
+        (dof > 0.5).then(|| (cost / dof).sqrt())
+    }
+    // The pixel noise that weighs the data against the priors: given, or estimated.
+    let mut sigma = opts
+        .sigma
+        .or_else(|| noise(&first, pixel_cost(&camera, &pose), None));
+    let floor = 1e-6;
+    if has_prior {
+        // Pass 2 and on: maximum a posteriori, re-estimating the noise until it settles.
+        for _ in 0..6 {
+            let weight = sigma.unwrap_or(1.0).max(floor);
+            let problem = Problem::new(&views, modes, weight);
+            run(&problem, &mut camera, &mut pose);
+            if opts.sigma.is_some() {
+                break;
+            }
+            let cov = covariance(&problem, &camera, &[pose]);
+            let next = noise(&problem, pixel_cost(&camera, &pose), cov.as_ref());
+            let settled = match (next, sigma) {
+                (Some(a), Some(b)) => (a.max(floor) / b.max(floor) - 1.0).abs() < 0.01,
+                (None, None) => true,
+                _ => false,
+            };
+            sigma = next;
+            if settled {
+                break;
+            }
+        }
+    }
+    if opts.refine && !converged {
+        warnings.push(format!(
+            "the refinement did not converge in {} iterations",
+            opts.max_iterations
+        ));
+    }
+    let cost = pixel_cost(&camera, &pose);
+    let full = |c: &crate::refine::Covariance| {
+        let mut m = Mat15::zeros();
+        m.fixed_view_mut::<9, 9>(0, 0).copy_from(&c.intrinsics);
+        m.fixed_view_mut::<6, 6>(9, 9).copy_from(&c.poses[0]);
+        m.fixed_view_mut::<9, 6>(0, 9).copy_from(&c.cross[0]);
+        m.fixed_view_mut::<6, 9>(9, 0)
+            .copy_from(&c.cross[0].transpose());
+        m
+    };
+    let covariance_matrix = match sigma {
+        Some(s) => match covariance(&Problem::new(&views, modes, s.max(floor)), &camera, &[pose]) {
+            Some(c) => full(&c),
+            None => {
+                warnings.push("J^T J is singular at the solution: the parameters are not all determined; std is NaN".into());
+                Mat15::from_element(f64::NAN)
+            }
+        },
         None => {
-            warnings.push(format!(
+            let mut message = format!(
                 "{n} points leave no degrees of freedom to estimate the pixel noise: std and covariance are NaN; pass sigma (pixels) to get them"
-            ));
-            f64::NAN
+            );
+            // What the priors alone imply: the covariance as the pixel noise goes to zero.
+            if has_prior {
+                if let Some(c) = covariance(&Problem::new(&views, modes, floor), &camera, &[pose]) {
+                    message.push_str(&format!(
+                        "; the priors alone (without pixel noise) give std(f) = {:.1} px, std(alpha) = {:.4}",
+                        c.intrinsics[(0, 0)].sqrt(),
+                        c.intrinsics[(1, 1)].sqrt()
+                    ));
+                }
+            }
+            warnings.push(message);
+            Mat15::from_element(f64::NAN)
         }
     };
-    let covariance = match covariance(
-        &model,
-        free,
-        object,
-        image,
-        if sigma2.is_nan() { 1.0 } else { sigma2 },
-    ) {
-        Some(c) if !sigma2.is_nan() => c,
-        Some(_) => Mat8::from_element(f64::NAN),
-        None => {
-            warnings.push("J^T J is singular at the solution: the parameters are not all determined; std is NaN".into());
-            Mat8::from_element(f64::NAN)
+    let std_f = covariance_matrix[(0, 0)].sqrt();
+    if std_f > camera.intrinsics.f {
+        warnings.push(format!(
+            "this view does not determine f: its std ({std_f:.0} px) exceeds f itself ({:.0} px); the plane is seen nearly head-on (fronto-parallel) or with too little perspective: tilt the target, or give f",
+            camera.intrinsics.f
+        ));
+    }
+    if let Some((w, h)) = opts.image_size {
+        if modes.is_estimated(4) {
+            if let Some(r) = camera.fold_radius_in_image(w, h) {
+                warnings.push(format!(
+                    "the estimated distortion folds over {r:.0} px from the principal point, inside the image: it is not valid beyond the points"
+                ));
+            }
         }
-    };
+    }
     Estimate {
-        intrinsics: model.intrinsics,
-        rotation: model.rotation,
-        translation: model.translation,
-        covariance,
+        intrinsics: camera.intrinsics,
+        distortion: camera.distortion,
+        rotation: pose.rotation,
+        translation: pose.translation,
+        covariance: covariance_matrix,
+        modes,
+        pixel_sigma: sigma.unwrap_or(f64::NAN),
         reprojection_rms: (cost / n as f64).sqrt(),
         iterations,
         converged,
@@ -258,8 +664,90 @@ fn finish(
     }
 }
 
-/// f, alpha (or f alone), R, t from N >= 4 plane points: linear start, then maximum
-/// likelihood (see the module docs).
+/// The centroid of plane points and the points relative to it.
+fn centred(object: &[Vector2<f64>]) -> (Vector2<f64>, Vec<Vector2<f64>>) {
+    let c = object.iter().fold(Vector2::zeros(), |a, p| a + p) / object.len() as f64;
+    (c, object.iter().map(|p| p - c).collect())
+}
+
+/// Runs a plane-point estimator on coordinates centred on their centroid and brings the result
+/// back to the caller's origin.
+fn with_centred_origin(
+    object: &[Vector2<f64>],
+    run: impl FnOnce(&[Vector2<f64>]) -> Result<Estimate>,
+) -> Result<Estimate> {
+    let (c, local) = centred(object);
+    let mut e = run(&local)?;
+    e.change_frame(&Matrix3::identity(), &Vector3::new(c.x, c.y, 0.0));
+    Ok(e)
+}
+
+fn estimate_centred(
+    object: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+    pp: Vector2<f64>,
+    opts: &EstimateOptions,
+) -> Result<Estimate> {
+    let mut warnings = Vec::new();
+    let (mut intrinsics, pose, start) = match opts.distortion {
+        DistortionModel::Fixed(d) if !d.is_zero() => {
+            // A known lens: undistortion needs f, so alternate the linear start on undistorted
+            // pixels with the f it gives (three rounds; the refinement does the rest).
+            let mut scratch = Vec::new();
+            let mut s = linear_start(object, image, &pp, opts, &mut scratch)?;
+            for _ in 0..3 {
+                let camera = Camera {
+                    intrinsics: s.0,
+                    distortion: d,
+                };
+                let undistorted = undistort_all(&camera, image)?;
+                scratch.clear();
+                s = linear_start(object, &undistorted, &pp, opts, &mut scratch)?;
+            }
+            warnings.extend(scratch);
+            s
+        }
+        _ => linear_start(object, image, &pp, opts, &mut warnings)?,
+    };
+    let distortion = match opts.distortion {
+        DistortionModel::Fixed(d) => d,
+        _ => Distortion::ZERO,
+    };
+    if let (DistortionModel::Fixed(d), Some((w, h))) = (opts.distortion, opts.image_size) {
+        let camera = Camera {
+            intrinsics,
+            distortion: d,
+        };
+        if let Some(r) = camera.fold_radius_in_image(w, h) {
+            return Err(invalid(
+                Arg::Distortion,
+                format!(
+                    "{:?} folds over {r:.0} px from the principal point, inside the {w} x {h} image (the model is not one-to-one there): check the coefficients and their order (k1, k2, p1, p2, k3)",
+                    d.to_array()
+                ),
+            ));
+        }
+    }
+    let (modes, gated) = modes_for(opts, &pp, intrinsics.f, image);
+    warnings.extend(gated);
+    intrinsics.cx = pp.x;
+    intrinsics.cy = pp.y;
+    let camera = Camera {
+        intrinsics,
+        distortion,
+    };
+    Ok(finish(
+        (camera, pose, start),
+        modes,
+        object,
+        image,
+        opts,
+        warnings,
+    ))
+}
+
+/// f, alpha (or f alone), R, t, and where asked the principal point and distortion, from N >= 4
+/// plane points: linear start, then maximum likelihood / a posteriori (see the module docs).
 pub fn estimate(
     object: &[Vector2<f64>],
     image: &[Vector2<f64>],
@@ -268,116 +756,66 @@ pub fn estimate(
 ) -> Result<Estimate> {
     check_inputs(object, image, &pp, &opts.solve)?;
     opts.check()?;
-    let hc = homography_about(object, image, &pp)?;
-    let mut warnings = Vec::new();
-    let k = |f: f64, alpha: f64| Intrinsics {
-        f,
-        alpha,
-        cx: pp.x,
-        cy: pp.y,
-    };
-    let (model, start) = match opts.fix_alpha {
-        Some(alpha) => {
-            let f = fixed_alpha_focal(&hc, alpha, object, opts.solve.degeneracy_tol)?;
-            let linear =
-                f.and_then(|f| pose_from_homography(&hc, f, alpha, object).map(|(r, t)| (f, r, t)));
-            match linear {
-                Some((f, r, t)) => (
-                    Model {
-                        intrinsics: k(f, alpha),
-                        rotation: r,
-                        translation: t,
-                    },
-                    Start::FixedAlpha,
-                ),
-                None => {
-                    warnings.push(format!("eq. (10) with alpha = {alpha} has no positive 1/f^2; started from a search over f"));
-                    let m = search_focal(&hc, alpha, &pp, object, image, None).ok_or(
-                        Error::Degenerate(Degeneracy::PointsBehindCamera {
-                            count: object.len(),
-                        }),
-                    )?;
-                    (m, Start::Fallback)
-                }
-            }
-        }
-        None => match solve_from_homography(&hc, &pp, object, opts.solve.degeneracy_tol) {
-            Ok(s) => (
-                Model {
-                    intrinsics: s.intrinsics,
-                    rotation: s.rotation,
-                    translation: s.translation,
-                },
-                Start::Linear,
-            ),
-            Err(Error::NoRealSolution { u, w }) => {
-                warnings.push(format!(
-                    "the linear solver had no real solution (u = {u:.3e}, w = {w:.3e}); started from the best alpha = 1 solution of eq. (10) and a search over f"
-                ));
-                let hint = fixed_alpha_focal(&hc, 1.0, object, 0.0).ok().flatten();
-                let m = search_focal(&hc, 1.0, &pp, object, image, hint).ok_or(
-                    Error::Degenerate(Degeneracy::PointsBehindCamera {
-                        count: object.len(),
-                    }),
-                )?;
-                (m, Start::Fallback)
-            }
-            Err(e) => return Err(e),
-        },
-    };
-    let free = Free {
-        f: true,
-        alpha: opts.fix_alpha.is_none(),
-    };
-    Ok(finish(model, start, free, object, image, opts, warnings))
+    with_centred_origin(object, |local| estimate_centred(local, image, pp, opts))
 }
 
-/// Pose with known intrinsics from N >= 4 plane points: the pose from the homography and its
-/// planar-ambiguity twin are both refined; the one with the lower reprojection error wins.
+/// Pose of a calibrated camera (intrinsics and distortion known) from N >= 4 plane points:
+/// the pose from the homography of the undistorted points and its planar-ambiguity twin are
+/// both refined; the one with the lower reprojection error wins.
 pub fn estimate_pose(
     object: &[Vector2<f64>],
     image: &[Vector2<f64>],
-    intrinsics: &Intrinsics,
+    camera: &Camera,
     opts: &EstimateOptions,
 ) -> Result<Estimate> {
-    let pp = intrinsics.principal_point();
+    let pp = camera.intrinsics.principal_point();
     check_inputs(object, image, &pp, &opts.solve)?;
     opts.check()?;
-    let hc = homography_about(object, image, &pp)?;
-    let (r, t) = pose_from_homography(&hc, intrinsics.f, intrinsics.alpha, object).ok_or(
-        Error::Degenerate(Degeneracy::PointsBehindCamera {
-            count: object.len(),
-        }),
-    )?;
-    let free = Free {
-        f: false,
-        alpha: false,
-    };
-    let mut candidates = vec![(r, t)];
-    let (r2, t2) = flipped_pose(&r, &t, object);
-    if in_front(&r2, &t2, object) {
-        candidates.push((r2, t2));
+    if !camera.distortion.to_array().iter().all(|k| k.is_finite()) {
+        return Err(invalid(
+            Arg::Dist,
+            "must be five finite numbers (k1, k2, p1, p2, k3)".into(),
+        ));
     }
-    let best = candidates
-        .into_iter()
-        .map(|(r, t)| {
-            finish(
-                Model {
-                    intrinsics: *intrinsics,
-                    rotation: r,
-                    translation: t,
-                },
-                Start::Homography,
-                free,
-                object,
-                image,
-                opts,
-                Vec::new(),
-            )
-        })
-        .min_by(|a, b| a.reprojection_rms.total_cmp(&b.reprojection_rms))
-        .expect("at least one candidate");
-    Ok(best)
+    with_centred_origin(object, |object| {
+        let undistorted = undistort_all(camera, image)?;
+        let hc = homography_about(object, &undistorted, &pp)?;
+        let k = &camera.intrinsics;
+        let (r, t) = pose_from_homography(&hc, k.f, k.alpha, object).ok_or(Error::Degenerate(
+            Degeneracy::PointsBehindCamera {
+                count: object.len(),
+            },
+        ))?;
+        let mut candidates = vec![(r, t)];
+        let (r2, t2) = flipped_pose(&r, &t, object);
+        if in_front(&r2, &t2, object) {
+            candidates.push((r2, t2));
+        }
+        let best = candidates
+            .into_iter()
+            .map(|(rotation, translation)| {
+                let pose = Pose {
+                    rotation,
+                    translation,
+                };
+                finish(
+                    (*camera, pose, Start::Homography),
+                    Modes::FIXED,
+                    object,
+                    image,
+                    opts,
+                    Vec::new(),
+                )
+            })
+            .min_by(|a, b| a.reprojection_rms.total_cmp(&b.reprojection_rms))
+            .expect("at least one candidate");
+        if !best.reprojection_rms.is_finite() {
+            return Err(Error::Degenerate(Degeneracy::PointsBehindCamera {
+                count: object.len(),
+            }));
+        }
+        Ok(best)
+    })
 }
 
 /// Runs a plane-point estimator on 3-D coplanar points and expresses the result in their frame
@@ -393,14 +831,7 @@ fn lift_3d(
     let frame = PlaneFrame::fit(object, opts.solve.planarity_tol)?;
     let plane_points: Vec<Vector2<f64>> = object.iter().map(|p| frame.to_plane(p)).collect();
     let mut e = run(&plane_points)?;
-    let (r, t) = frame.pose_to_world(&e.rotation, &e.translation);
-    // t_w = t_p - R_w o: a rotation error d moves it by (R_w o) x d.
-    let s = (r * frame.origin).cross_matrix();
-    let mut a = Mat8::identity();
-    a.fixed_view_mut::<3, 3>(5, 2).copy_from(&s);
-    e.covariance = a * e.covariance * a.transpose();
-    e.rotation = r;
-    e.translation = t;
+    e.change_frame(&frame.axes, &frame.origin);
     e.plane = Some(frame);
     Ok(e)
 }
@@ -421,14 +852,14 @@ pub fn estimate_3d(
 pub fn estimate_pose_3d(
     object: &[Vector3<f64>],
     image: &[Vector2<f64>],
-    intrinsics: &Intrinsics,
+    camera: &Camera,
     opts: &EstimateOptions,
 ) -> Result<Estimate> {
     lift_3d(
         object,
         image,
-        &intrinsics.principal_point(),
+        &camera.intrinsics.principal_point(),
         opts,
-        |plane| estimate_pose(plane, image, intrinsics, opts),
+        |plane| estimate_pose(plane, image, camera, opts),
     )
 }

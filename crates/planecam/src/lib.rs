@@ -42,11 +42,12 @@ pub mod solvers;
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
 pub use batch::{solve_batch, Status};
-pub use camera::Intrinsics;
+pub use camera::{Camera, Distortion, Intrinsics};
 pub use degeneracy::DEFAULT_DEGENERACY_TOL;
 pub use error::{Arg, Axis, Degeneracy, Error, ErrorKind, Result};
 pub use estimate::{
-    estimate, estimate_3d, estimate_pose, estimate_pose_3d, Estimate, EstimateOptions, Start,
+    estimate, estimate_3d, estimate_pose, estimate_pose_3d, DistortionModel, Estimate,
+    EstimateOptions, Start,
 };
 pub use plane::{PlaneFrame, DEFAULT_PLANARITY_TOL};
 

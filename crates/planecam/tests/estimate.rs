@@ -5,7 +5,7 @@ mod common;
 
 use common::{rel, rotation_angle, well_posed_scene};
 use nalgebra::{Matrix3, Rotation3, Unit, Vector2, Vector3};
-use planecam::camera::Intrinsics;
+use planecam::camera::{Camera, Intrinsics};
 use planecam::sim::{Rng, Scene};
 use planecam::{
     estimate, estimate_3d, estimate_pose, solve_p4p, Degeneracy, Error, EstimateOptions,
@@ -124,7 +124,13 @@ fn fronto_parallel_stays_degenerate_even_with_fixed_alpha() {
 fn estimate_pose_recovers_the_pose_with_known_intrinsics() {
     for k in 0..100u64 {
         let s = well_posed_scene(1000 + k, CAM, 4 + (k as usize % 5));
-        let e = estimate_pose(&s.object, &s.image, &CAM, &EstimateOptions::default()).unwrap();
+        let e = estimate_pose(
+            &s.object,
+            &s.image,
+            &Camera::pinhole(CAM),
+            &EstimateOptions::default(),
+        )
+        .unwrap();
         assert!(rotation_angle(&e.rotation, &s.rotation) < 1e-8, "{k}");
         assert!((e.translation - s.translation).norm() < 1e-8 * s.translation.norm());
         assert_eq!(e.intrinsics, CAM);
@@ -135,15 +141,15 @@ fn estimate_pose_recovers_the_pose_with_known_intrinsics() {
         let e = estimate_pose(
             &s.object,
             &img,
-            &CAM,
+            &Camera::pinhole(CAM),
             &EstimateOptions {
                 sigma: Some(0.3),
                 ..Default::default()
             },
         )
         .unwrap();
-        assert_eq!(e.std()[0], 0.0);
-        assert!(e.std()[2..].iter().all(|v| v.is_finite() && *v > 0.0));
+        assert!(e.std()[..9].iter().all(|v| *v == 0.0));
+        assert!(e.std()[9..].iter().all(|v| v.is_finite() && *v > 0.0));
     }
 }
 
@@ -209,7 +215,12 @@ fn four_points_have_no_noise_estimate_unless_sigma_is_given() {
         },
     )
     .unwrap();
-    assert!(e.std().iter().all(|v| v.is_finite() && *v > 0.0));
+    // f, alpha and the pose are estimated; the principal point and distortion are fixed.
+    let std = e.std();
+    assert!([0, 1, 9, 10, 11, 12, 13, 14]
+        .iter()
+        .all(|&i| std[i].is_finite() && std[i] > 0.0));
+    assert!((2..9).all(|i| std[i] == 0.0));
     assert!(e.warnings.is_empty());
     let bad = EstimateOptions {
         sigma: Some(-1.0),
@@ -266,7 +277,7 @@ fn three_d_input_gives_the_same_intrinsics_and_a_consistent_covariance() {
     assert!(rel(e3.intrinsics.f, e2.intrinsics.f) < 1e-8);
     assert!(rel(e3.std()[0], e2.std()[0]) < 1e-6);
     // Rotation angles are about camera axes: the same in both frames.
-    for i in 2..5 {
+    for i in 9..12 {
         assert!(rel(e3.std()[i], e2.std()[i]) < 1e-6);
     }
     let m: Matrix3<f64> = e3.rotation * q;
@@ -284,9 +295,9 @@ fn three_d_input_gives_the_same_intrinsics_and_a_consistent_covariance() {
     let mean = tz.iter().fold(Vector3::zeros(), |a, t| a + t) / tz.len() as f64;
     let sd = (tz.iter().map(|t| (t - mean).x.powi(2)).sum::<f64>() / tz.len() as f64).sqrt();
     assert!(
-        (e3.std()[5] / sd - 1.0).abs() < 0.3,
+        (e3.std()[12] / sd - 1.0).abs() < 0.3,
         "{} vs {}",
-        e3.std()[5],
+        e3.std()[12],
         sd
     );
 }

@@ -1,0 +1,457 @@
+//! The refinement engine (beyond the paper, which stops at the linear solution): maximum
+//! likelihood, or maximum a posteriori with Gaussian priors, over one camera seen in one or
+//! more views of a plane. Both [`crate::estimate`] (one view) and the multi-view calibration use
+//! it.
+//!
+//! Parameters come in blocks:
+//! - the nine intrinsics of [`Camera`] ([`INTRINSIC_NAMES`]: f, alpha, cx, cy, k1, k2, p1,
+//!   p2, k3), each [`Mode::Fixed`], [`Mode::Free`] or under a Gaussian [`Mode::Prior`];
+//! - one pose per view, six parameters: a rotation increment R <- exp([d]x) R (d = rx, ry, rz,
+//!   small angles about the **camera** axes) and t (tx, ty, tz).
+//!
+//! The cost is sum |pixel residual|^2 / pixel_sigma^2 + sum over the priors of
+//! ((x - mean) / sigma)^2. Levenberg-Marquardt (Marquardt's diagonal damping) with analytic
+//! Jacobians ([`Camera::project_with_jacobians`]); f and alpha are optimised as log f and
+//! log alpha so that they stay positive. Each step solves the normal equations by the Schur
+//! complement on the pose blocks (Triggs et al. 2000, section 6.1), so the work per iteration is
+//! linear in the number of views.
+
+mod system;
+
+use nalgebra::{Matrix3, Matrix6, SMatrix, Vector2, Vector3, Vector6};
+
+use crate::camera::Camera;
+pub use crate::camera::INTRINSIC_NAMES;
+use crate::rotation::rvec_to_rotation;
+use system::{prior_terms, view_cost, view_system, Mat9, Mat96, Vec9};
+
+/// Names of a pose block's parameters, in covariance order.
+pub const POSE_NAMES: [&str; 6] = ["rx", "ry", "rz", "tx", "ty", "tz"];
+
+/// How one intrinsic parameter enters the refinement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mode {
+    /// Kept at the starting value.
+    Fixed,
+    /// Estimated from the data alone.
+    Free,
+    /// Estimated under a Gaussian prior (sigma > 0, finite).
+    Prior { mean: f64, sigma: f64 },
+}
+
+/// The mode of each intrinsic, in [`INTRINSIC_NAMES`] order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Modes(pub [Mode; 9]);
+
+impl Modes {
+    /// Every intrinsic fixed (pose only).
+    pub const FIXED: Modes = Modes([Mode::Fixed; 9]);
+
+    /// Whether intrinsic `index` is estimated (free or under a prior).
+    pub fn is_estimated(&self, index: usize) -> bool {
+        !matches!(self.0[index], Mode::Fixed)
+    }
+}
+
+/// The indices of the estimated intrinsics, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Free {
+    indices: [usize; 9],
+    len: usize,
+}
+
+impl Free {
+    fn of(modes: &Modes) -> Self {
+        let mut indices = [0; 9];
+        let mut len = 0;
+        for i in 0..9 {
+            if modes.is_estimated(i) {
+                indices[len] = i;
+                len += 1;
+            }
+        }
+        Free { indices, len }
+    }
+
+    pub(crate) fn indices(&self) -> &[usize] {
+        &self.indices[..self.len]
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        self.len
+    }
+}
+
+/// A world-to-camera pose: X_cam = R X + t.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    pub rotation: Matrix3<f64>,
+    pub translation: Vector3<f64>,
+}
+
+/// The points of one view: plane coordinates (x, y) on z = 0 and their pixels.
+#[derive(Debug, Clone, Copy)]
+pub struct ViewData<'a> {
+    pub object: &'a [Vector2<f64>],
+    pub image: &'a [Vector2<f64>],
+}
+
+/// What to refine: the views, the modes of the intrinsics and the pixel noise that weighs the
+/// data against the priors.
+#[derive(Debug, Clone)]
+pub struct Problem<'a> {
+    pub views: &'a [ViewData<'a>],
+    pub modes: Modes,
+    /// Standard deviation of the pixel noise per coordinate (weights the priors; scales the
+    /// covariance).
+    pub pixel_sigma: f64,
+    free: Free,
+}
+
+impl<'a> Problem<'a> {
+    pub fn new(views: &'a [ViewData<'a>], modes: Modes, pixel_sigma: f64) -> Self {
+        Problem {
+            views,
+            modes,
+            pixel_sigma,
+            free: Free::of(&modes),
+        }
+    }
+
+    fn weight(&self) -> f64 {
+        1.0 / (self.pixel_sigma * self.pixel_sigma)
+    }
+
+    /// The number of estimated intrinsics.
+    pub fn free_intrinsics(&self) -> usize {
+        self.free.len()
+    }
+
+    /// The number of residuals from points (2 per point).
+    pub fn residuals(&self) -> usize {
+        2 * self.views.iter().map(|v| v.object.len()).sum::<usize>()
+    }
+
+    /// Sum of squared pixel residuals over all views (px^2); `None` if a point is not in front.
+    pub fn pixel_cost(&self, camera: &Camera, poses: &[Pose]) -> Option<f64> {
+        self.views
+            .iter()
+            .zip(poses)
+            .map(|(v, pose)| view_cost(camera, pose, v.object, v.image))
+            .sum()
+    }
+
+    /// The weighted cost: pixel cost / pixel_sigma^2 plus the priors' cost.
+    pub fn cost(&self, camera: &Camera, poses: &[Pose]) -> Option<f64> {
+        Some(self.pixel_cost(camera, poses)? * self.weight() + prior_terms(self, camera).2)
+    }
+}
+
+/// The outcome of [`refine`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refined {
+    pub camera: Camera,
+    pub poses: Vec<Pose>,
+    /// Sum of squared pixel residuals at the end, px^2.
+    pub pixel_cost: f64,
+    /// Accepted steps.
+    pub iterations: usize,
+    /// Whether a convergence criterion was met before `max_iterations`.
+    pub converged: bool,
+}
+
+/// The normal equations summed over views, with the prior terms: the reduced (Schur) system
+/// needs them all.
+struct System {
+    u: Mat9,
+    g_c: Vec9,
+    views: Vec<system::ViewSystem>,
+    cost: f64,
+}
+
+fn assemble(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Option<System> {
+    let mut u = Mat9::zeros();
+    let mut g_c = Vec9::zeros();
+    let mut views = Vec::with_capacity(poses.len());
+    let mut pixel_cost = 0.0;
+    for (i, pose) in poses.iter().enumerate() {
+        let s = view_system(problem, camera, pose, i)?;
+        u += s.u;
+        g_c += s.g_c;
+        pixel_cost += s.pixel_cost;
+        views.push(s);
+    }
+    let (diag, grad, prior_cost) = prior_terms(problem, camera);
+    for k in 0..problem.free.len() {
+        u[(k, k)] += diag[k];
+    }
+    g_c += grad;
+    Some(System {
+        u,
+        g_c,
+        views,
+        cost: pixel_cost * problem.weight() + prior_cost,
+    })
+}
+
+/// The inverse of a symmetric positive definite 6 x 6 matrix (Cholesky), `None` if it is not.
+fn inverse6(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+    m.cholesky().map(|c| c.inverse())
+}
+
+/// One damped step: (intrinsics step in the compact order, pose steps); `None` if the damped
+/// system is not positive definite.
+fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f64>>)> {
+    let damp = |d: f64| lambda * d.max(1e-12);
+    let mut s = system.u;
+    for k in 0..nc {
+        s[(k, k)] += damp(system.u[(k, k)]);
+    }
+    let mut b = -system.g_c;
+    let mut inverses = Vec::with_capacity(system.views.len());
+    for v in &system.views {
+        let mut vd = v.v;
+        for k in 0..6 {
+            vd[(k, k)] += damp(v.v[(k, k)]);
+        }
+        let vi = inverse6(&vd)?;
+        let y = v.w * vi;
+        s -= y * v.w.transpose();
+        b += y * v.g_p;
+        inverses.push(vi);
+    }
+    // Unused rows (fixed intrinsics) become identity rows with zero right-hand side.
+    for k in nc..9 {
+        s[(k, k)] = 1.0;
+        b[k] = 0.0;
+    }
+    let dc = s.cholesky()?.solve(&b);
+    let dp = system
+        .views
+        .iter()
+        .zip(&inverses)
+        .map(|(v, vi)| vi * (-v.g_p - v.w.transpose() * dc))
+        .collect();
+    Some((dc, dp))
+}
+
+/// The camera and poses moved by a step (compact intrinsics order).
+fn apply(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    poses: &[Pose],
+    dc: &Vec9,
+    dp: &[Vector6<f64>],
+) -> (Camera, Vec<Pose>) {
+    let mut params = camera.params();
+    for (k, &index) in problem.free.indices().iter().enumerate() {
+        if index < 2 {
+            params[index] *= dc[k].exp();
+        } else {
+            params[index] += dc[k];
+        }
+    }
+    let poses = poses
+        .iter()
+        .zip(dp)
+        .map(|(pose, d)| Pose {
+            rotation: rvec_to_rotation(&Vector3::new(d[0], d[1], d[2])) * pose.rotation,
+            translation: pose.translation + Vector3::new(d[3], d[4], d[5]),
+        })
+        .collect();
+    (Camera::from_params(&params), poses)
+}
+
+/// The largest step component, relative where the parameter has a scale: log f and log alpha
+/// as they are, cx, cy relative to f, distortion as it is, rotation in radians, t relative to
+/// |t|.
+fn step_size(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    poses: &[Pose],
+    dc: &Vec9,
+    dp: &[Vector6<f64>],
+) -> f64 {
+    let f = camera.intrinsics.f;
+    let mut size = 0.0f64;
+    for (k, &index) in problem.free.indices().iter().enumerate() {
+        let s = if index == 2 || index == 3 {
+            dc[k] / f
+        } else {
+            dc[k]
+        };
+        size = size.max(s.abs());
+    }
+    for (pose, d) in poses.iter().zip(dp) {
+        let tnorm = pose.translation.norm().max(1e-300);
+        size = size
+            .max(d[0].abs().max(d[1].abs()).max(d[2].abs()))
+            .max(d.fixed_rows::<3>(3).norm() / tnorm);
+    }
+    size
+}
+
+/// Levenberg-Marquardt from `camera` and `poses` (one per view of the problem). Work is bounded:
+/// at most `max_iterations` accepted steps, and it stops when the damping has grown so large that
+/// no step can lower the cost (a minimum to rounding).
+pub fn refine(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    poses: &[Pose],
+    max_iterations: usize,
+) -> Refined {
+    assert_eq!(poses.len(), problem.views.len(), "one pose per view");
+    let nc = problem.free.len();
+    let mut camera = *camera;
+    let mut poses = poses.to_vec();
+    let fail = |camera, poses| Refined {
+        camera,
+        poses,
+        pixel_cost: f64::INFINITY,
+        iterations: 0,
+        converged: false,
+    };
+    let Some(mut system) = assemble(problem, &camera, &poses) else {
+        return fail(camera, poses);
+    };
+    let mut lambda = 1e-3;
+    let mut iterations = 0;
+    let mut converged = false;
+    while iterations < max_iterations {
+        let current = system.cost;
+        let grad = (0..nc)
+            .map(|k| system.g_c[k].abs())
+            .chain(
+                system
+                    .views
+                    .iter()
+                    .flat_map(|v| v.g_p.iter().map(|g| g.abs())),
+            )
+            .fold(0.0f64, f64::max);
+        if current == 0.0 || grad <= 1e-15 * (1.0 + current) {
+            converged = true;
+            break;
+        }
+        let Some((dc, dp)) = step(&system, nc, lambda) else {
+            lambda *= 10.0;
+            if lambda > 1e16 {
+                converged = true;
+                break;
+            }
+            continue;
+        };
+        let (cand_camera, cand_poses) = apply(problem, &camera, &poses, &dc, &dp);
+        let next = problem.cost(&cand_camera, &cand_poses);
+        match next {
+            Some(next) if next.is_finite() && next <= current => {
+                let small = step_size(problem, &camera, &poses, &dc, &dp);
+                let decrease = current - next;
+                camera = cand_camera;
+                poses = cand_poses;
+                iterations += 1;
+                lambda = (lambda / 3.0).max(1e-15);
+                match assemble(problem, &camera, &poses) {
+                    Some(s) => system = s,
+                    None => break,
+                }
+                // Converged when the step is negligible; a decrease at the rounding level of
+                // the cost alone is not enough (f is determined far more finely than the cost
+                // resolves), unless the step is small too.
+                if small <= 1e-14 || (decrease <= 1e-16 * next && small <= 1e-10) {
+                    converged = true;
+                    break;
+                }
+            }
+            _ => {
+                lambda *= 4.0;
+                if lambda > 1e16 {
+                    // No descent direction left: at a minimum to rounding.
+                    converged = true;
+                    break;
+                }
+            }
+        }
+    }
+    let pixel_cost = problem.pixel_cost(&camera, &poses).unwrap_or(f64::INFINITY);
+    Refined {
+        camera,
+        poses,
+        pixel_cost,
+        iterations,
+        converged,
+    }
+}
+
+/// The covariance of the estimate: the inverse of J^T W J (W = 1 / pixel_sigma^2 on the pixel
+/// residuals, 1 on the whitened priors) in the physical parametrisation (f and alpha, not
+/// their logs), by blocks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Covariance {
+    /// The intrinsics, in [`INTRINSIC_NAMES`] order; zero rows and columns for fixed ones.
+    pub intrinsics: SMatrix<f64, 9, 9>,
+    /// Each view's pose, in [`POSE_NAMES`] order.
+    pub poses: Vec<Matrix6<f64>>,
+    /// Intrinsics (rows) against each view's pose (columns).
+    pub cross: Vec<SMatrix<f64, 9, 6>>,
+}
+
+/// The covariance at `camera`, `poses` (see [`Covariance`]); `None` if the information matrix
+/// is singular (some parameter is not determined) or a point is not in front of the camera.
+pub fn covariance(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Option<Covariance> {
+    let system = assemble(problem, camera, poses)?;
+    let nc = problem.free.len();
+    let mut s = system.u;
+    let mut inverses = Vec::with_capacity(poses.len());
+    for v in &system.views {
+        let vi = inverse6(&v.v)?;
+        s -= v.w * vi * v.w.transpose();
+        inverses.push(vi);
+    }
+    for k in nc..9 {
+        s[(k, k)] = 1.0;
+    }
+    // Scale to unit diagonal for a well-conditioned inversion.
+    let d = Vec9::from_fn(|i, _| 1.0 / s[(i, i)].max(1e-300).sqrt());
+    let scaled = Mat9::from_fn(|i, j| s[(i, j)] * d[i] * d[j]);
+    let inv = scaled.cholesky()?.inverse();
+    let s_inv = Mat9::from_fn(|i, j| {
+        if i < nc && j < nc {
+            inv[(i, j)] * d[i] * d[j]
+        } else {
+            0.0
+        }
+    });
+    // Compact log parametrisation -> physical, full intrinsics order.
+    let params = camera.params();
+    let free = problem.free.indices();
+    let jac = |k: usize| if free[k] < 2 { params[free[k]] } else { 1.0 };
+    let mut intrinsics = SMatrix::<f64, 9, 9>::zeros();
+    for a in 0..nc {
+        for b in 0..nc {
+            intrinsics[(free[a], free[b])] = s_inv[(a, b)] * jac(a) * jac(b);
+        }
+    }
+    let mut pose_blocks = Vec::with_capacity(poses.len());
+    let mut cross = Vec::with_capacity(poses.len());
+    for (v, vi) in system.views.iter().zip(&inverses) {
+        // [S^-1, -S^-1 W V^-1; ., V^-1 + V^-1 W^T S^-1 W V^-1].
+        let y: Mat96 = v.w * vi;
+        let c = -(s_inv * y);
+        pose_blocks.push(vi + y.transpose() * s_inv * y);
+        let mut full = SMatrix::<f64, 9, 6>::zeros();
+        for (a, &index) in free.iter().enumerate() {
+            full.set_row(index, &(c.row(a) * jac(a)));
+        }
+        cross.push(full);
+    }
+    let finite = intrinsics.iter().all(|v| v.is_finite())
+        && pose_blocks.iter().all(|m| m.iter().all(|v| v.is_finite()));
+    finite.then_some(Covariance {
+        intrinsics,
+        poses: pose_blocks,
+        cross,
+    })
+}
+
+#[cfg(test)]
+mod tests;

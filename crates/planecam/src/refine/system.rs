@@ -1,0 +1,136 @@
+//! The normal equations of the reprojection error, by blocks: one intrinsics block shared by
+//! all views and one 6-parameter pose block per view (Triggs et al., "Bundle adjustment: a
+//! modern synthesis", 2000, section 6.1: the Schur complement on the pose blocks).
+
+use nalgebra::{Matrix6, SMatrix, SVector, Vector2, Vector3, Vector6};
+
+use super::{Free, Pose, Problem};
+use crate::camera::Camera;
+
+pub(crate) type Mat9 = SMatrix<f64, 9, 9>;
+pub(crate) type Vec9 = SVector<f64, 9>;
+pub(crate) type Mat96 = SMatrix<f64, 9, 6>;
+
+/// The largest block: 9 intrinsics and 6 pose parameters.
+const MAX: usize = 15;
+
+/// One view's share of the normal equations, in the compact order (free intrinsics, then the
+/// pose): the upper triangle of J^T J and J^T r, weighted by 1 / pixel_sigma^2.
+pub(crate) struct ViewSystem {
+    /// Intrinsics-intrinsics block (only the first `free.len()` rows and columns are used).
+    pub u: Mat9,
+    /// Intrinsics-pose block.
+    pub w: Mat96,
+    /// Pose-pose block.
+    pub v: Matrix6<f64>,
+    pub g_c: Vec9,
+    pub g_p: Vector6<f64>,
+    /// Sum of squared pixel residuals (unweighted), px^2.
+    pub pixel_cost: f64,
+}
+
+/// The residual of one point and its Jacobian rows in the compact order; `None` if the point is
+/// not in front of the camera.
+#[inline]
+fn point_rows(
+    camera: &Camera,
+    free: &Free,
+    params: &[f64; 9],
+    pose: &Pose,
+    p: &Vector2<f64>,
+    q: &Vector2<f64>,
+) -> Option<([[f64; MAX]; 2], Vector2<f64>)> {
+    let r = &pose.rotation;
+    // Plane points have z = 0: R X = x r1 + y r2.
+    let xr = r.column(0) * p.x + r.column(1) * p.y;
+    let xc = xr + pose.translation;
+    let (uv, jx, ji) = camera.project_with_jacobians(&xc)?;
+    let nc = free.len();
+    let mut rows = [[0.0; MAX]; 2];
+    for (row, out) in rows.iter_mut().enumerate() {
+        for (k, &index) in free.indices().iter().enumerate() {
+            // f and alpha are optimised in the log: d / d log x = x d / dx.
+            out[k] = ji[(row, index)] * if index < 2 { params[index] } else { 1.0 };
+        }
+        let a = Vector3::new(jx[(row, 0)], jx[(row, 1)], jx[(row, 2)]);
+        // d X_cam / d rotation increment = -[xr]x, so the row is xr x a.
+        let rot = xr.cross(&a);
+        out[nc..nc + 3].copy_from_slice(rot.as_slice());
+        out[nc + 3..nc + 6].copy_from_slice(a.as_slice());
+    }
+    Some((rows, uv - q))
+}
+
+/// The normal equations of one view; `None` if a point is not in front of the camera.
+pub(crate) fn view_system(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    pose: &Pose,
+    view: usize,
+) -> Option<ViewSystem> {
+    let free = &problem.free;
+    let params = camera.params();
+    let n = free.len() + 6;
+    let data = &problem.views[view];
+    let mut h = [[0.0f64; MAX]; MAX];
+    let mut g = [0.0f64; MAX];
+    let mut pixel_cost = 0.0;
+    for (p, q) in data.object.iter().zip(data.image) {
+        let ([a, b], res) = point_rows(camera, free, &params, pose, p, q)?;
+        pixel_cost += res.norm_squared();
+        for i in 0..n {
+            let (ai, bi) = (a[i], b[i]);
+            g[i] += ai * res.x + bi * res.y;
+            for j in i..n {
+                h[i][j] += ai * a[j] + bi * b[j];
+            }
+        }
+    }
+    let wt = problem.weight();
+    let nc = free.len();
+    let at = |i: usize, j: usize| if i <= j { h[i][j] } else { h[j][i] } * wt;
+    Some(ViewSystem {
+        u: Mat9::from_fn(|i, j| if i < nc && j < nc { at(i, j) } else { 0.0 }),
+        w: Mat96::from_fn(|i, j| if i < nc { at(i, nc + j) } else { 0.0 }),
+        v: Matrix6::from_fn(|i, j| at(nc + i, nc + j)),
+        g_c: Vec9::from_fn(|i, _| if i < nc { g[i] * wt } else { 0.0 }),
+        g_p: Vector6::from_fn(|i, _| g[nc + i] * wt),
+        pixel_cost,
+    })
+}
+
+/// The sum of squared pixel residuals of one view; `None` if a point is not in front.
+pub(crate) fn view_cost(
+    camera: &Camera,
+    pose: &Pose,
+    object: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+) -> Option<f64> {
+    let r = &pose.rotation;
+    let (r1, r2) = (r.column(0), r.column(1));
+    let mut cost = 0.0;
+    for (p, q) in object.iter().zip(image) {
+        let xc = r1 * p.x + r2 * p.y + pose.translation;
+        cost += (camera.project(&xc)? - q).norm_squared();
+    }
+    Some(cost)
+}
+
+/// The prior terms: their contribution to the intrinsics block and gradient (compact order,
+/// log parametrisation of f and alpha) and their cost sum ((x - mean) / sigma)^2.
+pub(crate) fn prior_terms(problem: &Problem<'_>, camera: &Camera) -> (Vec9, Vec9, f64) {
+    let params = camera.params();
+    let mut diag = Vec9::zeros();
+    let mut grad = Vec9::zeros();
+    let mut cost = 0.0;
+    for (k, &index) in problem.free.indices().iter().enumerate() {
+        if let super::Mode::Prior { mean, sigma } = problem.modes.0[index] {
+            let rho = (params[index] - mean) / sigma;
+            let j = if index < 2 { params[index] } else { 1.0 } / sigma;
+            diag[k] = j * j;
+            grad[k] = j * rho;
+            cost += rho * rho;
+        }
+    }
+    (diag, grad, cost)
+}
