@@ -11,7 +11,10 @@ from ._batch import BatchResult, Status, solve_p4p_batch
 from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
+    DEFAULT_DISTORTION,
     DEFAULT_PLANARITY_TOL,
+    DISTORTION_SIGMA,
+    PRINCIPAL_POINT_SIGMA_FRACTION,
     Estimate,
     Solution,
     __version__,
@@ -27,7 +30,10 @@ from ._planecam import (
 __all__ = [
     "BatchResult",
     "DEFAULT_DEGENERACY_TOL",
+    "DEFAULT_DISTORTION",
     "DEFAULT_PLANARITY_TOL",
+    "DISTORTION_SIGMA",
+    "PRINCIPAL_POINT_SIGMA_FRACTION",
     "DegenerateError",
     "Estimate",
     "InvalidInputError",

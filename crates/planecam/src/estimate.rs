@@ -52,7 +52,7 @@ pub const DEFAULT_PRINCIPAL_POINT_SIGMA_FRACTION: f64 = 0.03;
 pub const DEFAULT_DISTORTION_SIGMA: [f64; 2] = [0.25, 0.5];
 
 /// The distortion model of the Python API's `estimate` when none is given.
-pub const DEFAULT_DISTORTION_MODEL: DistortionModel = DistortionModel::None;
+pub const DEFAULT_DISTORTION_MODEL: DistortionModel = DistortionModel::K1;
 
 /// The largest `max_iterations` accepted (the refinement converges in tens of steps).
 pub const MAX_ITERATIONS_LIMIT: usize = 10_000;
@@ -61,7 +61,7 @@ pub const MAX_ITERATIONS_LIMIT: usize = 10_000;
 /// the principal point as a fraction of the image's half-diagonal, or, without an image size,
 /// as a normalized radius x / f), for which distortion is estimated rather than kept fixed.
 pub const DISTORTION_MIN_POINTS: [usize; 2] = [8, 12];
-pub const DISTORTION_MIN_SPREAD: f64 = 0.35;
+pub const DISTORTION_MIN_SPREAD: f64 = 0.6;
 
 /// The default prior sigma of the principal point of a `width` x `height` image, pixels:
 /// [`DEFAULT_PRINCIPAL_POINT_SIGMA_FRACTION`] of the diagonal.
