@@ -45,6 +45,7 @@ fn error_argument(e: &Error) -> Option<Arg> {
         Error::Shape { arg, .. }
         | Error::TooFewPoints { arg, .. }
         | Error::NonFinite { arg, .. }
+        | Error::InvalidPoint { arg, .. }
         | Error::InvalidValue { arg, .. } => Some(*arg),
         Error::LengthMismatch { .. } => Some(Arg::ImagePoints),
         Error::NotCoplanar { .. } => Some(Arg::ObjectPoints),

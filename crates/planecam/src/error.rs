@@ -233,6 +233,14 @@ pub enum Error {
         index: usize,
         what: &'static str,
     },
+    /// One point of an array argument cannot be used (beyond the distortion's fold, behind the
+    /// camera, ...).
+    #[error("{arg}[{index}] {problem}")]
+    InvalidPoint {
+        arg: Arg,
+        index: usize,
+        problem: String,
+    },
     /// A scalar or pair argument is invalid (non-finite principal point, non-positive size, ...).
     #[error("{arg} {problem}")]
     InvalidValue { arg: Arg, problem: String },

@@ -52,7 +52,7 @@ pub const DEFAULT_PRINCIPAL_POINT_SIGMA_FRACTION: f64 = 0.03;
 pub const DEFAULT_DISTORTION_SIGMA: [f64; 2] = [0.25, 0.5];
 
 /// The distortion model of the Python API's `estimate` when none is given.
-pub const DEFAULT_DISTORTION_MODEL: DistortionModel = DistortionModel::K1;
+pub const DEFAULT_DISTORTION_MODEL: DistortionModel = DistortionModel::Auto;
 
 /// The largest `max_iterations` accepted (the refinement converges in tens of steps).
 pub const MAX_ITERATIONS_LIMIT: usize = 10_000;
@@ -74,6 +74,9 @@ pub fn principal_point_prior_sigma(width: f64, height: f64) -> f64 {
 pub enum DistortionModel {
     /// The pinhole camera (the paper's model).
     None,
+    /// [`DistortionModel::K1`] when the points allow it, else [`DistortionModel::None`] without
+    /// a warning (the default of the Python API).
+    Auto,
     /// k1 estimated under a zero-mean prior (when the points allow it).
     K1,
     /// k1 and k2 estimated under zero-mean priors (when the points allow it).
@@ -87,22 +90,24 @@ impl DistortionModel {
     pub fn name(&self) -> &'static str {
         match self {
             DistortionModel::None => "none",
+            DistortionModel::Auto => "auto",
             DistortionModel::K1 => "k1",
             DistortionModel::K1K2 => "k1k2",
             DistortionModel::Fixed(_) => "fixed",
         }
     }
 
-    /// The model of a name: "none", "k1" or "k1k2".
+    /// The model of a name: "none", "auto", "k1" or "k1k2".
     pub fn from_name(name: &str) -> Result<Self> {
         match name {
             "none" => Ok(DistortionModel::None),
+            "auto" => Ok(DistortionModel::Auto),
             "k1" => Ok(DistortionModel::K1),
             "k1k2" => Ok(DistortionModel::K1K2),
             other => Err(Error::InvalidValue {
                 arg: Arg::Distortion,
                 problem: format!(
-                    "must be \"none\", \"k1\", \"k1k2\" or five coefficients (k1, k2, p1, p2, k3); got {other:?}"
+                    "must be \"auto\", \"none\", \"k1\", \"k1k2\" or five coefficients (k1, k2, p1, p2, k3); got {other:?}"
                 ),
             }),
         }
@@ -110,7 +115,7 @@ impl DistortionModel {
 
     fn estimated(&self) -> usize {
         match self {
-            DistortionModel::K1 => 1,
+            DistortionModel::K1 | DistortionModel::Auto => 1,
             DistortionModel::K1K2 => 2,
             _ => 0,
         }
@@ -428,6 +433,23 @@ fn linear_start(
     }
 }
 
+/// Refuses given distortion coefficients that fold over inside the image.
+fn check_fold(camera: &Camera, opts: &EstimateOptions) -> Result<()> {
+    let Some((w, h)) = opts.image_size else {
+        return Ok(());
+    };
+    match camera.fold_radius_in_image(w, h) {
+        None => Ok(()),
+        Some(r) => Err(invalid(
+            Arg::Distortion,
+            format!(
+                "{:?} folds over {r:.0} px from the principal point, inside the {w} x {h} image (the model is not one-to-one there): check the coefficients and their order (k1, k2, p1, p2, k3)",
+                camera.distortion.to_array()
+            ),
+        )),
+    }
+}
+
 /// Undistorts pixels with a known camera (for the linear start of a known lens).
 fn undistort_all(camera: &Camera, image: &[Vector2<f64>]) -> Result<Vec<Vector2<f64>>> {
     image
@@ -481,6 +503,9 @@ fn modes_for(
         None
     };
     if let Some(reason) = reason {
+        if opts.distortion == DistortionModel::Auto {
+            return (modes, None);
+        }
         return (
             modes,
             Some(format!(
@@ -695,6 +720,13 @@ fn estimate_centred(
             // pixels with the f it gives (three rounds; the refinement does the rest).
             let mut scratch = Vec::new();
             let mut s = linear_start(object, image, &pp, opts, &mut scratch)?;
+            check_fold(
+                &Camera {
+                    intrinsics: s.0,
+                    distortion: d,
+                },
+                opts,
+            )?;
             for _ in 0..3 {
                 let camera = Camera {
                     intrinsics: s.0,
@@ -713,21 +745,6 @@ fn estimate_centred(
         DistortionModel::Fixed(d) => d,
         _ => Distortion::ZERO,
     };
-    if let (DistortionModel::Fixed(d), Some((w, h))) = (opts.distortion, opts.image_size) {
-        let camera = Camera {
-            intrinsics,
-            distortion: d,
-        };
-        if let Some(r) = camera.fold_radius_in_image(w, h) {
-            return Err(invalid(
-                Arg::Distortion,
-                format!(
-                    "{:?} folds over {r:.0} px from the principal point, inside the {w} x {h} image (the model is not one-to-one there): check the coefficients and their order (k1, k2, p1, p2, k3)",
-                    d.to_array()
-                ),
-            ));
-        }
-    }
     let (modes, gated) = modes_for(opts, &pp, intrinsics.f, image);
     warnings.extend(gated);
     intrinsics.cx = pp.x;

@@ -194,10 +194,11 @@ impl Camera {
         let d = Vector2::new((uv.x - k.cx) / k.f, (uv.y - k.cy) / k.fy());
         match self.distortion.undistort(&d) {
             Ok(n) => Ok(Vector2::new(k.cx + k.f * n.x, k.cy + k.fy() * n.y)),
-            Err(failure) => Err(Error::InvalidValue {
+            Err(failure) => Err(Error::InvalidPoint {
                 arg,
+                index,
                 problem: format!(
-                    "[{index}] = ({}, {}) cannot be undistorted: {}",
+                    "= ({}, {}) cannot be undistorted: {}",
                     uv.x,
                     uv.y,
                     match failure {
@@ -281,10 +282,11 @@ pub fn project_points(
             .iter()
             .position(|xc| radius(xc) > fold)
             .unwrap_or(0);
-        return Err(Error::InvalidValue {
+        return Err(Error::InvalidPoint {
             arg: Arg::ObjectPoints,
+            index,
             problem: format!(
-                "[{index}] projects beyond the radius where the distortion is one-to-one (normalized radius {:.4} > {fold:.4}): its pixel would be folded over; check dist",
+                "projects beyond the radius where the distortion is one-to-one (normalized radius {:.4} > {fold:.4}): its pixel would be folded over; check dist",
                 radius(&cam_points[index])
             ),
         });
