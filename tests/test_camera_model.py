@@ -182,11 +182,15 @@ def test_distortion_is_kept_fixed_with_a_warning_when_the_points_do_not_allow_it
     K, R, t, obj, img = wide_view(rng)
     centre = np.abs(obj).max(axis=1) < 0.3  # the middle of the board only
     e = pc.estimate(obj[centre], img[centre], image_size=(640, 480), sigma=0.5, distortion="k1")
-    assert e.modes["k1"] == "fixed" and e.dist[0] == 0
-    assert any("distortion kept fixed" in w for w in e.warnings)
-    # The default ("auto") keeps it fixed silently: the modes say so.
+    # Not estimated (k1 stays 0) but its prior uncertainty is in the covariance.
+    assert e.modes["k1"] == "prior" and e.dist[0] == 0
+    assert e.std["k1"] == pytest.approx(pc.DISTORTION_SIGMA[0], rel=0.05)
+    assert any("distortion not estimated" in w for w in e.warnings)
+    none = pc.estimate(obj[centre], img[centre], image_size=(640, 480), sigma=0.5, distortion="none")
+    assert none.f == e.f and none.std["f"] < e.std["f"] and none.std["k1"] == 0
+    # The default ("auto") does the same silently.
     e = pc.estimate(obj[centre], img[centre], image_size=(640, 480), sigma=0.5)
-    assert e.modes["k1"] == "fixed" and e.warnings == ()
+    assert e.modes["k1"] == "prior" and e.dist[0] == 0 and e.warnings == ()
     e = pc.estimate(obj, img, image_size=(640, 480), sigma=0.5)
     assert e.modes["k1"] == "prior" and not any("kept fixed" in w for w in e.warnings)
 

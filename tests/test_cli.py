@@ -79,8 +79,8 @@ def test_csv_and_principal_point_override(capsys):
         == 0
     )
     b = json.loads(capsys.readouterr().out)
-    # The image centre is the prior's mean; one plane view moves it by rounding only.
-    assert a["principal_point"] == pytest.approx([319.5, 239.5])
+    # The image centre is the prior's mean; one plane view hardly moves it.
+    assert a["principal_point"] == pytest.approx([319.5, 239.5], abs=1.0)
     assert b["principal_point"] == [337.3, 245.2]
     assert a["f"] != b["f"]
 

@@ -50,7 +50,7 @@ camera_result_class!(PyEstimate, {
             let m = match mode {
                 Mode::Fixed => "fixed",
                 Mode::Free => "free",
-                Mode::Prior { .. } => "prior",
+                Mode::Prior { .. } | Mode::LogPrior { .. } => "prior",
             };
             d.set_item(*name, m)?;
         }
@@ -259,6 +259,7 @@ fn estimate(
             .map(|(a, b)| [a, b])
             .unwrap_or(planecam::estimate::DEFAULT_DISTORTION_SIGMA),
         image_size: size,
+        focal_prior: size.map(|(w, h)| planecam::estimate::default_focal_prior(w, h)),
     };
     let result = run(py, image.len(), || match &object {
         ObjectPoints::Plane(o) => planecam::estimate(o, &image, pp, &opts),

@@ -69,6 +69,15 @@ pub fn principal_point_prior_sigma(width: f64, height: f64) -> f64 {
     DEFAULT_PRINCIPAL_POINT_SIGMA_FRACTION * width.hypot(height)
 }
 
+/// The default prior on f for a `width` x `height` image when the camera is unknown: log-normal
+/// with its median at the image diagonal and a standard deviation of ln 10 in ln f, so that
+/// one standard deviation spans 0.1 to 10 diagonals (fisheye to long telephoto). Its
+/// information, 1 / ln(10)^2 = 0.19 in ln f, is negligible wherever a view determines f (a 10 %
+/// std of f means an information of 100), and keeps f finite where it does not.
+pub fn default_focal_prior(width: f64, height: f64) -> (f64, f64) {
+    (width.hypot(height), std::f64::consts::LN_10)
+}
+
 /// Which lens distortion [`estimate`] models.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum DistortionModel {
@@ -145,6 +154,9 @@ pub struct EstimateOptions {
     /// The image size (width, height), pixels, if known: used to judge whether the points
     /// spread enough to estimate distortion, and whether it folds over inside the image.
     pub image_size: Option<(f64, f64)>,
+    /// A log-normal prior on f: (median, standard deviation of ln f). It only keeps f finite
+    /// where a view does not determine it (see [`default_focal_prior`]).
+    pub focal_prior: Option<(f64, f64)>,
 }
 
 impl Default for EstimateOptions {
@@ -159,6 +171,7 @@ impl Default for EstimateOptions {
             distortion: DistortionModel::None,
             distortion_sigma: DEFAULT_DISTORTION_SIGMA,
             image_size: None,
+            focal_prior: None,
         }
     }
 }
@@ -212,6 +225,14 @@ impl EstimateOptions {
         }
         if let Some((w, h)) = self.image_size {
             crate::camera::principal_point_from_image_size(w, h)?;
+        }
+        if let Some((median, sigma_log)) = self.focal_prior {
+            if !(median.is_finite() && median > 0.0 && sigma_log.is_finite() && sigma_log > 0.0) {
+                return Err(invalid(
+                    Arg::Options,
+                    format!("focal_prior must be (median > 0, sigma_log > 0), finite; got ({median}, {sigma_log})"),
+                ));
+            }
         }
         Ok(())
     }
@@ -355,12 +376,18 @@ fn search_focal(
     object: &[Vector2<f64>],
     image: &[Vector2<f64>],
     hint: Option<f64>,
+    range: Option<(f64, f64)>,
 ) -> Option<(Intrinsics, Pose)> {
     let n = image.len() as f64;
     let radius = (image.iter().map(|q| (q - pp).norm_squared()).sum::<f64>() / n)
         .sqrt()
         .max(1.0);
-    let grid = (0..=90).map(|k| radius * 10f64.powf(-1.0 + k as f64 / 30.0)); // 0.1 to 1000 radii
+    // 0.1 to 1000 radii of the points, or the plausible range of a prior on f (a nearly
+    // fronto-parallel view fits almost as well with any f, and a search over all of them
+    // picks an absurd one).
+    let (lo, hi) = range.unwrap_or((0.1 * radius, 1000.0 * radius));
+    let grid = (0..=90).map(|k| lo * (hi / lo).powf(k as f64 / 90.0));
+    let hint = hint.filter(|f| (lo..=hi).contains(f));
     let mut best: Option<(f64, Intrinsics, Pose)> = None;
     for f in grid.chain(hint) {
         let Some((rotation, translation)) = pose_from_homography(hc, f, alpha, object) else {
@@ -389,6 +416,10 @@ fn linear_start(
     warnings: &mut Vec<String>,
 ) -> Result<(Intrinsics, Pose, Start)> {
     let hc = homography_about(object, image, pp)?;
+    // One standard deviation of the prior on f either way.
+    let range = opts
+        .focal_prior
+        .map(|(median, s)| (median * (-s).exp(), median * s.exp()));
     let behind = || {
         Error::Degenerate(Degeneracy::PointsBehindCamera {
             count: object.len(),
@@ -405,8 +436,8 @@ fn linear_start(
                 Some((f, p)) => Ok((pinhole(f, alpha, pp), pose(p), Start::FixedAlpha)),
                 None => {
                     warnings.push(format!("eq. (10) with alpha = {alpha} has no positive 1/f^2; started from a search over f"));
-                    let (k, p) =
-                        search_focal(&hc, alpha, pp, object, image, None).ok_or_else(behind)?;
+                    let (k, p) = search_focal(&hc, alpha, pp, object, image, None, range)
+                        .ok_or_else(behind)?;
                     Ok((k, p, Start::Fallback))
                 }
             }
@@ -425,7 +456,8 @@ fn linear_start(
                     "the linear solver had no real solution (u = {u:.3e}, w = {w:.3e}); started from the best alpha = 1 solution of eq. (10) and a search over f"
                 ));
                 let hint = fixed_alpha_focal(&hc, 1.0, object, 0.0).ok().flatten();
-                let (k, p) = search_focal(&hc, 1.0, pp, object, image, hint).ok_or_else(behind)?;
+                let (k, p) =
+                    search_focal(&hc, 1.0, pp, object, image, hint, range).ok_or_else(behind)?;
                 Ok((k, p, Start::Fallback))
             }
             Err(e) => Err(e),
@@ -459,16 +491,20 @@ fn undistort_all(camera: &Camera, image: &[Vector2<f64>]) -> Result<Vec<Vector2<
         .collect()
 }
 
-/// The modes of the intrinsics for the options, with the reason distortion is kept fixed when
-/// the points do not allow estimating it.
+/// The modes of the intrinsics for the options: those to estimate with, those of the
+/// covariance (distortion the points do not allow estimating stays at zero but keeps its prior
+/// there), and a warning when distortion was asked for and is not estimated.
 fn modes_for(
     opts: &EstimateOptions,
     pp: &Vector2<f64>,
     f: f64,
     image: &[Vector2<f64>],
-) -> (Modes, Option<String>) {
+) -> (Modes, Modes, Option<String>) {
     let mut modes = Modes::FIXED;
-    modes.0[0] = Mode::Free;
+    modes.0[0] = match opts.focal_prior {
+        Some((median, sigma_log)) => Mode::LogPrior { median, sigma_log },
+        None => Mode::Free,
+    };
     if opts.fix_alpha.is_none() {
         modes.0[1] = Mode::Free;
     }
@@ -478,8 +514,10 @@ fn modes_for(
         modes.0[3] = Mode::Prior { mean: pp.y, sigma };
     }
     let wanted = opts.distortion.estimated();
-    if wanted == 0 {
-        return (modes, None);
+    // "auto" models distortion on photos (an image size is known); a caller who gives only
+    // the principal point has a calibrated (or simulated) camera and gets the pinhole.
+    if wanted == 0 || (opts.distortion == DistortionModel::Auto && opts.image_size.is_none()) {
+        return (modes, modes, None);
     }
     let n = image.len();
     let reach = image.iter().map(|q| (q - pp).norm()).fold(0.0f64, f64::max);
@@ -502,29 +540,36 @@ fn modes_for(
     } else {
         None
     };
-    if let Some(reason) = reason {
-        if opts.distortion == DistortionModel::Auto {
-            return (modes, None);
-        }
-        return (
-            modes,
-            Some(format!(
-                "distortion kept fixed at zero: {reason}; the std do not include the lens distortion"
-            )),
-        );
-    }
+    let mut under_prior = modes;
     for k in 0..wanted {
-        modes.0[4 + k] = Mode::Prior {
+        under_prior.0[4 + k] = Mode::Prior {
             mean: 0.0,
             sigma: opts.distortion_sigma[k],
         };
     }
-    (modes, None)
+    match reason {
+        // Not estimated, but not ignored either: the coefficients stay at zero and their prior
+        // uncertainty enters the covariance (what the view cannot estimate still blurs it).
+        Some(reason) => (
+            modes,
+            under_prior,
+            (opts.distortion != DistortionModel::Auto).then(|| {
+                format!(
+                    "distortion not estimated: {reason}; kept at zero, with its prior uncertainty in the std"
+                )
+            }),
+        ),
+        None => (under_prior, under_prior, None),
+    }
 }
 
 /// The degrees of freedom left for the noise estimate: 2N minus the pose, the free intrinsics
 /// and, for parameters under a prior, the data's share of their information.
-fn degrees_of_freedom(problem: &Problem<'_>, cov: Option<&crate::refine::Covariance>) -> f64 {
+fn degrees_of_freedom(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    cov: Option<&crate::refine::Covariance>,
+) -> f64 {
     let mut p = 6.0;
     for (i, mode) in problem.modes.0.iter().enumerate() {
         p += match *mode {
@@ -532,6 +577,14 @@ fn degrees_of_freedom(problem: &Problem<'_>, cov: Option<&crate::refine::Covaria
             Mode::Free => 1.0,
             Mode::Prior { sigma, .. } => match cov {
                 Some(c) => (1.0 - c.intrinsics[(i, i)] / (sigma * sigma)).clamp(0.0, 1.0),
+                None => 1.0,
+            },
+            Mode::LogPrior { sigma_log, .. } => match cov {
+                // Var(ln x) ~ Var(x) / x^2 at the estimate.
+                Some(c) => {
+                    let x = camera.params()[i];
+                    (1.0 - c.intrinsics[(i, i)] / (x * x * sigma_log * sigma_log)).clamp(0.0, 1.0)
+                }
                 None => 1.0,
             },
         };
@@ -543,7 +596,7 @@ fn degrees_of_freedom(problem: &Problem<'_>, cov: Option<&crate::refine::Covaria
 /// given (see the module docs).
 fn finish(
     (camera, pose, start): (Camera, Pose, Start),
-    modes: Modes,
+    (modes, covariance_modes): (Modes, Modes),
     object: &[Vector2<f64>],
     image: &[Vector2<f64>],
     opts: &EstimateOptions,
@@ -551,7 +604,7 @@ fn finish(
 ) -> Estimate {
     let views = [ViewData { object, image }];
     let n = object.len();
-    let has_prior = modes.0.iter().any(|m| matches!(m, Mode::Prior { .. }));
+    let has_prior = modes.0.iter().any(Mode::has_prior);
     let mut camera = camera;
     let mut pose = pose;
     let (mut iterations, mut converged) = (0, true);
@@ -570,6 +623,7 @@ fn finish(
     // principal point is known and there is no distortion to estimate).
     let held = Modes(modes.0.map(|m| match m {
         Mode::Prior { .. } => Mode::Fixed,
+        Mode::LogPrior { .. } => Mode::Free,
         other => other,
     }));
     let first = Problem::new(&views, held, 1.0);
@@ -581,16 +635,17 @@ fn finish(
     };
     fn noise(
         problem: &Problem<'_>,
+        camera: &Camera,
         cost: f64,
         cov: Option<&crate::refine::Covariance>,
     ) -> Option<f64> {
-        let dof = degrees_of_freedom(problem, cov);
+        let dof = degrees_of_freedom(problem, camera, cov);
         (dof > 0.5).then(|| (cost / dof).sqrt())
     }
     // The pixel noise that weighs the data against the priors: given, or estimated.
     let mut sigma = opts
         .sigma
-        .or_else(|| noise(&first, pixel_cost(&camera, &pose), None));
+        .or_else(|| noise(&first, &camera, pixel_cost(&camera, &pose), None));
     let floor = 1e-6;
     if has_prior {
         // Pass 2 and on: maximum a posteriori, re-estimating the noise until it settles.
@@ -602,7 +657,7 @@ fn finish(
                 break;
             }
             let cov = covariance(&problem, &camera, &[pose]);
-            let next = noise(&problem, pixel_cost(&camera, &pose), cov.as_ref());
+            let next = noise(&problem, &camera, pixel_cost(&camera, &pose), cov.as_ref());
             let settled = match (next, sigma) {
                 (Some(a), Some(b)) => (a.max(floor) / b.max(floor) - 1.0).abs() < 0.01,
                 (None, None) => true,
@@ -631,7 +686,11 @@ fn finish(
         m
     };
     let covariance_matrix = match sigma {
-        Some(s) => match covariance(&Problem::new(&views, modes, s.max(floor)), &camera, &[pose]) {
+        Some(s) => match covariance(
+            &Problem::new(&views, covariance_modes, s.max(floor)),
+            &camera,
+            &[pose],
+        ) {
             Some(c) => full(&c),
             None => {
                 warnings.push("J^T J is singular at the solution: the parameters are not all determined; std is NaN".into());
@@ -642,9 +701,14 @@ fn finish(
             let mut message = format!(
                 "{n} points leave no degrees of freedom to estimate the pixel noise: std and covariance are NaN; pass sigma (pixels) to get them"
             );
-            // What the priors alone imply: the covariance as the pixel noise goes to zero.
+            // What the priors alone imply: the covariance with a negligible pixel noise
+            // (1e-3 px; smaller ones make the information matrix too ill-conditioned to invert).
             if has_prior {
-                if let Some(c) = covariance(&Problem::new(&views, modes, floor), &camera, &[pose]) {
+                if let Some(c) = covariance(
+                    &Problem::new(&views, covariance_modes, 1e-3),
+                    &camera,
+                    &[pose],
+                ) {
                     message.push_str(&format!(
                         "; the priors alone (without pixel noise) give std(f) = {:.1} px, std(alpha) = {:.4}",
                         c.intrinsics[(0, 0)].sqrt(),
@@ -678,7 +742,7 @@ fn finish(
         rotation: pose.rotation,
         translation: pose.translation,
         covariance: covariance_matrix,
-        modes,
+        modes: covariance_modes,
         pixel_sigma: sigma.unwrap_or(f64::NAN),
         reprojection_rms: (cost / n as f64).sqrt(),
         iterations,
@@ -745,7 +809,7 @@ fn estimate_centred(
         DistortionModel::Fixed(d) => d,
         _ => Distortion::ZERO,
     };
-    let (modes, gated) = modes_for(opts, &pp, intrinsics.f, image);
+    let (modes, covariance_modes, gated) = modes_for(opts, &pp, intrinsics.f, image);
     warnings.extend(gated);
     intrinsics.cx = pp.x;
     intrinsics.cy = pp.y;
@@ -755,7 +819,7 @@ fn estimate_centred(
     };
     Ok(finish(
         (camera, pose, start),
-        modes,
+        (modes, covariance_modes),
         object,
         image,
         opts,
@@ -817,7 +881,7 @@ pub fn estimate_pose(
                 };
                 finish(
                     (*camera, pose, Start::Homography),
-                    Modes::FIXED,
+                    (Modes::FIXED, Modes::FIXED),
                     object,
                     image,
                     opts,

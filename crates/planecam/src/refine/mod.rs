@@ -5,7 +5,8 @@
 //!
 //! Parameters come in blocks:
 //! - the nine intrinsics of [`Camera`] ([`INTRINSIC_NAMES`]: f, alpha, cx, cy, k1, k2, p1,
-//!   p2, k3), each [`Mode::Fixed`], [`Mode::Free`] or under a Gaussian [`Mode::Prior`];
+//!   p2, k3), each [`Mode::Fixed`], [`Mode::Free`] or under a Gaussian [`Mode::Prior`] (or a
+//!   log-normal [`Mode::LogPrior`] for f and alpha);
 //! - one pose per view, six parameters: a rotation increment R <- exp([d]x) R (d = rx, ry, rz,
 //!   small angles about the **camera** axes) and t (tx, ty, tz).
 //!
@@ -37,6 +38,16 @@ pub enum Mode {
     Free,
     /// Estimated under a Gaussian prior (sigma > 0, finite).
     Prior { mean: f64, sigma: f64 },
+    /// Estimated under a log-normal prior: ln x is Gaussian with mean ln `median` and standard
+    /// deviation `sigma_log` (for the positive f and alpha only).
+    LogPrior { median: f64, sigma_log: f64 },
+}
+
+impl Mode {
+    /// Whether the mode carries a prior.
+    pub fn has_prior(&self) -> bool {
+        matches!(self, Mode::Prior { .. } | Mode::LogPrior { .. })
+    }
 }
 
 /// The mode of each intrinsic, in [`INTRINSIC_NAMES`] order.
@@ -314,7 +325,10 @@ pub fn refine(
     let Some(mut system) = assemble(problem, &camera, &poses) else {
         return fail(camera, poses);
     };
-    let mut lambda = 1e-3;
+    // The starts (the linear solution, or the previous pass) are close: begin almost as
+    // Gauss-Newton, since damping slows the steps along the long valleys of strongly
+    // correlated parameters (f against the distance) by orders of magnitude.
+    let mut lambda = 1e-9;
     let mut iterations = 0;
     let mut converged = false;
     while iterations < max_iterations {
@@ -349,7 +363,7 @@ pub fn refine(
                 camera = cand_camera;
                 poses = cand_poses;
                 iterations += 1;
-                lambda = (lambda / 3.0).max(1e-15);
+                lambda = (lambda / 10.0).max(1e-15);
                 match assemble(problem, &camera, &poses) {
                     Some(s) => system = s,
                     None => break,
@@ -363,7 +377,7 @@ pub fn refine(
                 }
             }
             _ => {
-                lambda *= 4.0;
+                lambda *= 10.0;
                 if lambda > 1e16 {
                     // No descent direction left: at a minimum to rounding.
                     converged = true;

@@ -124,13 +124,20 @@ pub(crate) fn prior_terms(problem: &Problem<'_>, camera: &Camera) -> (Vec9, Vec9
     let mut grad = Vec9::zeros();
     let mut cost = 0.0;
     for (k, &index) in problem.free.indices().iter().enumerate() {
-        if let super::Mode::Prior { mean, sigma } = problem.modes.0[index] {
-            let rho = (params[index] - mean) / sigma;
-            let j = if index < 2 { params[index] } else { 1.0 } / sigma;
-            diag[k] = j * j;
-            grad[k] = j * rho;
-            cost += rho * rho;
-        }
+        let (rho, j) = match problem.modes.0[index] {
+            super::Mode::Prior { mean, sigma } => (
+                (params[index] - mean) / sigma,
+                if index < 2 { params[index] } else { 1.0 } / sigma,
+            ),
+            // Parameters under a log-normal prior are optimised in the log (f and alpha).
+            super::Mode::LogPrior { median, sigma_log } => {
+                ((params[index] / median).ln() / sigma_log, 1.0 / sigma_log)
+            }
+            _ => continue,
+        };
+        diag[k] = j * j;
+        grad[k] = j * rho;
+        cost += rho * rho;
     }
     (diag, grad, cost)
 }
