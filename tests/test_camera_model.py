@@ -186,7 +186,9 @@ def test_distortion_is_kept_fixed_with_a_warning_when_the_points_do_not_allow_it
     assert e.modes["k1"] == "prior" and e.dist[0] == 0
     assert e.std["k1"] == pytest.approx(pc.DISTORTION_SIGMA[0], rel=0.05)
     assert any("distortion not estimated" in w for w in e.warnings)
-    none = pc.estimate(obj[centre], img[centre], image_size=(640, 480), sigma=0.5, distortion="none")
+    none = pc.estimate(
+        obj[centre], img[centre], image_size=(640, 480), sigma=0.5, distortion="none"
+    )
     assert none.f == e.f and none.std["f"] < e.std["f"] and none.std["k1"] == 0
     # The default ("auto") does the same silently.
     e = pc.estimate(obj[centre], img[centre], image_size=(640, 480), sigma=0.5)

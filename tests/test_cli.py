@@ -22,7 +22,9 @@ def test_solve_prints_a_summary_of_the_shipped_example():
     p = run("solve", str(EXAMPLES / "left13.json"))
     assert p.returncode == 0, p.stderr
     assert "30 points" in p.stdout and "f " in p.stdout and "alpha (fy/fx)" in p.stdout
-    assert "principal point   (319.500, 239.500)" in p.stdout
+    # Only the image size is in the file: the principal point is under a prior.
+    assert "principal point   (319." in p.stdout and "estimated under a prior" in p.stdout
+    assert "distortion        k1 = " in p.stdout
 
 
 def test_json_output_is_machine_readable_and_matches_the_api(capsys, corners):
@@ -37,6 +39,8 @@ def test_json_output_is_machine_readable_and_matches_the_api(capsys, corners):
     np.testing.assert_array_equal(out["R"], e.R)
     assert out["std"] == e.std and out["iterations"] == e.iterations and out["start"] == "linear"
     assert set(out) >= {"fx", "fy", "K", "rvec", "t", "reprojection_error", "covariance"}
+    assert out["dist"] == e.dist.tolist() and out["modes"] == e.modes
+    assert out["modes"]["cx"] == "prior" and out["pixel_sigma"] == e.pixel_sigma
     # --linear: the paper's solver alone.
     assert main(["solve", str(EXAMPLES / "left13.json"), "--json", "--linear"]) == 0
     lin = json.loads(capsys.readouterr().out)
@@ -153,3 +157,19 @@ def test_console_script_is_installed():
     assert exe is not None
     r = subprocess.run([exe, "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.startswith("planecam ")
+
+
+def test_principal_point_and_distortion_options(capsys):
+    ex = str(EXAMPLES / "left13.json")
+    assert main(["solve", ex, "--principal-point-sigma", "0", "--distortion", "none"]) == 0
+    text = capsys.readouterr().out
+    assert "principal point   (319.500 (fixed), 239.500 (fixed)) px, fixed" in text
+    assert "k1, k2, p1, p2, k3 fixed at 0" in text
+    lens = "0.03,0.5,0.006,-0.007,-1.4"
+    assert main(["solve", ex, "--distortion", lens, "--principal-point", "322.2", "270.9"]) == 0
+    text = capsys.readouterr().out
+    assert "(given, fixed)" in text and "322.200 (fixed)" in text
+    assert main(["solve", ex, "--distortion", "k2"]) == 2
+    assert "distortion must be" in capsys.readouterr().err
+    assert main(["solve", ex, "--distortion", "0.1,x"]) == 2
+    assert main(["solve", ex, "--linear", "--distortion", "k1"]) == 2

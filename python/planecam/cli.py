@@ -15,6 +15,7 @@ from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, Pl
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_PLANARITY_TOL,
+    PRINCIPAL_POINT_SIGMA_FRACTION,
     Estimate,
     Solution,
     estimate,
@@ -57,6 +58,9 @@ def solution_to_dict(s: Result, n_points: int) -> dict[str, Any]:
         out["covariance"] = [
             [v if math.isfinite(v) else None for v in row] for row in s.covariance.tolist()
         ]
+        out["dist"] = s.dist.tolist()
+        out["modes"] = s.modes
+        out["pixel_sigma"] = s.pixel_sigma if math.isfinite(s.pixel_sigma) else None
         out["iterations"] = s.iterations
         out["converged"] = s.converged
         out["start"] = s.start
@@ -80,6 +84,31 @@ def _pm(value: float, fmt: str, std: float | None) -> str:
     return f"{text} ± {std:.2g}" if std > 0 else f"{text} (fixed)"
 
 
+_MODE_WORDS = {"free": "estimated", "prior": "estimated under a prior", "fixed": "fixed"}
+
+
+def _intrinsics_lines(s: Estimate) -> list[str]:
+    """The principal point and the distortion, with std and how each was treated."""
+    sd, modes = s.std, s.modes
+    cx, cy = s.principal_point
+    pp_mode = _MODE_WORDS[modes["cx"]]
+    pp = f"({_pm(cx, '.3f', sd['cx'])}, {_pm(cy, '.3f', sd['cy'])}) px, {pp_mode}"
+    names = ("k1", "k2", "p1", "p2", "k3")
+    shown = [
+        f"{k} = {_pm(v, '.5f', sd[k])}"
+        + (" (kept at 0, its uncertainty included)" if v == 0 else "")
+        for k, v in zip(names, s.dist.tolist())
+        if modes[k] != "fixed"
+    ]
+    fixed = [k for k, v in zip(names, s.dist.tolist()) if modes[k] == "fixed"]
+    values = dict(zip(names, s.dist.tolist()))
+    if fixed and all(values[k] == 0 for k in fixed):
+        shown.append(f"{', '.join(fixed)} fixed at 0")
+    elif fixed:
+        shown.append(", ".join(f"{k} = {values[k]:.6g}" for k in fixed) + " (given, fixed)")
+    return [f"  principal point   {pp}", f"  distortion        {'; '.join(shown)}"]
+
+
 def format_solution(s: Result, problem: Problem) -> str:
     n = len(problem.image_points)
     cx, cy = s.principal_point
@@ -95,7 +124,12 @@ def format_solution(s: Result, problem: Problem) -> str:
         f"  f                 {_pm(s.f, '.3f', sd.get('f'))} px",
         f"  alpha (fy/fx)     {_pm(s.alpha, '.6f', sd.get('alpha'))}",
         f"  fx, fy            {s.fx:.3f}, {s.fy:.3f} px",
-        f"  principal point   ({cx:.3f}, {cy:.3f}) px (given, not estimated)",
+    ]
+    if isinstance(s, Solution):
+        lines.append(f"  principal point   ({cx:.3f}, {cy:.3f}) px (given, not estimated)")
+    else:
+        lines.extend(_intrinsics_lines(s))
+    lines += [
         f"  R (world->camera) {_fmt_row(r[0])}",
         f"                    {_fmt_row(r[1])}",
         f"                    {_fmt_row(r[2])}",
@@ -118,39 +152,61 @@ def format_solution(s: Result, problem: Problem) -> str:
     return "\n".join(lines)
 
 
+def _distortion_option(text: str) -> str | list[float]:
+    """--distortion: a model name, or five comma-separated coefficients."""
+    if "," not in text:
+        return text
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InvalidInputError(
+            "--distortion must be auto, none, k1, k1k2 or five numbers k1,k2,p1,p2,k3; "
+            f"got {text!r}",
+            argument="distortion",
+        ) from None
+
+
 def _cmd_solve(args: argparse.Namespace) -> int:
     problem = read_problem(Path(args.input), args.view)
-    # The command line overrides the file; a principal point wins over an image size.
+    # The command line overrides the file. A principal point means it is known; an image size
+    # alone puts it under a prior at the image centre (and tells the estimator the image).
     pp: tuple[float, float] | None = None
     size: tuple[float, float] | None = None
     if args.principal_point:
         pp = (args.principal_point[0], args.principal_point[1])
-    elif args.image_size:
-        size = (args.image_size[0], args.image_size[1])
-    elif problem.principal_point is not None:
+    elif args.image_size is None and problem.principal_point is not None:
         pp = problem.principal_point
-    else:
+    if args.image_size:
+        size = (args.image_size[0], args.image_size[1])
+    elif problem.image_size is not None:
         size = problem.image_size
     if pp is None and size is None:
         raise InvalidInputError(
             "the principal point is unknown: pass --principal-point CX CY, or --image-size W H "
-            "for the image centre (or put principal_point or image_size in the JSON file)",
+            "to estimate it from the image centre (or put principal_point or image_size in the "
+            "JSON file)",
             argument="principal_point",
         )
     points = (problem.object_points, problem.image_points)
     tols = {"degeneracy_tol": args.degeneracy_tol, "planarity_tol": args.planarity_tol}
     s: Result
     if args.linear:
-        if args.fix_alpha is not None or args.sigma is not None:
+        if any(
+            v is not None
+            for v in (args.fix_alpha, args.sigma, args.distortion, args.principal_point_sigma)
+        ):
             raise InvalidInputError(
-                "--fix-alpha and --sigma apply to the refined estimate: drop --linear"
+                "--fix-alpha, --sigma, --distortion and --principal-point-sigma apply to the "
+                "refined estimate: drop --linear"
             )
-        s = solve_p4p(*points, principal_point=pp, image_size=size, **tols)
+        s = solve_p4p(*points, principal_point=pp, image_size=None if pp else size, **tols)
     else:
         s = estimate(
             *points,
             principal_point=pp,
             image_size=size,
+            principal_point_sigma=args.principal_point_sigma,
+            distortion=None if args.distortion is None else _distortion_option(args.distortion),
             fix_alpha=args.fix_alpha,
             sigma=args.sigma,
             **tols,
@@ -261,7 +317,22 @@ def build_parser() -> argparse.ArgumentParser:
         nargs=2,
         type=float,
         metavar=("W", "H"),
-        help="image size; the principal point is then ((W-1)/2, (H-1)/2)",
+        help="image size; without --principal-point the principal point is estimated under a "
+        "prior centred on ((W-1)/2, (H-1)/2)",
+    )
+    solve.add_argument(
+        "--principal-point-sigma",
+        type=float,
+        metavar="PX",
+        help="standard deviation of the principal point's prior, pixels (0 = fixed; default "
+        f"{PRINCIPAL_POINT_SIGMA_FRACTION:g} of the image diagonal with --image-size, 0 with "
+        "--principal-point)",
+    )
+    solve.add_argument(
+        "--distortion",
+        metavar="MODEL",
+        help="lens distortion: auto (default: k1 when the points spread over the image), none, "
+        "k1, k1k2, or five known coefficients k1,k2,p1,p2,k3 (OpenCV's order)",
     )
     solve.add_argument(
         "--degeneracy-tol",
