@@ -8,7 +8,9 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector2;
 use planecam::camera::Intrinsics;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng, Scene};
-use planecam::{estimate, homography, solve_p4p, solvers, EstimateOptions, SolveOptions};
+use planecam::{
+    estimate, homography, solve_p4p, solvers, DistortionModel, EstimateOptions, SolveOptions,
+};
 use std::hint::black_box;
 
 const SCENES: usize = 64;
@@ -101,6 +103,30 @@ fn bench(c: &mut Criterion) {
             estimate(black_box(&s.object), black_box(&noisy[k]), *pp, &eopts)
         })
     });
+    // Real-photo model: the principal point under a prior (24 px) and k1 under its prior, with
+    // an image size the points fill (so that k1 is estimated).
+    let sizes: Vec<EstimateOptions> = fifty
+        .iter()
+        .map(|(s, pp)| {
+            let reach = s.image.iter().map(|q| (q - pp).norm()).fold(0.0, f64::max);
+            EstimateOptions {
+                principal_point_sigma: 24.0,
+                distortion: DistortionModel::K1,
+                image_size: Some((1.8 * reach, 1.8 * reach)),
+                ..EstimateOptions::default()
+            }
+        })
+        .collect();
+    c.bench_function(
+        "estimate (LM) 50 points, 0.5 px noise, cx, cy and k1 under priors",
+        |b| {
+            b.iter(|| {
+                k = (k + 1) % SCENES;
+                let (s, pp) = &fifty[k];
+                estimate(black_box(&s.object), black_box(&noisy[k]), *pp, &sizes[k])
+            })
+        },
+    );
 }
 
 criterion_group!(benches, bench);

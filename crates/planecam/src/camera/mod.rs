@@ -138,7 +138,11 @@ impl Camera {
         if !(x_cam.z > 0.0) {
             return None;
         }
-        let n = Vector2::new(x_cam.x / x_cam.z, x_cam.y / x_cam.z);
+        let iz = 1.0 / x_cam.z;
+        let n = Vector2::new(x_cam.x * iz, x_cam.y * iz);
+        if self.distortion.is_zero() {
+            return Some(self.pixel_of_normalized(&n));
+        }
         Some(self.pixel_of_normalized(&self.distortion.apply(&n)))
     }
 
@@ -161,6 +165,20 @@ impl Camera {
         let (f, fy) = (k.f, k.fy());
         let iz = 1.0 / x_cam.z;
         let n = Vector2::new(x_cam.x * iz, x_cam.y * iz);
+        if self.distortion.is_zero() {
+            // The pinhole camera: d(x'', y'') / d(x', y') = I; the distortion columns are
+            // those of the model at k = 0.
+            let uv = Vector2::new(k.cx + f * n.x, k.cy + fy * n.y);
+            let jx = Matrix2x3::new(f * iz, 0.0, -f * n.x * iz, 0.0, fy * iz, -fy * n.y * iz);
+            let r2 = n.x * n.x + n.y * n.y;
+            let xy2 = 2.0 * n.x * n.y;
+            #[rustfmt::skip]
+            let ji = SMatrix::<f64, 2, 9>::from_row_slice(&[
+                n.x, 0.0, 1.0, 0.0, f * n.x * r2, f * n.x * r2 * r2, f * xy2, f * (r2 + 2.0 * n.x * n.x), f * n.x * r2 * r2 * r2,
+                k.alpha * n.y, f * n.y, 0.0, 1.0, fy * n.y * r2, fy * n.y * r2 * r2, fy * (r2 + 2.0 * n.y * n.y), fy * xy2, fy * n.y * r2 * r2 * r2,
+            ]);
+            return Some((uv, jx, ji));
+        }
         let (d, jn, jk) = self.distortion.apply_with_jacobians(&n);
         let uv = Vector2::new(k.cx + f * d.x, k.cy + fy * d.y);
         // d n / d X_cam = [[1/z, 0, -x/z], [0, 1/z, -y/z]].

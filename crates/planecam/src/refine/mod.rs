@@ -366,7 +366,18 @@ pub fn refine(
                 lambda = (lambda / 10.0).max(1e-15);
                 match assemble(problem, &camera, &poses) {
                     Some(s) => system = s,
-                    None => break,
+                    None => {
+                        // Not reachable in exact arithmetic (the cost was finite); stop safely.
+                        let pixel_cost =
+                            problem.pixel_cost(&camera, &poses).unwrap_or(f64::INFINITY);
+                        return Refined {
+                            camera,
+                            poses,
+                            pixel_cost,
+                            iterations,
+                            converged: false,
+                        };
+                    }
                 }
                 // Converged when the step is negligible; a decrease at the rounding level of
                 // the cost alone is not enough (f is determined far more finely than the cost
@@ -386,7 +397,7 @@ pub fn refine(
             }
         }
     }
-    let pixel_cost = problem.pixel_cost(&camera, &poses).unwrap_or(f64::INFINITY);
+    let pixel_cost = system.views.iter().map(|v| v.pixel_cost).sum();
     Refined {
         camera,
         poses,

@@ -68,31 +68,51 @@ pub(crate) fn view_system(
     pose: &Pose,
     view: usize,
 ) -> Option<ViewSystem> {
+    // One monomorphized accumulation per block size (6 pose parameters plus the estimated
+    // intrinsics), so that the rank-one updates are unrolled and vectorized.
+    macro_rules! dispatch {
+        ($($n:literal)*) => {
+            match problem.free.len() + 6 {
+                $($n => accumulate::<$n>(problem, camera, pose, view),)*
+                _ => unreachable!("at most 9 intrinsics"),
+            }
+        };
+    }
+    dispatch!(6 7 8 9 10 11 12 13 14 15)
+}
+
+fn accumulate<const N: usize>(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    pose: &Pose,
+    view: usize,
+) -> Option<ViewSystem> {
     let free = &problem.free;
     let params = camera.params();
-    let n = free.len() + 6;
     let data = &problem.views[view];
-    let mut h = [[0.0f64; MAX]; MAX];
-    let mut g = [0.0f64; MAX];
+    let mut h = SMatrix::<f64, N, N>::zeros();
+    let mut g = SVector::<f64, N>::zeros();
     let mut pixel_cost = 0.0;
     for (p, q) in data.object.iter().zip(data.image) {
         let ([a, b], res) = point_rows(camera, free, &params, pose, p, q)?;
+        let a = SVector::<f64, N>::from_fn(|i, _| a[i]);
+        let b = SVector::<f64, N>::from_fn(|i, _| b[i]);
         pixel_cost += res.norm_squared();
-        for i in 0..n {
-            let (ai, bi) = (a[i], b[i]);
-            g[i] += ai * res.x + bi * res.y;
-            for j in i..n {
-                h[i][j] += ai * a[j] + bi * b[j];
-            }
-        }
+        h += a * a.transpose() + b * b.transpose();
+        g += a * res.x + b * res.y;
     }
     let wt = problem.weight();
     let nc = free.len();
-    let at = |i: usize, j: usize| if i <= j { h[i][j] } else { h[j][i] } * wt;
     Some(ViewSystem {
-        u: Mat9::from_fn(|i, j| if i < nc && j < nc { at(i, j) } else { 0.0 }),
-        w: Mat96::from_fn(|i, j| if i < nc { at(i, nc + j) } else { 0.0 }),
-        v: Matrix6::from_fn(|i, j| at(nc + i, nc + j)),
+        u: Mat9::from_fn(|i, j| {
+            if i < nc && j < nc {
+                h[(i, j)] * wt
+            } else {
+                0.0
+            }
+        }),
+        w: Mat96::from_fn(|i, j| if i < nc { h[(i, nc + j)] * wt } else { 0.0 }),
+        v: Matrix6::from_fn(|i, j| h[(nc + i, nc + j)] * wt),
         g_c: Vec9::from_fn(|i, _| if i < nc { g[i] * wt } else { 0.0 }),
         g_p: Vector6::from_fn(|i, _| g[nc + i] * wt),
         pixel_cost,
