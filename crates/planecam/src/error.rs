@@ -30,6 +30,20 @@ pub enum Arg {
     NoiseLevels,
     /// The estimation method of the experiment ([`crate::experiment::Method`]).
     Method,
+    /// The inlier threshold of the robust estimator, pixels ([`crate::robust`]).
+    Threshold,
+    /// The success probability of the robust estimator's stopping rule.
+    Confidence,
+    /// The sample limit of the robust estimator.
+    MaxIterations,
+    /// The least number of inliers of a robust model.
+    MinInliers,
+    /// The per-point quality scores (PROSAC ordering).
+    Scores,
+    /// The plausible focal lengths of the robust estimator.
+    FRange,
+    /// The plausible aspect ratios of the robust estimator.
+    AlphaRange,
 }
 
 impl Arg {
@@ -49,6 +63,13 @@ impl Arg {
             Arg::Noise => "noise",
             Arg::NoiseLevels => "noise_levels",
             Arg::Method => "method",
+            Arg::Threshold => "threshold",
+            Arg::Confidence => "confidence",
+            Arg::MaxIterations => "max_iterations",
+            Arg::MinInliers => "min_inliers",
+            Arg::Scores => "scores",
+            Arg::FRange => "f_range",
+            Arg::AlphaRange => "alpha_range",
         }
     }
 }
@@ -240,6 +261,21 @@ pub enum Error {
          use more points, check the principal point, or fix alpha"
     )]
     NoRealSolution { u: f64, w: f64 },
+    /// The robust estimator found no camera supported by enough points ([`crate::robust`]).
+    #[error(
+        "no model found: {iterations} samples of the {points} points gave no camera with at \
+         least {min_inliers} inliers within {threshold} px (best: {best_inliers}); samples \
+         refused or scored: {rejections}; the correspondences may be all outliers: check them, \
+         or raise threshold, max_iterations or the f_range / alpha_range"
+    )]
+    NoModelFound {
+        points: usize,
+        iterations: usize,
+        best_inliers: usize,
+        min_inliers: usize,
+        threshold: f64,
+        rejections: crate::robust::Rejections,
+    },
 }
 
 impl Error {

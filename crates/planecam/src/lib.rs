@@ -35,6 +35,7 @@ pub mod homography;
 pub mod plane;
 pub mod pose;
 pub mod refine;
+pub mod robust;
 pub mod rotation;
 pub mod sim;
 pub mod solvers;
@@ -49,6 +50,7 @@ pub use estimate::{
     estimate, estimate_3d, estimate_pose, estimate_pose_3d, Estimate, EstimateOptions, Start,
 };
 pub use plane::{PlaneFrame, DEFAULT_PLANARITY_TOL};
+pub use robust::{estimate_robust, estimate_robust_3d, Rejections, RobustEstimate, RobustOptions};
 
 /// Tolerances of [`solve_p4p`] and [`solve_p4p_3d`].
 #[derive(Debug, Clone, Copy, PartialEq)]
