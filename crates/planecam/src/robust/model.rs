@@ -111,14 +111,31 @@ pub fn camera_from_homography(
     opts: &Plausible,
 ) -> Result<Hypothesis, Rejection> {
     let (intrinsics, rotation, translation) = match opts.fix_alpha {
-        None => match solve_from_homography(hc, &opts.pp, object, opts.degeneracy_tol) {
-            Ok(s) => (s.intrinsics, s.rotation, s.translation),
-            Err(Error::NoRealSolution { .. }) => return Err(Rejection::NoRealSolution),
-            Err(Error::Degenerate(crate::error::Degeneracy::PointsBehindCamera { .. })) => {
-                return Err(Rejection::BehindCamera)
+        None => {
+            // Eq. (10) and the plausibility of f and alpha first: most refused samples stop
+            // here, before the pose (solve_from_homography repeats these few operations).
+            let (a, b) = eq10_system(hc);
+            let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
+            let u = (b[0] * a[(1, 1)] - a[(0, 1)] * b[1]) / det;
+            let w = (a[(0, 0)] * b[1] - b[0] * a[(1, 0)]) / det;
+            if u > 0.0 && w > 0.0 && u.is_finite() && w.is_finite() {
+                let (f, alpha) = (1.0 / u.sqrt(), (u / w).sqrt());
+                if !(f >= opts.f_range.0 && f <= opts.f_range.1) {
+                    return Err(Rejection::FocalRange);
+                }
+                if !(alpha >= opts.alpha_range.0 && alpha <= opts.alpha_range.1) {
+                    return Err(Rejection::AspectRange);
+                }
             }
-            Err(_) => return Err(Rejection::Degenerate),
-        },
+            match solve_from_homography(hc, &opts.pp, object, opts.degeneracy_tol) {
+                Ok(s) => (s.intrinsics, s.rotation, s.translation),
+                Err(Error::NoRealSolution { .. }) => return Err(Rejection::NoRealSolution),
+                Err(Error::Degenerate(crate::error::Degeneracy::PointsBehindCamera { .. })) => {
+                    return Err(Rejection::BehindCamera)
+                }
+                Err(_) => return Err(Rejection::Degenerate),
+            }
+        }
         Some(alpha) => {
             // With alpha fixed, a plane parallel to a camera x or y axis is fine (f rests on
             // the other equation); only a fronto-parallel view leaves f undetermined.

@@ -81,12 +81,18 @@ pub fn msac(
 ) -> Option<Score> {
     let mut cost = 0.0;
     let mut inliers = 0;
-    // Check the bound every 16 points: the comparison is cheap, but not free.
+    let g = &h.g;
+    // Check the bound every 16 points: the comparison is cheap, but not free. The inlier test
+    // is |(a, b) - q w|^2 < T^2 w^2 with (a, b, w) = G (x, y, 1), w > 0: no division for the
+    // outliers.
     for (chunk_o, chunk_i) in object.chunks(16).zip(image.chunks(16)) {
         for (p, q) in chunk_o.iter().zip(chunk_i) {
-            let e2 = h.error2(p, q);
-            if e2 < t2 {
-                cost += e2;
+            let w = g[(2, 0)] * p.x + g[(2, 1)] * p.y + g[(2, 2)];
+            let du = g[(0, 0)] * p.x + g[(0, 1)] * p.y + g[(0, 2)] - q.x * w;
+            let dv = g[(1, 0)] * p.x + g[(1, 1)] * p.y + g[(1, 2)] - q.y * w;
+            let (d2, w2) = (du * du + dv * dv, w * w);
+            if w > 0.0 && d2 < t2 * w2 {
+                cost += d2 / w2;
                 inliers += 1;
             } else {
                 cost += t2;
