@@ -8,15 +8,23 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 """
 
 from ._batch import BatchResult, Status, solve_p4p_batch
-from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
+from ._errors import (
+    DegenerateError,
+    InvalidInputError,
+    NoModelError,
+    NoRealSolutionError,
+    PlanecamError,
+)
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_PLANARITY_TOL,
     Estimate,
+    RobustEstimate,
     Solution,
     __version__,
     estimate,
     estimate_pose,
+    estimate_robust,
     homography,
     simulate,
     solve_p4p,
@@ -29,13 +37,16 @@ __all__ = [
     "DegenerateError",
     "Estimate",
     "InvalidInputError",
+    "NoModelError",
     "NoRealSolutionError",
     "PlanecamError",
+    "RobustEstimate",
     "Solution",
     "Status",
     "__version__",
     "estimate",
     "estimate_pose",
+    "estimate_robust",
     "homography",
     "simulate",
     "solve_p4p",

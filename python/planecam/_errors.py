@@ -63,3 +63,25 @@ class NoRealSolutionError(PlanecamError):
         super().__init__(message)
         self.u = u
         self.w = w
+
+
+class NoModelError(InvalidInputError):
+    """The robust estimator found no camera supported by enough correspondences (all outliers,
+    or too few inliers within the threshold). ``iterations`` (samples drawn), ``best_inliers``,
+    ``min_inliers`` and ``rejections`` (samples refused by cause, and scored) say what it saw.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        argument: str | None = None,
+        iterations: int = 0,
+        best_inliers: int = 0,
+        min_inliers: int = 0,
+        rejections: dict[str, int] | None = None,
+    ) -> None:
+        super().__init__(message, argument)
+        self.iterations = iterations
+        self.best_inliers = best_inliers
+        self.min_inliers = min_inliers
+        self.rejections = dict(rejections or {})

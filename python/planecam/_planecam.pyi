@@ -14,10 +14,12 @@ __all__ = [
     "DEFAULT_DEGENERACY_TOL",
     "DEFAULT_PLANARITY_TOL",
     "Estimate",
+    "RobustEstimate",
     "Solution",
     "__version__",
     "estimate",
     "estimate_pose",
+    "estimate_robust",
     "experiment",
     "_solve_p4p_batch",
     "homography",
@@ -165,6 +167,87 @@ def estimate_pose(
 ) -> Estimate:
     """Pose with known intrinsics K from N >= 4 coplanar points; both planar-pose candidates
     are refined and the better one is returned."""
+
+@final
+class RobustEstimate:
+    """The maximum-likelihood estimate on the inliers from :func:`estimate_robust`, the
+    inliers, and what the sampling did. Immutable."""
+
+    @property
+    def f(self) -> float: ...
+    @property
+    def alpha(self) -> float: ...
+    @property
+    def fx(self) -> float: ...
+    @property
+    def fy(self) -> float: ...
+    @property
+    def principal_point(self) -> tuple[float, float]: ...
+    @property
+    def K(self) -> _F64: ...
+    @property
+    def R(self) -> _F64: ...
+    @property
+    def t(self) -> _F64: ...
+    @property
+    def rvec(self) -> _F64: ...
+    @property
+    def reprojection_error(self) -> float: ...
+    @property
+    def std(self) -> dict[str, float]: ...
+    @property
+    def covariance(self) -> _F64: ...
+    @property
+    def inliers(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def n_inliers(self) -> int: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def rejections(self) -> dict[str, int]: ...
+    @property
+    def local_optimizations(self) -> int: ...
+    @property
+    def f_range(self) -> tuple[float, float]: ...
+    @property
+    def refine_iterations(self) -> int: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def start(self) -> str: ...
+    @property
+    def warnings(self) -> tuple[str, ...]: ...
+    @property
+    def plane_origin(self) -> _F64 | None: ...
+    @property
+    def plane_axes(self) -> _F64 | None: ...
+
+def estimate_robust(
+    object_points: _ArrayLike,
+    image_points: _ArrayLike,
+    principal_point: _Pair | None = None,
+    image_size: _Pair | None = None,
+    *,
+    threshold: float = 3.0,
+    confidence: float = 0.9999,
+    max_iterations: int = 100000,
+    seed: int | None = None,
+    scores: _ArrayLike | None = None,
+    fix_alpha: float | None = None,
+    f_range: tuple[float, float] | None = None,
+    alpha_range: tuple[float, float] = (0.5, 2.0),
+    min_inliers: int = 8,
+    local_optimization: bool = True,
+    sigma: float | None = None,
+    refine_iterations: int = 100,
+    degeneracy_tol: float = ...,
+    planarity_tol: float = ...,
+) -> RobustEstimate:
+    """f, alpha (or f alone with fix_alpha), R, t from N >= 4 coplanar correspondences with
+    outliers: LO-MSAC around the paper's 4-point solver (samples refused early when collinear,
+    behind the camera, degenerate, without a real solution or implausible), then the
+    maximum-likelihood estimate on the inliers. Deterministic for a given seed (default 0).
+    Raises NoModelError when no camera has min_inliers inliers within threshold pixels."""
 
 def paper_setup() -> dict[str, Any]:
     """The paper's set-up (section 5) and the experiment's defaults: ``f``, ``alpha``,

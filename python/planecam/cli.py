@@ -16,8 +16,10 @@ from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_PLANARITY_TOL,
     Estimate,
+    RobustEstimate,
     Solution,
     estimate,
+    estimate_robust,
     paper_setup,
     solve_p4p,
 )
@@ -28,7 +30,7 @@ EXIT_DEGENERATE = 3
 EXIT_NO_REAL_SOLUTION = 4
 
 
-Result = Union[Solution, Estimate]
+Result = Union[Solution, Estimate, RobustEstimate]
 
 
 def solution_to_dict(s: Result, n_points: int) -> dict[str, Any]:
@@ -61,6 +63,10 @@ def solution_to_dict(s: Result, n_points: int) -> dict[str, Any]:
         out["converged"] = s.converged
         out["start"] = s.start
         out["warnings"] = list(s.warnings)
+    if isinstance(s, RobustEstimate):
+        out["method"] = "robust (LO-MSAC), then maximum likelihood on the inliers"
+        out.update(iterations=s.refine_iterations, samples=s.iterations, n_inliers=s.n_inliers)
+        out.update(inliers=s.inliers.tolist(), rejections=s.rejections)
     if s.plane_origin is not None and s.plane_axes is not None:
         out["plane_origin"] = s.plane_origin.tolist()
         out["plane_axes"] = s.plane_axes.tolist()
@@ -90,6 +96,11 @@ def format_solution(s: Result, problem: Problem) -> str:
         if isinstance(s, Solution)
         else f"maximum likelihood, {s.iterations} iterations from the {s.start} start"
     )
+    if isinstance(s, RobustEstimate):
+        method = (
+            f"robust: {s.n_inliers} inliers after {s.iterations} samples, maximum likelihood "
+            f"on them ({s.refine_iterations} iterations)"
+        )
     lines = [
         f"planecam {__version__}: {problem.name or 'input'}, {n} points, {method}",
         f"  f                 {_pm(s.f, '.3f', sd.get('f'))} px",
@@ -141,11 +152,21 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     tols = {"degeneracy_tol": args.degeneracy_tol, "planarity_tol": args.planarity_tol}
     s: Result
     if args.linear:
-        if args.fix_alpha is not None or args.sigma is not None:
+        if args.fix_alpha is not None or args.sigma is not None or args.robust:
             raise InvalidInputError(
-                "--fix-alpha and --sigma apply to the refined estimate: drop --linear"
+                "--fix-alpha, --sigma and --robust apply to the refined estimate: drop --linear"
             )
         s = solve_p4p(*points, principal_point=pp, image_size=size, **tols)
+    elif args.robust:
+        s = estimate_robust(
+            *points,
+            principal_point=pp,
+            image_size=size,
+            threshold=args.threshold,
+            fix_alpha=args.fix_alpha,
+            sigma=args.sigma,
+            **tols,
+        )
     else:
         s = estimate(
             *points,
@@ -285,6 +306,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     solve.add_argument(
         "--sigma", type=float, metavar="PX", help="known pixel noise for the uncertainty"
+    )
+    solve.add_argument(
+        "--robust",
+        action="store_true",
+        help="some correspondences may be wrong: LO-MSAC, then maximum likelihood on the inliers",
+    )
+    solve.add_argument(
+        "--threshold",
+        type=float,
+        default=3.0,
+        metavar="PX",
+        help="inlier threshold of --robust, pixels (default %(default)s)",
     )
     solve.add_argument("--json", action="store_true", help="print machine-readable JSON")
     solve.set_defaults(func=_cmd_solve)

@@ -8,6 +8,7 @@ mod batch;
 mod estimate;
 mod experiment;
 mod result;
+mod robust;
 
 use result::HasCamera;
 
@@ -47,6 +48,7 @@ fn error_argument(e: &Error) -> Option<Arg> {
         | Error::InvalidValue { arg, .. } => Some(*arg),
         Error::LengthMismatch { .. } => Some(Arg::ImagePoints),
         Error::NotCoplanar { .. } => Some(Arg::ObjectPoints),
+        Error::NoModelFound { .. } => Some(Arg::ImagePoints),
         Error::Degenerate(_) | Error::NoRealSolution { .. } => None,
     }
 }
@@ -371,6 +373,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(homography, m)?)?;
     experiment::register(m)?;
     batch::register(m)?;
+    robust::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;
     m.add("DEFAULT_PLANARITY_TOL", planecam::DEFAULT_PLANARITY_TOL)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

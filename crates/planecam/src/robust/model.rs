@@ -54,26 +54,33 @@ pub struct Plausible {
     pub degeneracy_tol: f64,
 }
 
-/// The four triangle determinants of a sample, D[k] omitting point k, and the squared RMS
-/// radius of its points.
-fn triangles(p: &[Vector2<f64>; 4]) -> ([f64; 4], f64) {
-    let c = (p[0] + p[1] + p[2] + p[3]) * 0.25;
-    let r2 = p.iter().map(|q| (q - c).norm_squared()).sum::<f64>() * 0.25;
+/// The four triangle determinants of a sample, D[k] omitting point k.
+fn triangles(p: &[Vector2<f64>; 4]) -> [f64; 4] {
     let det = |a: usize, b: usize, d: usize| (p[b] - p[a]).perp(&(p[d] - p[a]));
-    ([det(1, 2, 3), det(0, 2, 3), det(0, 1, 3), det(0, 1, 2)], r2)
+    [det(1, 2, 3), det(0, 2, 3), det(0, 1, 3), det(0, 1, 2)]
 }
 
-/// Tests 1 and 2 on the raw coordinates (no homography yet).
+/// The squared RMS distance of four points from their centroid.
+fn spread2(p: &[Vector2<f64>; 4]) -> f64 {
+    let c = (p[0] + p[1] + p[2] + p[3]) * 0.25;
+    p.iter().map(|q| (q - c).norm_squared()).sum::<f64>() * 0.25
+}
+
+/// Tests 1 and 2 on the raw coordinates (no homography yet). The orientation test runs
+/// first, as it is the cheaper and refuses most samples with an outlier; a nearly collinear
+/// sample may therefore be counted as behind the camera.
 pub fn check_sample(object: &[Vector2<f64>; 4], image: &[Vector2<f64>; 4]) -> Option<Rejection> {
-    let (dobj, ro) = triangles(object);
-    let (dimg, ri) = triangles(image);
-    let (to, ti) = (COLLINEAR_SAMPLE_TOL * ro, COLLINEAR_SAMPLE_TOL * ri);
-    if (0..4).any(|k| !(dobj[k].abs() > to && dimg[k].abs() > ti)) {
-        return Some(Rejection::Collinear);
-    }
+    let (dobj, dimg) = (triangles(object), triangles(image));
     let s0 = (dobj[0] > 0.0) == (dimg[0] > 0.0);
     if (1..4).any(|k| ((dobj[k] > 0.0) == (dimg[k] > 0.0)) != s0) {
         return Some(Rejection::BehindCamera);
+    }
+    let (to, ti) = (
+        COLLINEAR_SAMPLE_TOL * spread2(object),
+        COLLINEAR_SAMPLE_TOL * spread2(image),
+    );
+    if (0..4).any(|k| !(dobj[k].abs() > to && dimg[k].abs() > ti)) {
+        return Some(Rejection::Collinear);
     }
     None
 }
@@ -247,9 +254,12 @@ mod tests {
         ob[3] = pb;
         ib[3] = k.project(&xb).unwrap();
         assert_eq!(check_sample(&ob, &ib), Some(Rejection::BehindCamera));
+        // Nearly collinear points of a valid view: past the orientation test, refused as
+        // collinear.
         let mut line = o;
-        line[3] = (o[0] + o[1]) * 0.5;
-        assert_eq!(check_sample(&line, &i), Some(Rejection::Collinear));
+        line[3] = (o[0] + o[1]) * 0.5 + Vector2::new(-1e-6, 1e-5);
+        let il = line.map(|p| k.project(&(r * Vector3::new(p.x, p.y, 0.0) + t)).unwrap());
+        assert_eq!(check_sample(&line, &il), Some(Rejection::Collinear));
         // A focal range that excludes 900 px.
         let narrow = Plausible {
             f_range: (10.0, 500.0),
