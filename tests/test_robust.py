@@ -41,7 +41,9 @@ def scene(seed: int, n: int, ratio: float, sigma: float) -> dict:
     truth[out] = False
     noisy = img + rng.normal(0, sigma, img.shape) * (sigma > 0)
     angle = rng.uniform(0, 2 * np.pi, len(out))
-    noisy[out] = img[out] + rng.uniform(20, 400, (len(out), 1)) * np.c_[np.cos(angle), np.sin(angle)]
+    noisy[out] = (
+        img[out] + rng.uniform(20, 400, (len(out), 1)) * np.c_[np.cos(angle), np.sin(angle)]
+    )
     return {"obj": obj, "img": noisy, "truth": truth, "f": f, "alpha": alpha, "R": r, "t": t}
 
 

@@ -228,15 +228,15 @@ def estimate_robust(
     principal_point: _Pair | None = None,
     image_size: _Pair | None = None,
     *,
-    threshold: float = 3.0,
-    confidence: float = 0.9999,
-    max_iterations: int = 100000,
+    threshold: float = ...,
+    confidence: float = ...,
+    max_iterations: int = ...,
     seed: int | None = None,
     scores: _ArrayLike | None = None,
     fix_alpha: float | None = None,
     f_range: tuple[float, float] | None = None,
-    alpha_range: tuple[float, float] = (0.5, 2.0),
-    min_inliers: int = 8,
+    alpha_range: tuple[float, float] = ...,
+    min_inliers: int = ...,
     local_optimization: bool = True,
     sigma: float | None = None,
     refine_iterations: int = 100,
@@ -247,7 +247,10 @@ def estimate_robust(
     outliers: LO-MSAC around the paper's 4-point solver (samples refused early when collinear,
     behind the camera, degenerate, without a real solution or implausible), then the
     maximum-likelihood estimate on the inliers. Deterministic for a given seed (default 0).
-    Raises NoModelError when no camera has min_inliers inliers within threshold pixels."""
+    Defaults: threshold 3.0 px, confidence 0.9999, max_iterations 100000, alpha_range
+    (0.5, 2.0), min_inliers 8, f_range 0.1 to 100 times the RMS distance of the image points
+    from the principal point. Raises NoModelError when no camera has min_inliers inliers
+    within threshold pixels."""
 
 def paper_setup() -> dict[str, Any]:
     """The paper's set-up (section 5) and the experiment's defaults: ``f``, ``alpha``,
