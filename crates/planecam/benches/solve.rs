@@ -8,7 +8,10 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector2;
 use planecam::camera::Intrinsics;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng, Scene};
-use planecam::{estimate, homography, solve_p4p, solvers, EstimateOptions, SolveOptions};
+use planecam::{
+    estimate, estimate_robust, homography, solve_p4p, solvers, EstimateOptions, RobustOptions,
+    SolveOptions,
+};
 use std::hint::black_box;
 
 const SCENES: usize = 64;
@@ -100,6 +103,53 @@ fn bench(c: &mut Criterion) {
             let (s, pp) = &fifty[k];
             estimate(black_box(&s.object), black_box(&noisy[k]), *pp, &eopts)
         })
+    });
+    // The robust estimator: 1000 points, half of them replaced by pixels uniform over a
+    // 1920 x 1080 image, 1 px noise on the others, threshold 4 px.
+    let mut rng = Rng::new(7);
+    let intrinsics = Intrinsics {
+        f: 1500.0,
+        alpha: 1.0,
+        cx: 959.5,
+        cy: 539.5,
+    };
+    let spec = GeneralSceneSpec {
+        intrinsics,
+        points: 1000,
+        tilt: (0.5, 1.0),
+    };
+    let s = general_scene(&mut rng, &spec);
+    let image: Vec<Vector2<f64>> = s
+        .image
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            if i % 2 == 0 {
+                Vector2::new(rng.uniform(0.0, 1919.0), rng.uniform(0.0, 1079.0))
+            } else {
+                q + Vector2::new(rng.normal(), rng.normal())
+            }
+        })
+        .collect();
+    let pp = intrinsics.principal_point();
+    let ropts = RobustOptions {
+        threshold: 4.0,
+        ..RobustOptions::default()
+    };
+    let r = estimate_robust(&s.object, &image, pp, None, &ropts).expect("solvable");
+    c.bench_function("estimate_robust 1000 points, 50 % outliers, 1 px", |b| {
+        b.iter(|| estimate_robust(black_box(&s.object), black_box(&image), pp, None, &ropts))
+    });
+    let (io, ii): (Vec<_>, Vec<_>) = s
+        .object
+        .iter()
+        .zip(&image)
+        .zip(&r.inliers)
+        .filter(|(_, &keep)| keep)
+        .map(|((p, q), _)| (*p, *q))
+        .unzip();
+    c.bench_function("estimate (LM) on those 500 inliers", |b| {
+        b.iter(|| estimate(black_box(&io), black_box(&ii), pp, &eopts))
     });
 }
 

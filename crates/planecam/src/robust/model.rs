@@ -71,8 +71,10 @@ fn spread2(p: &[Vector2<f64>; 4]) -> f64 {
 /// sample may therefore be counted as behind the camera.
 pub fn check_sample(object: &[Vector2<f64>; 4], image: &[Vector2<f64>; 4]) -> Option<Rejection> {
     let (dobj, dimg) = (triangles(object), triangles(image));
-    let s0 = (dobj[0] > 0.0) == (dimg[0] > 0.0);
-    if (1..4).any(|k| ((dobj[k] > 0.0) == (dimg[k] > 0.0)) != s0) {
+    // Branch-free: whether each pair of orientations differs, then one test that all agree.
+    let differ = |k: usize| u8::from(dobj[k] > 0.0) ^ u8::from(dimg[k] > 0.0);
+    let bits = differ(0) | differ(1) << 1 | differ(2) << 2 | differ(3) << 3;
+    if bits != 0 && bits != 0b1111 {
         return Some(Rejection::BehindCamera);
     }
     let (to, ti) = (
