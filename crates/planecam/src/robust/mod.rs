@@ -16,8 +16,9 @@
 //! `confidence` (the standard bound k = log(1 - confidence) / log(1 - w^4), w the best inlier
 //! ratio so far; Fischler & Bolles 1981) or at `max_iterations`. The final model is the
 //! maximum-likelihood estimate ([`crate::estimate`]) on the inliers, with its covariance; the
-//! inliers are then re-selected with that model and the estimate repeated until they no
-//! longer change (at most [`FINAL_ROUNDS`] times). With PROSAC the loop also stops when the
+//! inliers are then re-selected with that model and the estimate repeated while more than 1 %
+//! of them change (at most [`FINAL_ROUNDS`] times); the reported inliers are the points the
+//! final estimate used. With PROSAC the loop also stops when the
 //! same bound holds within the set of best-ranked points the samples are drawn from (PROSAC's
 //! maximality criterion; the non-randomness test is replaced by `min_inliers`).
 //!
@@ -59,6 +60,11 @@ pub const DEFAULT_F_RANGE_RADII: (f64, f64) = (0.1, 100.0);
 pub const DEFAULT_MIN_INLIERS: usize = 8;
 /// At most this many final estimates with re-selected inliers.
 pub const FINAL_ROUNDS: usize = 3;
+/// The inliers are re-selected with the final estimate and it is repeated only when more
+/// than 1 / FINAL_CHANGE_DIVISOR of them change: a few points at the threshold move the
+/// maximum-likelihood estimate by far less than its standard deviation, and each round costs
+/// a full estimate.
+pub const FINAL_CHANGE_DIVISOR: usize = 100;
 
 /// Options of [`estimate_robust`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -235,8 +241,8 @@ pub struct RobustEstimate {
     /// The maximum-likelihood estimate on the inliers (its reprojection error and covariance
     /// are over the inliers).
     pub estimate: Estimate,
-    /// Per input point: within the threshold of the final model (and the points the final
-    /// estimate used).
+    /// Per input point: the points the final estimate used (within the threshold of the
+    /// local-optimized model, or of the previous estimate when more than 1 % changed).
     pub inliers: Vec<bool>,
     pub n_inliers: usize,
     /// Samples drawn.
@@ -397,7 +403,11 @@ fn finish(
         let e = run(&selected)?;
         let next: Vec<bool> = (0..image.len()).map(|i| err2(&e, i) < t2).collect();
         let count = next.iter().filter(|&&b| b).count();
-        if next == mask || round >= FINAL_ROUNDS || count < SAMPLE_SIZE {
+        let changed = next.iter().zip(&mask).filter(|(a, b)| a != b).count();
+        if changed * FINAL_CHANGE_DIVISOR <= selected.len()
+            || round >= FINAL_ROUNDS
+            || count < SAMPLE_SIZE
+        {
             return Ok(RobustEstimate {
                 estimate: e,
                 n_inliers: selected.len(),
