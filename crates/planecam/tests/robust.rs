@@ -215,10 +215,10 @@ fn prosac_scores_find_the_model_in_fewer_samples() {
     let ranked = estimate_robust(&s.object, &image, pp(&s), Some(&scores), &opts).unwrap();
     assert_eq!(plain.inliers, ranked.inliers);
     assert!(
-        ranked.rejections.scored < plain.rejections.scored,
-        "{:?} vs {:?}",
-        ranked.rejections,
-        plain.rejections
+        ranked.iterations * 5 < plain.iterations,
+        "{} vs {} samples",
+        ranked.iterations,
+        plain.iterations
     );
 }
 

@@ -20,7 +20,8 @@
 //! of them change (at most [`FINAL_ROUNDS`] times); the reported inliers are the points the
 //! final estimate used. With PROSAC the loop also stops when the
 //! same bound holds within the set of best-ranked points the samples are drawn from (PROSAC's
-//! maximality criterion; the non-randomness test is replaced by `min_inliers`).
+//! maximality criterion; the non-randomness test is replaced by `min_inliers` and
+//! [`PROSAC_MIN_SET`]).
 //!
 //! Deterministic: one seed, the crate's portable generator, one thread; the same input and
 //! seed give the same bits.
@@ -58,6 +59,10 @@ pub const DEFAULT_ALPHA_RANGE: (f64, f64) = (0.5, 2.0);
 pub const DEFAULT_F_RANGE_RADII: (f64, f64) = (0.1, 100.0);
 /// Default least number of inliers of a model (at most the number of points).
 pub const DEFAULT_MIN_INLIERS: usize = 8;
+/// PROSAC's own stopping rule applies once the samples are drawn from at least this many
+/// best-ranked points (or all): a handful of top-ranked points agreeing with a model is no
+/// evidence against a wrong ranking (a stand-in for the paper's non-randomness test).
+pub const PROSAC_MIN_SET: usize = 50;
 /// At most this many final estimates with re-selected inliers.
 pub const FINAL_ROUNDS: usize = 3;
 /// The inliers are re-selected with the final estimate and it is repeated only when more
@@ -325,6 +330,7 @@ fn search(
                 counted += 1;
             }
             if inliers_in_set >= min_inliers
+                && set >= PROSAC_MIN_SET.min(n)
                 && iterations >= needed(inliers_in_set, set, opts.confidence)
             {
                 break;
