@@ -8,7 +8,13 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 """
 
 from ._batch import BatchResult, Status, solve_p4p_batch
-from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
+from ._errors import (
+    DegenerateError,
+    InvalidInputError,
+    NoModelError,
+    NoRealSolutionError,
+    PlanecamError,
+)
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_DISTORTION,
@@ -16,10 +22,12 @@ from ._planecam import (
     DISTORTION_SIGMA,
     PRINCIPAL_POINT_SIGMA_FRACTION,
     Estimate,
+    RobustEstimate,
     Solution,
     __version__,
     estimate,
     estimate_pose,
+    estimate_robust,
     homography,
     project_points,
     simulate,
@@ -37,13 +45,16 @@ __all__ = [
     "DegenerateError",
     "Estimate",
     "InvalidInputError",
+    "NoModelError",
     "NoRealSolutionError",
     "PlanecamError",
+    "RobustEstimate",
     "Solution",
     "Status",
     "__version__",
     "estimate",
     "estimate_pose",
+    "estimate_robust",
     "homography",
     "project_points",
     "simulate",

@@ -17,8 +17,10 @@ from ._planecam import (
     DEFAULT_PLANARITY_TOL,
     PRINCIPAL_POINT_SIGMA_FRACTION,
     Estimate,
+    RobustEstimate,
     Solution,
     estimate,
+    estimate_robust,
     paper_setup,
     solve_p4p,
 )
@@ -29,7 +31,7 @@ EXIT_DEGENERATE = 3
 EXIT_NO_REAL_SOLUTION = 4
 
 
-Result = Union[Solution, Estimate]
+Result = Union[Solution, Estimate, RobustEstimate]
 
 
 def solution_to_dict(s: Result, n_points: int) -> dict[str, Any]:
@@ -65,6 +67,10 @@ def solution_to_dict(s: Result, n_points: int) -> dict[str, Any]:
         out["converged"] = s.converged
         out["start"] = s.start
         out["warnings"] = list(s.warnings)
+    if isinstance(s, RobustEstimate):
+        out["method"] = "robust (LO-MSAC), then maximum likelihood on the inliers"
+        out.update(iterations=s.refine_iterations, samples=s.iterations, n_inliers=s.n_inliers)
+        out.update(inliers=s.inliers.tolist(), rejections=s.rejections)
     if s.plane_origin is not None and s.plane_axes is not None:
         out["plane_origin"] = s.plane_origin.tolist()
         out["plane_axes"] = s.plane_axes.tolist()
@@ -87,7 +93,7 @@ def _pm(value: float, fmt: str, std: float | None) -> str:
 _MODE_WORDS = {"free": "estimated", "prior": "estimated under a prior", "fixed": "fixed"}
 
 
-def _intrinsics_lines(s: Estimate) -> list[str]:
+def _intrinsics_lines(s: Estimate | RobustEstimate) -> list[str]:
     """The principal point and the distortion, with std and how each was treated."""
     sd, modes = s.std, s.modes
     cx, cy = s.principal_point
@@ -119,6 +125,11 @@ def format_solution(s: Result, problem: Problem) -> str:
         if isinstance(s, Solution)
         else f"maximum likelihood, {s.iterations} iterations from the {s.start} start"
     )
+    if isinstance(s, RobustEstimate):
+        method = (
+            f"robust: {s.n_inliers} inliers after {s.iterations} samples, maximum likelihood "
+            f"on them ({s.refine_iterations} iterations)"
+        )
     lines = [
         f"planecam {__version__}: {problem.name or 'input'}, {n} points, {method}",
         f"  f                 {_pm(s.f, '.3f', sd.get('f'))} px",
@@ -191,15 +202,28 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     tols = {"degeneracy_tol": args.degeneracy_tol, "planarity_tol": args.planarity_tol}
     s: Result
     if args.linear:
-        if any(
-            v is not None
-            for v in (args.fix_alpha, args.sigma, args.distortion, args.principal_point_sigma)
+        if (
+            any(
+                v is not None
+                for v in (args.fix_alpha, args.sigma, args.distortion, args.principal_point_sigma)
+            )
+            or args.robust
         ):
             raise InvalidInputError(
-                "--fix-alpha, --sigma, --distortion and --principal-point-sigma apply to the "
-                "refined estimate: drop --linear"
+                "--fix-alpha, --sigma, --distortion, --principal-point-sigma and --robust apply "
+                "to the refined estimate: drop --linear"
             )
         s = solve_p4p(*points, principal_point=pp, image_size=None if pp else size, **tols)
+    elif args.robust:
+        s = estimate_robust(
+            *points,
+            principal_point=pp,
+            image_size=None if pp else size,
+            threshold=args.threshold,
+            fix_alpha=args.fix_alpha,
+            sigma=args.sigma,
+            **tols,
+        )
     else:
         s = estimate(
             *points,
@@ -356,6 +380,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     solve.add_argument(
         "--sigma", type=float, metavar="PX", help="known pixel noise for the uncertainty"
+    )
+    solve.add_argument(
+        "--robust",
+        action="store_true",
+        help="some correspondences may be wrong: LO-MSAC, then maximum likelihood on the inliers",
+    )
+    solve.add_argument(
+        "--threshold",
+        type=float,
+        default=3.0,
+        metavar="PX",
+        help="inlier threshold of --robust, pixels (default %(default)s)",
     )
     solve.add_argument("--json", action="store_true", help="print machine-readable JSON")
     solve.set_defaults(func=_cmd_solve)

@@ -5,7 +5,7 @@ use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use planecam::camera::{Distortion, INTRINSIC_NAMES};
 use planecam::estimate::{principal_point_prior_sigma, PARAM_NAMES};
-use planecam::refine::Mode;
+use planecam::refine::{Mode, Modes};
 use planecam::{Arg, DistortionModel, Error, EstimateOptions, SolveOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
@@ -15,6 +15,20 @@ use crate::{
     fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, to_py_err,
     ObjectPoints, DETACH_MIN_POINTS,
 };
+
+/// The modes of the intrinsics by name, as the Python results show them.
+pub(crate) fn modes_dict<'py>(py: Python<'py>, modes: &Modes) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, mode) in INTRINSIC_NAMES.iter().zip(modes.0) {
+        let m = match mode {
+            Mode::Fixed => "fixed",
+            Mode::Free => "free",
+            Mode::Prior { .. } | Mode::LogPrior { .. } => "prior",
+        };
+        d.set_item(*name, m)?;
+    }
+    Ok(d)
+}
 
 /// The result of `estimate` / `estimate_pose`: the maximum-likelihood intrinsics and pose
 /// with their uncertainty. Immutable; array attributes are fresh copies.
@@ -45,16 +59,7 @@ camera_result_class!(PyEstimate, {
     /// How each intrinsic was treated: {"f": "free", "cx": "prior", "k3": "fixed", ...}.
     #[getter]
     fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for (name, mode) in INTRINSIC_NAMES.iter().zip(self.inner.modes.0) {
-            let m = match mode {
-                Mode::Fixed => "fixed",
-                Mode::Free => "free",
-                Mode::Prior { .. } | Mode::LogPrior { .. } => "prior",
-            };
-            d.set_item(*name, m)?;
-        }
-        Ok(d)
+        modes_dict(py, &self.inner.modes)
     }
     /// The pixel noise (px per coordinate) behind the covariance: the given sigma, or the
     /// estimate from the residuals; NaN when it could not be estimated.
@@ -180,7 +185,7 @@ type PrincipalPointSetup = (Vector2<f64>, f64, Option<(f64, f64)>);
 /// The principal point, its prior sigma and the image size from `estimate`'s arguments:
 /// `principal_point` given means known (sigma 0 unless `principal_point_sigma`); `image_size`
 /// alone means the image centre under the default prior.
-fn principal_point_setup(
+pub(crate) fn principal_point_setup(
     py: Python<'_>,
     pp: Option<&Bound<'_, PyAny>>,
     size: Option<&Bound<'_, PyAny>>,
