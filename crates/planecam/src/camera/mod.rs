@@ -134,6 +134,7 @@ impl Camera {
 
     /// The pixel of a point in the camera frame, as `cv::projectPoints`; `None` unless the
     /// point is in front of the camera (z > 0).
+    #[inline]
     pub fn project(&self, x_cam: &Vector3<f64>) -> Option<Vector2<f64>> {
         if !(x_cam.z > 0.0) {
             return None;
@@ -154,6 +155,7 @@ impl Camera {
 
     /// The pixel of a point in front of the camera, with d pixel / d X_cam (2 x 3) and
     /// d pixel / d (f, alpha, cx, cy, k1, k2, p1, p2, k3) (2 x 9); `None` unless z > 0.
+    #[inline]
     pub fn project_with_jacobians(
         &self,
         x_cam: &Vector3<f64>,

@@ -4,15 +4,12 @@
 
 use nalgebra::{Matrix6, SMatrix, SVector, Vector2, Vector3, Vector6};
 
-use super::{Free, Pose, Problem};
+use super::{Pose, Problem};
 use crate::camera::Camera;
 
 pub(crate) type Mat9 = SMatrix<f64, 9, 9>;
 pub(crate) type Vec9 = SVector<f64, 9>;
 pub(crate) type Mat96 = SMatrix<f64, 9, 6>;
-
-/// The largest block: 9 intrinsics and 6 pose parameters.
-const MAX: usize = 15;
 
 /// One view's share of the normal equations, in the compact order (free intrinsics, then the
 /// pose): the upper triangle of J^T J and J^T r, weighted by 1 / pixel_sigma^2.
@@ -29,36 +26,41 @@ pub(crate) struct ViewSystem {
     pub pixel_cost: f64,
 }
 
-/// The residual of one point and its Jacobian rows in the compact order; `None` if the point is
-/// not in front of the camera.
-#[inline]
-fn point_rows(
+/// The residual of one point and its two Jacobian rows in the compact order (the estimated
+/// intrinsics, then rx, ry, rz, tx, ty, tz); `None` if the point is not in front of the camera.
+#[inline(always)]
+fn point_rows<const N: usize>(
     camera: &Camera,
-    free: &Free,
-    params: &[f64; 9],
+    free: &[usize],
+    log_scale: &[f64; 9],
     pose: &Pose,
     p: &Vector2<f64>,
     q: &Vector2<f64>,
-) -> Option<([[f64; MAX]; 2], Vector2<f64>)> {
+) -> Option<([f64; N], [f64; N], Vector2<f64>)> {
     let r = &pose.rotation;
     // Plane points have z = 0: R X = x r1 + y r2.
     let xr = r.column(0) * p.x + r.column(1) * p.y;
     let xc = xr + pose.translation;
     let (uv, jx, ji) = camera.project_with_jacobians(&xc)?;
-    let nc = free.len();
-    let mut rows = [[0.0; MAX]; 2];
-    for (row, out) in rows.iter_mut().enumerate() {
-        for (k, &index) in free.indices().iter().enumerate() {
-            // f and alpha are optimised in the log: d / d log x = x d / dx.
-            out[k] = ji[(row, index)] * if index < 2 { params[index] } else { 1.0 };
-        }
-        let a = Vector3::new(jx[(row, 0)], jx[(row, 1)], jx[(row, 2)]);
-        // d X_cam / d rotation increment = -[xr]x, so the row is xr x a.
-        let rot = xr.cross(&a);
-        out[nc..nc + 3].copy_from_slice(rot.as_slice());
-        out[nc + 3..nc + 6].copy_from_slice(a.as_slice());
+    let nc = N - 6;
+    let mut a = [0.0; N];
+    let mut b = [0.0; N];
+    for (k, &index) in free.iter().enumerate().take(nc) {
+        // f and alpha are optimised in the log: d / d log x = x d / dx.
+        a[k] = ji[(0, index)] * log_scale[index];
+        b[k] = ji[(1, index)] * log_scale[index];
     }
-    Some((rows, uv - q))
+    // d X_cam / d rotation increment = -[xr]x, so each row is xr x (its d / d X_cam).
+    let (ju, jv) = (
+        Vector3::new(jx[(0, 0)], jx[(0, 1)], jx[(0, 2)]),
+        Vector3::new(jx[(1, 0)], jx[(1, 1)], jx[(1, 2)]),
+    );
+    let (ru, rv) = (xr.cross(&ju), xr.cross(&jv));
+    a[nc..nc + 3].copy_from_slice(ru.as_slice());
+    a[nc + 3..].copy_from_slice(ju.as_slice());
+    b[nc..nc + 3].copy_from_slice(rv.as_slice());
+    b[nc + 3..].copy_from_slice(jv.as_slice());
+    Some((a, b, uv - q))
 }
 
 /// The normal equations of one view; `None` if a point is not in front of the camera.
@@ -87,32 +89,32 @@ fn accumulate<const N: usize>(
     pose: &Pose,
     view: usize,
 ) -> Option<ViewSystem> {
-    let free = &problem.free;
+    let free = problem.free.indices();
     let params = camera.params();
+    let log_scale: [f64; 9] = std::array::from_fn(|i| if i < 2 { params[i] } else { 1.0 });
     let data = &problem.views[view];
-    let mut h = SMatrix::<f64, N, N>::zeros();
-    let mut g = SVector::<f64, N>::zeros();
+    // The upper triangle of J^T J, by rows; J^T r.
+    let mut h = [[0.0f64; N]; N];
+    let mut g = [0.0f64; N];
     let mut pixel_cost = 0.0;
     for (p, q) in data.object.iter().zip(data.image) {
-        let ([a, b], res) = point_rows(camera, free, &params, pose, p, q)?;
-        let a = SVector::<f64, N>::from_fn(|i, _| a[i]);
-        let b = SVector::<f64, N>::from_fn(|i, _| b[i]);
-        pixel_cost += res.norm_squared();
-        h += a * a.transpose() + b * b.transpose();
-        g += a * res.x + b * res.y;
+        let (a, b, res) = point_rows::<N>(camera, free, &log_scale, pose, p, q)?;
+        pixel_cost += res.x * res.x + res.y * res.y;
+        for i in 0..N {
+            let (ai, bi) = (a[i], b[i]);
+            g[i] += ai * res.x + bi * res.y;
+            for j in i..N {
+                h[i][j] += ai * a[j] + bi * b[j];
+            }
+        }
     }
     let wt = problem.weight();
-    let nc = free.len();
+    let nc = N - 6;
+    let at = |i: usize, j: usize| if i <= j { h[i][j] } else { h[j][i] } * wt;
     Some(ViewSystem {
-        u: Mat9::from_fn(|i, j| {
-            if i < nc && j < nc {
-                h[(i, j)] * wt
-            } else {
-                0.0
-            }
-        }),
-        w: Mat96::from_fn(|i, j| if i < nc { h[(i, nc + j)] * wt } else { 0.0 }),
-        v: Matrix6::from_fn(|i, j| h[(nc + i, nc + j)] * wt),
+        u: Mat9::from_fn(|i, j| if i < nc && j < nc { at(i, j) } else { 0.0 }),
+        w: Mat96::from_fn(|i, j| if i < nc { at(i, nc + j) } else { 0.0 }),
+        v: Matrix6::from_fn(|i, j| at(nc + i, nc + j)),
         g_c: Vec9::from_fn(|i, _| if i < nc { g[i] * wt } else { 0.0 }),
         g_p: Vector6::from_fn(|i, _| g[nc + i] * wt),
         pixel_cost,
