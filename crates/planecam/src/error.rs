@@ -30,6 +30,8 @@ pub enum Arg {
     NoiseLevels,
     /// The estimation method of the experiment ([`crate::experiment::Method`]).
     Method,
+    /// The views of a multi-view calibration ([`crate::calibrate`]).
+    Views,
 }
 
 impl Arg {
@@ -49,6 +51,7 @@ impl Arg {
             Arg::Noise => "noise",
             Arg::NoiseLevels => "noise_levels",
             Arg::Method => "method",
+            Arg::Views => "views",
         }
     }
 }
@@ -102,6 +105,10 @@ pub enum Degeneracy {
     /// With the sign that makes most points lie in front of the camera, some do not: the
     /// correspondences cannot come from one pinhole camera.
     PointsBehindCamera { count: usize },
+    /// Several views together do not fix the intrinsics (all planes seen with the same
+    /// orientation, or tilted about one camera axis only): the stacked linear system of
+    /// [`crate::calibrate`] is singular to `conditioning`.
+    DependentViews { conditioning: f64 },
 }
 
 impl Degeneracy {
@@ -117,6 +124,7 @@ impl Degeneracy {
             Degeneracy::ParallelToAxis { axis: Axis::Z, .. } => "parallel_to_z_axis",
             Degeneracy::FrontoParallel { .. } => "fronto_parallel",
             Degeneracy::PointsBehindCamera { .. } => "points_behind_camera",
+            Degeneracy::DependentViews { .. } => "dependent_views",
         }
     }
 
@@ -176,6 +184,13 @@ impl fmt::Display for Degeneracy {
                 "{count} point(s) would lie behind the camera whichever sign is chosen: the \
                  correspondences are inconsistent (check that object_points and image_points \
                  are in the same order)"
+            ),
+            Degeneracy::DependentViews { conditioning } => write!(
+                f,
+                "the views do not determine the intrinsics together (conditioning \
+                 {conditioning:.2e}): the board is seen with (nearly) the same orientation in \
+                 every view, or tilted about one camera axis only; add views with the board \
+                 tilted about different axes, or fix the principal point or alpha"
             ),
         }
     }
@@ -240,15 +255,45 @@ pub enum Error {
          use more points, check the principal point, or fix alpha"
     )]
     NoRealSolution { u: f64, w: f64 },
+    /// Too few usable views for a multi-view calibration ([`crate::calibrate`]).
+    #[error("{got} usable view(s); at least {needed} are needed {why}")]
+    TooFewViews {
+        got: usize,
+        needed: usize,
+        why: String,
+    },
+    /// An error in one view of a multi-view calibration: its index and the error.
+    #[error("views[{view}]: {error}")]
+    InView { view: usize, error: Box<Error> },
 }
 
 impl Error {
     /// Which exception family this error belongs to.
     pub fn kind(&self) -> ErrorKind {
         match self {
+            Error::InView { error, .. } => error.kind(),
             Error::Degenerate(_) => ErrorKind::Degenerate,
             Error::NoRealSolution { .. } => ErrorKind::NoRealSolution,
             _ => ErrorKind::InvalidInput,
+        }
+    }
+}
+
+impl Error {
+    /// The error itself, or for [`Error::InView`] the error inside it (the data of the
+    /// exception; the message stays the outer one, which names the view).
+    pub fn innermost(&self) -> &Error {
+        match self {
+            Error::InView { error, .. } => error.innermost(),
+            other => other,
+        }
+    }
+
+    /// Tags an error with the view it happened in.
+    pub fn in_view(self, view: usize) -> Error {
+        Error::InView {
+            view,
+            error: Box::new(self),
         }
     }
 }

@@ -26,6 +26,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod batch;
+pub mod calibrate;
 pub mod camera;
 pub mod degeneracy;
 pub mod error;
@@ -143,7 +144,10 @@ pub fn find_homography(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Resul
     homography::homography(object, image)
 }
 
-fn check_counts<const D: usize>(object: &[SVector<f64, D>], image: &[Vector2<f64>]) -> Result<()> {
+pub(crate) fn check_counts<const D: usize>(
+    object: &[SVector<f64, D>],
+    image: &[Vector2<f64>],
+) -> Result<()> {
     if object.len() != image.len() {
         return Err(Error::LengthMismatch {
             object: object.len(),
