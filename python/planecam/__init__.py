@@ -8,7 +8,16 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 """
 
 from ._batch import BatchResult, Status, solve_p4p_batch
+from ._calibrate import (
+    INTRINSIC_NAMES,
+    MODELS,
+    Calibration,
+    CalibrationStart,
+    calibrate_start,
+    write_opencv_yaml,
+)
 from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
+from .crossval import CrossValidation, cross_validate
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_PLANARITY_TOL,
@@ -24,6 +33,14 @@ from ._planecam import (
 
 __all__ = [
     "BatchResult",
+    "Calibration",
+    "CalibrationStart",
+    "CrossValidation",
+    "INTRINSIC_NAMES",
+    "MODELS",
+    "calibrate_start",
+    "cross_validate",
+    "write_opencv_yaml",
     "DEFAULT_DEGENERACY_TOL",
     "DEFAULT_PLANARITY_TOL",
     "DegenerateError",

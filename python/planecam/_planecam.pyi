@@ -19,6 +19,7 @@ __all__ = [
     "estimate",
     "estimate_pose",
     "experiment",
+    "_calibration_start",
     "_solve_p4p_batch",
     "homography",
     "paper_setup",
@@ -90,6 +91,19 @@ def _solve_p4p_batch(
 ) -> tuple[_F64, _F64, _F64, _F64, _F64, _F64, npt.NDArray[np.int8]]:
     """(f, alpha, R, t, reprojection_error, conditioning, status) for B problems; see
     ``planecam.solve_p4p_batch``."""
+
+def _calibration_start(
+    object_points: Sequence[_ArrayLike],
+    image_points: Sequence[_ArrayLike],
+    image_size: _Pair,
+    *,
+    principal_point: _Pair | None = None,
+    fix_alpha: float | None = None,
+    planarity_tol: float = ...,
+    degeneracy_tol: float = ...,
+) -> dict[str, Any]:
+    """The closed-form start of a calibration from all views; see
+    ``planecam.calibrate_start``."""
 
 def homography(object_points: _ArrayLike, image_points: _ArrayLike) -> _F64:
     """The (3, 3) homography taking plane points (x, y, 1) to pixels (unit Frobenius norm)."""

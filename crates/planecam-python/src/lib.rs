@@ -5,6 +5,7 @@
 #![allow(clippy::too_many_arguments)]
 
 mod batch;
+mod calibrate;
 mod estimate;
 mod experiment;
 mod result;
@@ -47,6 +48,7 @@ fn error_argument(e: &Error) -> Option<Arg> {
         | Error::InvalidValue { arg, .. } => Some(*arg),
         Error::LengthMismatch { .. } => Some(Arg::ImagePoints),
         Error::NotCoplanar { .. } => Some(Arg::ObjectPoints),
+        Error::TooFewViews { .. } | Error::InView { .. } => Some(Arg::Views),
         Error::Degenerate(_) | Error::NoRealSolution { .. } => None,
     }
 }
@@ -55,7 +57,9 @@ pub(crate) fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
     let build = || -> PyResult<PyErr> {
         let message = e.to_string();
         let kwargs = PyDict::new(py);
-        let class = match &e {
+        // An error in one view of a calibration: the message names the view, the class and
+        // data are those of the error inside.
+        let class = match e.innermost() {
             Error::Degenerate(d) => {
                 kwargs.set_item("reason", d.reason())?;
                 let axes: Vec<String> = d.axes().iter().map(|a| a.to_string()).collect();
@@ -73,7 +77,12 @@ pub(crate) fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
                 error_class(py, &NO_REAL_SOLUTION, "NoRealSolutionError")?
             }
             other => {
-                kwargs.set_item("argument", error_argument(other).map(Arg::name))?;
+                let arg = if matches!(e, Error::InView { .. }) {
+                    Some(Arg::Views)
+                } else {
+                    error_argument(other)
+                };
+                kwargs.set_item("argument", arg.map(Arg::name))?;
                 error_class(py, &INVALID_INPUT, "InvalidInputError")?
             }
         };
@@ -371,6 +380,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(homography, m)?)?;
     experiment::register(m)?;
     batch::register(m)?;
+    calibrate::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;
     m.add("DEFAULT_PLANARITY_TOL", planecam::DEFAULT_PLANARITY_TOL)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -1,0 +1,176 @@
+"""Is a calibration's uncertainty honest? Cross-validation over disjoint sets of views.
+
+Split the views of one camera at random into two disjoint sets A and B of the same size,
+calibrate each, and compare: for a parameter p with reported standard deviations s_A, s_B,
+
+    z = (p_A - p_B) / sqrt(s_A^2 + s_B^2)
+
+is standard normal when the uncertainty is honest (the two calibrations are independent), so
+|z| <= 2 in about 95 % of the splits and the median |z| is about 0.67. An overconfident
+uncertainty gives larger |z|, an overcautious one smaller. This is mrcal's cross-validation
+("two calibrations should differ by about their combined uncertainty") reduced to numbers.
+
+>>> from planecam.crossval import cross_validate                    # doctest: +SKIP
+>>> cv = cross_validate(views, (640, 480), sizes=(3, 5, 8), splits=100)   # doctest: +SKIP
+>>> print(cv.table())                                              # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ._errors import InvalidInputError
+
+F64 = npt.NDArray[np.float64]
+
+#: The parameters compared by default: fx, and the principal point.
+PARAMS = ("f", "cx", "cy")
+
+
+def _value(result: Any, name: str) -> float:
+    if name in ("cx", "cy"):
+        return float(result.principal_point[0 if name == "cx" else 1])
+    return float(getattr(result, name))
+
+
+def split_indices(
+    n_views: int, size: int, count: int, rng: np.random.Generator
+) -> list[tuple[list[int], list[int]]]:
+    """``count`` random pairs of disjoint index sets of ``size`` views each out of
+    ``n_views``."""
+    if 2 * size > n_views:
+        raise InvalidInputError(
+            f"two disjoint sets of {size} views need at least {2 * size} views; got {n_views}",
+            argument="sizes",
+        )
+    out = []
+    for _ in range(count):
+        perm = rng.permutation(n_views)
+        out.append((sorted(perm[:size].tolist()), sorted(perm[size : 2 * size].tolist())))
+    return out
+
+
+@dataclass
+class CrossValidation:
+    """The outcome: per split its set size, and per parameter z (NaN where a calibration
+    failed or its std is not finite); ``failures`` counts failed calibrations by size."""
+
+    params: tuple[str, ...]
+    size: npt.NDArray[np.int64]
+    z: dict[str, F64]
+    failures: dict[int, int] = field(default_factory=dict)
+    label: str = ""
+
+    def fraction_within(self, bound: float = 2.0, size: int | None = None) -> dict[str, float]:
+        """Per parameter, the fraction of splits (of one set size, or pooled) with
+        |z| <= bound, over the splits where both calibrations succeeded."""
+        out = {}
+        for p in self.params:
+            z = self.z[p] if size is None else self.z[p][self.size == size]
+            z = z[np.isfinite(z)]
+            out[p] = float(np.mean(np.abs(z) <= bound)) if z.size else math.nan
+        return out
+
+    def median_abs(self, size: int | None = None) -> dict[str, float]:
+        out = {}
+        for p in self.params:
+            z = self.z[p] if size is None else self.z[p][self.size == size]
+            z = z[np.isfinite(z)]
+            out[p] = float(np.median(np.abs(z))) if z.size else math.nan
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        sizes = sorted({int(s) for s in self.size})
+        rows: dict[str, Any] = {}
+        for s in [*sizes, None]:
+            key = "pooled" if s is None else str(s)
+            n = int(np.sum(np.isfinite(self.z[self.params[0]][self.size == s]))) if s else int(
+                np.sum(np.isfinite(self.z[self.params[0]]))
+            )
+            rows[key] = {
+                "splits": n,
+                "within_2": self.fraction_within(2.0, s),
+                "median_abs_z": self.median_abs(s),
+            }
+        return {"label": self.label, "params": list(self.params), "by_size": rows,
+                "failures": {str(k): v for k, v in self.failures.items()}}
+
+    def table(self) -> str:
+        """A Markdown table: per set size and pooled, |z| <= 2 and median |z| per parameter."""
+        s = self.summary()
+        head = "| views per set | splits | " + " | ".join(
+            f"{p}: \\|z\\| <= 2 | {p}: median \\|z\\|" for p in self.params
+        ) + " |"
+        sep = "|" + "---|" * (2 + 2 * len(self.params))
+        lines = [head, sep]
+        for key, row in s["by_size"].items():
+            cells = []
+            for p in self.params:
+                cells.append(f"{100 * row['within_2'][p]:.0f} %")
+                cells.append(f"{row['median_abs_z'][p]:.2f}")
+            lines.append(f"| {key} | {row['splits']} | " + " | ".join(cells) + " |")
+        return "\n".join(lines)
+
+
+Calibrator = Callable[[Sequence[tuple[Any, Any]], Any], Any]
+
+
+def cross_validate(
+    views: Sequence[tuple[Any, Any]],
+    image_size: Any,
+    *,
+    sizes: Sequence[int] = (3, 5, 8),
+    splits: int = 100,
+    seed: int = 0,
+    calibrate: Calibrator | None = None,
+    params: Sequence[str] = PARAMS,
+    label: str = "",
+    **kwargs: Any,
+) -> CrossValidation:
+    """Calibrates ``splits`` random disjoint pairs of view sets for each set size and returns
+    the z of every split (see the module docs). ``views`` is a list of
+    ``(object_points, image_points)`` pairs; ``calibrate(views, image_size, **kwargs)``
+    defaults to :func:`planecam.calibrate` and must return an object with ``f``,
+    ``principal_point`` and a ``std`` dict (keys ``f``, ``cx``, ``cy``). A calibration that
+    raises is counted in ``failures`` and its split left out (z = NaN)."""
+    if calibrate is None:
+        from . import calibrate as default
+
+        calibrate = default
+    views = list(views)
+    rng = np.random.default_rng(seed)
+    z: dict[str, list[float]] = {p: [] for p in params}
+    size_of: list[int] = []
+    failures: dict[int, int] = {}
+    for s in sizes:
+        for a, b in split_indices(len(views), int(s), splits, rng):
+            results = []
+            for idx in (a, b):
+                try:
+                    results.append(calibrate([views[i] for i in idx], image_size, **kwargs))
+                except (ValueError, ArithmeticError):
+                    failures[int(s)] = failures.get(int(s), 0) + 1
+                    results.append(None)
+            size_of.append(int(s))
+            ra, rb = results
+            for p in params:
+                if ra is None or rb is None:
+                    z[p].append(math.nan)
+                    continue
+                sa, sb = float(ra.std[p]), float(rb.std[p])
+                denom = math.sqrt(sa * sa + sb * sb)
+                diff = _value(ra, p) - _value(rb, p)
+                z[p].append(diff / denom if denom > 0 and math.isfinite(denom) else math.nan)
+    return CrossValidation(
+        params=tuple(params),
+        size=np.array(size_of, dtype=np.int64),
+        z={p: np.array(v, dtype=np.float64) for p, v in z.items()},
+        failures=failures,
+        label=label,
+    )
