@@ -21,7 +21,6 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
-
 from planecam.crossval import CrossValidation, cross_validate
 from planecam.detect import read_corners_json
 
@@ -123,8 +122,14 @@ def main() -> None:
         for cam, (views, size) in cameras().items():
             kwargs = {"model": args.model} if fn is None else {}
             cv = cross_validate(
-                views, size, sizes=sizes, splits=args.splits, seed=args.seed,
-                calibrate=fn, label=cam, **kwargs,
+                views,
+                size,
+                sizes=sizes,
+                splits=args.splits,
+                seed=args.seed,
+                calibrate=fn,
+                label=cam,
+                **kwargs,
             )
             per_camera.append(cv)
             report.setdefault(method, {})[cam] = cv.summary()

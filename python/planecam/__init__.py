@@ -17,7 +17,6 @@ from ._calibrate import (
     write_opencv_yaml,
 )
 from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
-from .crossval import CrossValidation, cross_validate
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_PLANARITY_TOL,
@@ -30,6 +29,7 @@ from ._planecam import (
     simulate,
     solve_p4p,
 )
+from .crossval import CrossValidation, cross_validate
 
 __all__ = [
     "BatchResult",

@@ -75,7 +75,11 @@ def report_figure(
     w, h = c.image_size
     rms = np.asarray(c.view_rms, dtype=np.float64)
     v = len(rms)
-    labels = list(names) if names else (list(c.view_names) if c.view_names else [str(i) for i in range(v)])
+    labels = (
+        list(names)
+        if names
+        else (list(c.view_names) if c.view_names else [str(i) for i in range(v)])
+    )
     flagged = set(c.flagged_views)
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.8), gridspec_kw={"width_ratios": [1.1, 1, 1]})
 
@@ -98,8 +102,17 @@ def report_figure(
         q = np.asarray(q, dtype=np.float64)
         if r.shape != q.shape:
             continue
-        ax.quiver(q[:, 0], q[:, 1], r[:, 0] * scale, r[:, 1] * scale, angles="xy",
-                  scale_units="xy", scale=1, width=0.002, color="tab:blue")
+        ax.quiver(
+            q[:, 0],
+            q[:, 1],
+            r[:, 0] * scale,
+            r[:, 1] * scale,
+            angles="xy",
+            scale_units="xy",
+            scale=1,
+            width=0.002,
+            color="tab:blue",
+        )
     for vi, pi in c.flagged_points:
         q = np.asarray(image_points[vi], dtype=np.float64)
         ax.plot(q[pi, 0], q[pi, 1], "o", mfc="none", mec="tab:red", ms=7)

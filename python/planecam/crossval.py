@@ -90,23 +90,31 @@ class CrossValidation:
         rows: dict[str, Any] = {}
         for s in [*sizes, None]:
             key = "pooled" if s is None else str(s)
-            n = int(np.sum(np.isfinite(self.z[self.params[0]][self.size == s]))) if s else int(
-                np.sum(np.isfinite(self.z[self.params[0]]))
+            n = (
+                int(np.sum(np.isfinite(self.z[self.params[0]][self.size == s])))
+                if s
+                else int(np.sum(np.isfinite(self.z[self.params[0]])))
             )
             rows[key] = {
                 "splits": n,
                 "within_2": self.fraction_within(2.0, s),
                 "median_abs_z": self.median_abs(s),
             }
-        return {"label": self.label, "params": list(self.params), "by_size": rows,
-                "failures": {str(k): v for k, v in self.failures.items()}}
+        return {
+            "label": self.label,
+            "params": list(self.params),
+            "by_size": rows,
+            "failures": {str(k): v for k, v in self.failures.items()},
+        }
 
     def table(self) -> str:
         """A Markdown table: per set size and pooled, |z| <= 2 and median |z| per parameter."""
         s = self.summary()
-        head = "| views per set | splits | " + " | ".join(
-            f"{p}: \\|z\\| <= 2 | {p}: median \\|z\\|" for p in self.params
-        ) + " |"
+        head = (
+            "| views per set | splits | "
+            + " | ".join(f"{p}: \\|z\\| <= 2 | {p}: median \\|z\\|" for p in self.params)
+            + " |"
+        )
         sep = "|" + "---|" * (2 + 2 * len(self.params))
         lines = [head, sep]
         for key, row in s["by_size"].items():
