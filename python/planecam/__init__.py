@@ -26,8 +26,10 @@ from ._planecam import (
     estimate,
     estimate_pose,
     homography,
+    project_points,
     simulate,
     solve_p4p,
+    undistort_points,
 )
 from .crossval import CrossValidation, cross_validate
 
@@ -54,7 +56,9 @@ __all__ = [
     "estimate",
     "estimate_pose",
     "homography",
+    "project_points",
     "simulate",
     "solve_p4p",
     "solve_p4p_batch",
+    "undistort_points",
 ]

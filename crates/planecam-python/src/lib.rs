@@ -6,6 +6,7 @@
 
 mod batch;
 mod calibrate;
+mod camera;
 mod estimate;
 mod experiment;
 mod result;
@@ -375,6 +376,7 @@ fn homography<'py>(
 #[pymodule]
 fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     estimate::register(m)?;
+    camera::register(m)?;
     m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_p4p, m)?)?;
     m.add_function(wrap_pyfunction!(homography, m)?)?;
