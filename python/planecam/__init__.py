@@ -13,6 +13,7 @@ from ._calibrate import (
     MODELS,
     Calibration,
     CalibrationStart,
+    calibrate,
     calibrate_start,
     write_opencv_yaml,
 )
@@ -40,6 +41,7 @@ __all__ = [
     "CrossValidation",
     "INTRINSIC_NAMES",
     "MODELS",
+    "calibrate",
     "calibrate_start",
     "cross_validate",
     "write_opencv_yaml",

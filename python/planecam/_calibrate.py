@@ -13,7 +13,12 @@ import numpy as np
 import numpy.typing as npt
 
 from ._errors import InvalidInputError
-from ._planecam import DEFAULT_DEGENERACY_TOL, DEFAULT_PLANARITY_TOL, _calibration_start
+from ._planecam import (
+    DEFAULT_DEGENERACY_TOL,
+    DEFAULT_PLANARITY_TOL,
+    _calibrate,
+    _calibration_start,
+)
 
 F64 = npt.NDArray[np.float64]
 
@@ -185,6 +190,96 @@ def calibrate_start(
     )
 
 
+def calibrate(
+    views: Any,
+    image_size: Any,
+    *,
+    model: str = "k1k2p1p2",
+    principal_point: Any = None,
+    fix_alpha: float | None = None,
+    uncertainty: str = "larger",
+    reject_outliers: bool = False,
+    outlier_threshold: float = 5.0,
+    view_threshold: float = 2.5,
+    max_iterations: int = 100,
+    names: Sequence[str] | None = None,
+    planarity_tol: float = DEFAULT_PLANARITY_TOL,
+    degeneracy_tol: float = DEFAULT_DEGENERACY_TOL,
+) -> Calibration:
+    """Calibrates one camera from several views of a plane.
+
+    ``views``: a list of ``(object_points, image_points)`` pairs, or one pair
+    ``(object_points, [image_points, ...])`` of shared object points; object points ``(N, 2)``
+    plane coordinates or ``(N, 3)`` coplanar points. ``image_size`` = (width, height).
+    ``model``: ``"none"``, ``"k1"``, ``"k1k2"``, ``"k1k2p1p2"`` (default, OpenCV's default
+    minus k3) or ``"k1k2p1p2k3"``. ``principal_point=(cx, cy)`` and ``fix_alpha=`` keep those
+    fixed. ``uncertainty``: which covariance ``std`` reports, ``"larger"`` (default: per
+    parameter the larger of the two below), ``"noise"`` (white pixel noise propagated) or
+    ``"jackknife"`` (over views). ``reject_outliers=True`` leaves out the flagged views and
+    corners and solves again. ``names`` labels the views in the output.
+    """
+    objs, imgs = normalize_views(views)
+    size = _size(image_size)
+    if names is not None and len(names) != len(imgs):
+        raise InvalidInputError(
+            f"names has {len(names)} entries for {len(imgs)} views", argument="names"
+        )
+    if model not in MODELS:
+        raise InvalidInputError(
+            f"model must be one of {', '.join(MODELS)}; got {model!r}", argument="model"
+        )
+    d = _calibrate(
+        objs,
+        imgs,
+        size,
+        model=model,
+        principal_point=principal_point,
+        fix_alpha=fix_alpha,
+        uncertainty=uncertainty,
+        reject_outliers=reject_outliers,
+        outlier_threshold=outlier_threshold,
+        view_threshold=view_threshold,
+        max_iterations=max_iterations,
+        planarity_tol=planarity_tol,
+        degeneracy_tol=degeneracy_tol,
+    )
+    cov = np.asarray(d["covariance"], dtype=np.float64)
+    std = {
+        n: math.sqrt(max(float(cov[i, i]), 0.0)) if math.isfinite(cov[i, i]) else math.nan
+        for i, n in enumerate(INTRINSIC_NAMES)
+    }
+    return Calibration(
+        f=d["f"],
+        alpha=d["alpha"],
+        principal_point=tuple(d["principal_point"]),
+        dist=d["dist"],
+        R=d["R"],
+        t=d["t"],
+        rvecs=d["rvecs"],
+        rms=d["rms"],
+        view_rms=d["view_rms"],
+        residuals=list(d["residuals"]),
+        std=std,
+        covariance=cov,
+        image_size=size,
+        model=model,
+        flagged_views=list(d["flagged_views"]),
+        flagged_points=[(int(a), int(b)) for a, b in d["flagged_points"]],
+        failed_views=[(int(i), str(m)) for i, m in d["failed"]],
+        warnings=list(d["warnings"]),
+        view_names=list(names) if names is not None else [],
+        uncertainty=d["uncertainty"],
+        sigma=d["sigma"],
+        dof=d["dof"],
+        covariance_noise=d["covariance_noise"],
+        covariance_jackknife=d["covariance_jackknife"],
+        rejected=d["rejected"],
+        iterations=d["iterations"],
+        converged=d["converged"],
+        start=dict(d["start"]),
+    )
+
+
 def _finite_or_none(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
@@ -222,7 +317,23 @@ class Calibration:
     warnings: list[str] = field(default_factory=list)
     view_names: list[str] = field(default_factory=list)
     uncertainty: str = ""
+    sigma: float = math.nan
+    dof: int = 0
+    covariance_noise: F64 | None = None
+    covariance_jackknife: F64 | None = None
+    rejected: bool = False
+    iterations: int = 0
+    converged: bool = True
+    start: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
+
+    def std_of(self, which: str) -> dict[str, float]:
+        """The standard deviations of one uncertainty estimate: ``"noise"`` (white pixel
+        noise propagated) or ``"jackknife"`` (over views); NaN where it is not available."""
+        cov = {"noise": self.covariance_noise, "jackknife": self.covariance_jackknife}[which]
+        if cov is None:
+            return dict.fromkeys(INTRINSIC_NAMES, math.nan)
+        return {n: math.sqrt(max(float(cov[i, i]), 0.0)) for i, n in enumerate(INTRINSIC_NAMES)}
 
     @property
     def fx(self) -> float:
@@ -341,6 +452,16 @@ def calibration_to_dict(c: Calibration) -> dict[str, Any]:
         "std": {k: clean(float(v)) for k, v in c.std.items()},
         "covariance": clean(c.covariance),
         "uncertainty": c.uncertainty,
+        "std_noise": {k: clean(v) for k, v in c.std_of("noise").items()},
+        "std_jackknife": {k: clean(v) for k, v in c.std_of("jackknife").items()},
+        "sigma": clean(float(c.sigma)),
+        "dof": c.dof,
+        "n_views": len(c.view_rms),
+        "n_points": int(sum(len(r) for r in c.residuals)),
+        "start": clean(c.start) if c.start else {},
+        "iterations": c.iterations,
+        "converged": c.converged,
+        "rejected": c.rejected,
         "views": views,
         "flagged_views": list(c.flagged_views),
         "flagged_points": [list(p) for p in c.flagged_points],

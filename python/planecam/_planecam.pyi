@@ -22,6 +22,7 @@ __all__ = [
     "estimate",
     "estimate_pose",
     "experiment",
+    "_calibrate",
     "_calibration_start",
     "_solve_p4p_batch",
     "homography",
@@ -99,6 +100,24 @@ def _solve_p4p_batch(
 ) -> tuple[_F64, _F64, _F64, _F64, _F64, _F64, npt.NDArray[np.int8]]:
     """(f, alpha, R, t, reprojection_error, conditioning, status) for B problems; see
     ``planecam.solve_p4p_batch``."""
+
+def _calibrate(
+    object_points: Sequence[_ArrayLike],
+    image_points: Sequence[_ArrayLike],
+    image_size: _Pair,
+    *,
+    model: str = "k1k2p1p2",
+    principal_point: _Pair | None = None,
+    fix_alpha: float | None = None,
+    uncertainty: str = "larger",
+    reject_outliers: bool = False,
+    outlier_threshold: float = 5.0,
+    view_threshold: float = 2.5,
+    max_iterations: int = 100,
+    planarity_tol: float = ...,
+    degeneracy_tol: float = ...,
+) -> dict[str, Any]:
+    """The calibration of one camera from several views; see ``planecam.calibrate``."""
 
 def _calibration_start(
     object_points: Sequence[_ArrayLike],

@@ -289,6 +289,9 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--json", action="store_true", help="print machine-readable JSON")
     solve.set_defaults(func=_cmd_solve)
     _add_experiment_parser(sub)
+    from ._calibrate_cli import add_calibrate_parser
+
+    add_calibrate_parser(sub)
     return parser
 
 

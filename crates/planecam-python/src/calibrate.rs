@@ -10,12 +10,15 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::{read_image_points, read_object_points, read_pair, to_py_err};
 
+/// Per view its object points and pixels.
+type Views = (Vec<crate::ObjectPoints>, Vec<Vec<Vector2<f64>>>);
+
 /// Reads the per-view arrays; an unreadable array is an error naming its view.
 fn read_views(
     py: Python<'_>,
     object_points: &Bound<'_, PyAny>,
     image_points: &Bound<'_, PyAny>,
-) -> PyResult<(Vec<crate::ObjectPoints>, Vec<Vec<Vector2<f64>>>)> {
+) -> PyResult<Views> {
     let objs: Vec<Bound<'_, PyAny>> = object_points.extract()?;
     let imgs: Vec<Bound<'_, PyAny>> = image_points.extract()?;
     if objs.len() != imgs.len() {
@@ -137,6 +140,135 @@ fn _calibration_start<'py>(
     Ok(d)
 }
 
+fn mat9<'py>(
+    py: Python<'py>,
+    m: &nalgebra::SMatrix<f64, 9, 9>,
+) -> Bound<'py, numpy::PyArray2<f64>> {
+    Array2::from_shape_fn((9, 9), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
+/// The calibration of one camera from several views (see `planecam.calibrate`).
+#[pyfunction]
+#[pyo3(signature = (object_points, image_points, image_size, *, model="k1k2p1p2", principal_point=None, fix_alpha=None, uncertainty="larger", reject_outliers=false, outlier_threshold=5.0, view_threshold=2.5, max_iterations=100, planarity_tol=planecam::DEFAULT_PLANARITY_TOL, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL))]
+fn _calibrate<'py>(
+    py: Python<'py>,
+    object_points: &Bound<'py, PyAny>,
+    image_points: &Bound<'py, PyAny>,
+    image_size: &Bound<'py, PyAny>,
+    model: &str,
+    principal_point: Option<&Bound<'py, PyAny>>,
+    fix_alpha: Option<f64>,
+    uncertainty: &str,
+    reject_outliers: bool,
+    outlier_threshold: f64,
+    view_threshold: f64,
+    max_iterations: usize,
+    planarity_tol: f64,
+    degeneracy_tol: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    use planecam::calibrate::{calibrate, CalibrateOptions, Model, Uncertainty};
+    let (objs, imgs) = read_views(py, object_points, image_points)?;
+    let size = read_pair(py, Arg::ImageSize, image_size, "a pair (width, height)")?;
+    let pp = principal_point
+        .map(|p| read_pair(py, Arg::PrincipalPoint, p, "a pair (cx, cy)"))
+        .transpose()?;
+    let opts = CalibrateOptions {
+        model: Model::from_name(model).map_err(|e| to_py_err(py, e))?,
+        principal_point: pp,
+        fix_alpha,
+        uncertainty: Uncertainty::from_name(uncertainty).map_err(|e| to_py_err(py, e))?,
+        reject_outliers,
+        outlier_threshold,
+        view_threshold,
+        max_iterations,
+        degeneracy_tol,
+        planarity_tol,
+    };
+    let views: Vec<View<'_>> = objs
+        .iter()
+        .zip(&imgs)
+        .map(|(o, q)| View {
+            object: match o {
+                crate::ObjectPoints::Plane(p) => ObjectPoints::Plane(p),
+                crate::ObjectPoints::Space(p) => ObjectPoints::Space(p),
+            },
+            image: q,
+        })
+        .collect();
+    let c = py
+        .detach(|| calibrate(&views, size, &opts))
+        .map_err(|e| to_py_err(py, e))?;
+    let d = PyDict::new(py);
+    let k = &c.camera.intrinsics;
+    d.set_item("f", k.f)?;
+    d.set_item("alpha", k.alpha)?;
+    d.set_item("principal_point", (k.cx, k.cy))?;
+    d.set_item(
+        "dist",
+        Array1::from_vec(c.camera.distortion.to_array().to_vec()).into_pyarray(py),
+    )?;
+    let rs: Vec<Option<Matrix3<f64>>> = c.poses.iter().map(|p| p.map(|p| p.rotation)).collect();
+    d.set_item("R", stack3(&rs).into_pyarray(py))?;
+    let v = c.poses.len();
+    let t = Array2::from_shape_fn((v, 3), |(i, j)| {
+        c.poses[i].map_or(f64::NAN, |p| p.translation[j])
+    });
+    d.set_item("t", t.into_pyarray(py))?;
+    let rvecs = Array2::from_shape_fn((v, 3), |(i, j)| {
+        c.poses[i].map_or(f64::NAN, |p| {
+            planecam::rotation::rotation_to_rvec(&p.rotation)[j]
+        })
+    });
+    d.set_item("rvecs", rvecs.into_pyarray(py))?;
+    let residuals = PyList::empty(py);
+    for e in &c.residuals {
+        let a = Array2::from_shape_fn((e.len(), 2), |(i, j)| e[i][j]);
+        residuals.append(a.into_pyarray(py))?;
+    }
+    d.set_item("residuals", residuals)?;
+    d.set_item(
+        "view_rms",
+        Array1::from_vec(c.view_rms.clone()).into_pyarray(py),
+    )?;
+    d.set_item("rms", c.rms)?;
+    d.set_item("covariance", mat9(py, &c.covariance))?;
+    d.set_item(
+        "covariance_noise",
+        c.covariance_noise.as_ref().map(|m| mat9(py, m)),
+    )?;
+    d.set_item(
+        "covariance_jackknife",
+        c.covariance_jackknife.as_ref().map(|m| mat9(py, m)),
+    )?;
+    d.set_item("uncertainty", c.uncertainty.name())?;
+    d.set_item("sigma", c.sigma)?;
+    d.set_item("dof", c.dof)?;
+    d.set_item("flagged_views", c.flagged_views.clone())?;
+    d.set_item("flagged_points", c.flagged_points.clone())?;
+    d.set_item("rejected", c.rejected)?;
+    let failed = PyList::empty(py);
+    for e in &c.failed {
+        let view = match e {
+            Error::InView { view, .. } => *view,
+            _ => usize::MAX,
+        };
+        failed.append((view, e.innermost().to_string()))?;
+    }
+    d.set_item("failed", failed)?;
+    d.set_item("warnings", c.warnings.clone())?;
+    d.set_item("iterations", c.iterations)?;
+    d.set_item("converged", c.converged)?;
+    let s = &c.start.intrinsics;
+    let start = PyDict::new(py);
+    start.set_item("f", s.f)?;
+    start.set_item("alpha", s.alpha)?;
+    start.set_item("principal_point", (s.cx, s.cy))?;
+    start.set_item("method", c.start.method.name())?;
+    d.set_item("start", start)?;
+    Ok(d)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(_calibration_start, m)?)
+    m.add_function(wrap_pyfunction!(_calibration_start, m)?)?;
+    m.add_function(wrap_pyfunction!(_calibrate, m)?)
 }

@@ -72,6 +72,10 @@ pub enum StartMethod {
     Eq10,
     /// The image of the absolute conic (Zhang 2000), principal point free.
     Zhang,
+    /// The absolute conic had no real solution (noise): eq. (10) stacked with the principal
+    /// point at the image centre (and alpha = 1 if that has none either), as OpenCV starts;
+    /// the refinement then frees the principal point.
+    Eq10Centre,
 }
 
 impl StartMethod {
@@ -79,6 +83,7 @@ impl StartMethod {
         match self {
             StartMethod::Eq10 => "eq10",
             StartMethod::Zhang => "zhang",
+            StartMethod::Eq10Centre => "eq10_centre",
         }
     }
 }
@@ -100,6 +105,8 @@ pub struct Start {
     pub view_rms: Vec<f64>,
     /// The views that could not be used, with the reason ([`Error::InView`]).
     pub failed: Vec<Error>,
+    /// What the caller should know (a fallback start).
+    pub warnings: Vec<String>,
 }
 
 /// Normalization of pixels: q' = (q - c0) / s.
@@ -219,45 +226,14 @@ pub fn linear_start(
         .collect();
 
     // Step 2: the intrinsics (normalized units: fx' = fx / s, c' = (c - c0) / s).
+    let mut warnings = Vec::new();
     let (intrinsics, method, conditioning) = match opts.principal_point {
         Some(pp) => {
             if usable.is_empty() {
                 return Err(too_few(0, 1, "to calibrate", &failed));
             }
-            let hs: Vec<Matrix3<f64>> = usable
-                .iter()
-                .map(|(_, h)| unit_first_columns(&norm.relative_to(h, &pp)).unwrap_or(**h))
-                .collect();
-            let (fx, fy, kappa) = match stacked_eq10(&hs, opts.fix_alpha, opts.degeneracy_tol) {
-                Ok(v) => v,
-                Err(Eq10Failure::Singular(kappa)) => {
-                    return Err(Error::Degenerate(if hs.len() == 1 {
-                        classify(&hs[0], &views[usable[0].0].object, kappa)
-                    } else {
-                        Degeneracy::DependentViews {
-                            conditioning: kappa,
-                        }
-                    }))
-                }
-                Err(Eq10Failure::NotPositive { u, w }) => {
-                    let s2 = norm.s * norm.s;
-                    return Err(Error::NoRealSolution {
-                        u: u / s2,
-                        w: w / s2,
-                    });
-                }
-            };
-            let f = fx * norm.s;
-            (
-                Intrinsics {
-                    f,
-                    alpha: fy / fx,
-                    cx: pp.x,
-                    cy: pp.y,
-                },
-                StartMethod::Eq10,
-                kappa,
-            )
+            let (k, kappa) = eq10_intrinsics(views, &usable, &norm, &pp, opts)?;
+            (k, StartMethod::Eq10, kappa)
         }
         None => {
             if usable.len() < MIN_VIEWS_FREE_PRINCIPAL_POINT {
@@ -271,20 +247,49 @@ pub fn linear_start(
                 ));
             }
             let hs: Vec<Matrix3<f64>> = usable.iter().map(|(_, h)| **h).collect();
-            let (k, kappa) = zhang(&hs, opts.fix_alpha, opts.degeneracy_tol, norm.s)?;
-            (
-                Intrinsics {
-                    f: k.f * norm.s,
-                    alpha: k.alpha,
-                    cx: c0.x + k.cx * norm.s,
-                    cy: c0.y + k.cy * norm.s,
-                },
-                StartMethod::Zhang,
-                kappa,
-            )
+            match zhang(&hs, opts.fix_alpha, opts.degeneracy_tol, norm.s) {
+                Ok((k, kappa)) => (
+                    Intrinsics {
+                        f: k.f * norm.s,
+                        alpha: k.alpha,
+                        cx: c0.x + k.cx * norm.s,
+                        cy: c0.y + k.cy * norm.s,
+                    },
+                    StartMethod::Zhang,
+                    kappa,
+                ),
+                // Noise can leave the conic without a real camera (few, weakly tilted views):
+                // start as OpenCV does, from the image centre, then alpha = 1 if need be.
+                Err(Error::NoRealSolution { u, w }) => {
+                    let centre =
+                        eq10_intrinsics(views, &usable, &norm, &c0, opts).or_else(|e| {
+                            match (e, opts.fix_alpha) {
+                                (Error::NoRealSolution { .. }, None) => {
+                                    let one = StartOptions {
+                                        fix_alpha: Some(1.0),
+                                        ..*opts
+                                    };
+                                    eq10_intrinsics(views, &usable, &norm, &c0, &one)
+                                }
+                                (e, _) => Err(e),
+                            }
+                        })?;
+                    warnings.push(format!(
+                        "the absolute conic (Zhang 2000) gave no real camera (1/fx^2 = {u:.3e}, \
+                         1/fy^2 = {w:.3e}): started from eq. (10) with the principal point at \
+                         the image centre{}",
+                        if centre.0.alpha == 1.0 && opts.fix_alpha.is_none() {
+                            " and alpha = 1"
+                        } else {
+                            ""
+                        }
+                    ));
+                    (centre.0, StartMethod::Eq10Centre, centre.1)
+                }
+                Err(e) => return Err(e),
+            }
         }
     };
-
     // Step 3: the poses (eq. 9), in normalized pixels relative to the principal point.
     let pp = intrinsics.principal_point();
     let fx_n = intrinsics.f / norm.s;
@@ -321,7 +326,47 @@ pub fn linear_start(
         homographies,
         view_rms,
         failed,
+        warnings,
     })
+}
+
+/// The intrinsics from eq. (10) stacked over the usable views, for the principal point `pp`.
+fn eq10_intrinsics(
+    views: &[PlaneView],
+    usable: &[(usize, &Matrix3<f64>)],
+    norm: &Norm,
+    pp: &Vector2<f64>,
+    opts: &StartOptions,
+) -> Result<(Intrinsics, f64)> {
+    let hs: Vec<Matrix3<f64>> = usable
+        .iter()
+        .map(|(_, h)| unit_first_columns(&norm.relative_to(h, pp)).unwrap_or(**h))
+        .collect();
+    match stacked_eq10(&hs, opts.fix_alpha, opts.degeneracy_tol) {
+        Ok((fx, fy, kappa)) => Ok((
+            Intrinsics {
+                f: fx * norm.s,
+                alpha: fy / fx,
+                cx: pp.x,
+                cy: pp.y,
+            },
+            kappa,
+        )),
+        Err(Eq10Failure::Singular(kappa)) => Err(Error::Degenerate(if hs.len() == 1 {
+            classify(&hs[0], &views[usable[0].0].object, kappa)
+        } else {
+            Degeneracy::DependentViews {
+                conditioning: kappa,
+            }
+        })),
+        Err(Eq10Failure::NotPositive { u, w }) => {
+            let s2 = norm.s * norm.s;
+            Err(Error::NoRealSolution {
+                u: u / s2,
+                w: w / s2,
+            })
+        }
+    }
 }
 
 /// The pixel homography of a normalized one, unit Frobenius norm, positive depth.

@@ -23,7 +23,10 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use crate::error::{Arg, Error, Result};
 use crate::plane::PlaneFrame;
 
+pub mod solve;
+
 pub use linear::{linear_start, Start, StartMethod, StartOptions};
+pub use solve::{calibrate, CalibrateOptions, Calibration, Model, Uncertainty};
 
 /// The object points of one view: plane coordinates, or coplanar 3-D points in any frame.
 #[derive(Debug, Clone, Copy)]

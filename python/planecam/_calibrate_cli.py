@@ -1,0 +1,263 @@
+"""``planecam calibrate``: one camera from several photos of a plane (or their corners)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from ._calibrate import INTRINSIC_NAMES, MODELS, Calibration, calibrate, write_opencv_yaml
+from ._errors import InvalidInputError
+
+EXIT_INPUT = 2
+
+
+def _pm(value: float, std: float, fmt: str) -> str:
+    text = format(value, fmt)
+    if not math.isfinite(std):
+        return f"{text} ± ?"
+    return f"{text} ± {std:.2g}" if std > 0 else f"{text} (fixed)"
+
+
+def format_calibration(c: Calibration, names: list[str], n_points: int) -> str:
+    s = c.std
+    cx, cy = c.principal_point
+    used = [i for i in range(len(c.view_rms)) if math.isfinite(float(c.view_rms[i]))]
+    lines = [
+        f"calibration of {len(used)} views ({n_points} points), model {c.model}, "
+        f"{c.iterations} iterations from the {c.start.get('method', '?')} start",
+        f"  f                 {_pm(c.f, s['f'], '.3f')} px",
+        f"  alpha (fy/fx)     {_pm(c.alpha, s['alpha'], '.6f')}",
+        f"  fx, fy            {c.fx:.3f}, {c.fy:.3f} px",
+        f"  principal point   ({_pm(cx, s['cx'], '.3f')}, {_pm(cy, s['cy'], '.3f')}) px",
+        "  distortion        "
+        + ", ".join(
+            f"{n} {_pm(float(v), s[n], '.5f')}" for n, v in zip(INTRINSIC_NAMES[4:], c.dist)
+        ),
+        f"  RMS               {c.rms:.4f} px (pixel noise estimate {c.sigma:.4f} px, "
+        f"{c.dof} degrees of freedom)",
+        f"  std               {c.uncertainty}: "
+        + {
+            "larger": "per parameter the larger of white-noise propagation and the "
+            "jackknife over views",
+            "noise": "white pixel noise propagated",
+            "jackknife": "jackknife over views",
+        }.get(c.uncertainty, ""),
+        "  per-view RMS (worst first):",
+    ]
+    order = sorted(used, key=lambda i: -float(c.view_rms[i]))
+    for i in order:
+        mark = "  flagged" if i in c.flagged_views else ""
+        mark += "  (left out)" if c.rejected and i in c.flagged_views else ""
+        lines.append(f"    {names[i]:<24} {float(c.view_rms[i]):.4f} px{mark}")
+    if c.flagged_points:
+        pts = ", ".join(f"{names[v]}[{p}]" for v, p in c.flagged_points[:12])
+        more = f" and {len(c.flagged_points) - 12} more" if len(c.flagged_points) > 12 else ""
+        verb = "left out" if c.rejected else "flagged"
+        lines.append(f"  corners {verb}: {pts}{more}")
+    if c.flagged_views and not c.rejected:
+        lines.append(
+            "  flagged views: "
+            + ", ".join(names[i] for i in c.flagged_views)
+            + " (rerun with --reject-outliers to leave them out)"
+        )
+    for i, reason in c.failed_views:
+        lines.append(f"  failed view {names[i]}: {reason}")
+    lines.extend(f"  warning: {w}" for w in c.warnings)
+    return "\n".join(lines)
+
+
+def _load(args: argparse.Namespace) -> tuple[list[str], list[Any], list[Any], Any, list[str]]:
+    """(names, object points, image points, image size, notes on photos that failed)."""
+    from .detect import detect, read_corners_json
+
+    path = Path(args.input)
+    is_json = path.suffix.lower() == ".json"
+    if is_json:
+        if args.chessboard or args.circles:
+            raise InvalidInputError(
+                f"{path} is a corners file: --chessboard and --circles apply to photos"
+            )
+        if not path.exists():
+            raise InvalidInputError(f"{path}: no such file")
+        names, objs, imgs, size = read_corners_json(path)
+        return names, objs, imgs, size, []
+    if bool(args.chessboard) == bool(args.circles):
+        raise InvalidInputError(
+            "photos need the pattern: --chessboard COLSxROWS (inner corners) or --circles "
+            "COLSxROWS (asymmetric grid), and --square SIZE; or give a corners JSON file",
+            argument="pattern",
+        )
+    kind = "chessboard" if args.chessboard else "circles"
+    d = detect(
+        args.input,
+        args.chessboard or args.circles,
+        kind=kind,
+        square=args.square,
+        method=args.detector,
+        progress=(not args.no_progress) and sys.stderr.isatty(),
+    )
+    notes = [f"{n}: {r}" for n, r in d.failed]
+    if not d.image_points:
+        raise InvalidInputError(
+            f"the {kind} {d.pattern[0]}x{d.pattern[1]} was found in none of the "
+            f"{len(d.failed)} photos; check the pattern size (inner corners for a chessboard)"
+            + (f"; first: {notes[0]}" if notes else ""),
+            argument="pattern",
+        )
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        (Path(args.out) / "corners.json").write_text(json.dumps(d.to_corners_json()))
+    obj, imgs = d.views()
+    return d.names, [obj] * len(imgs), imgs, d.image_size, notes
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    try:
+        names, objs, imgs, size, notes = _load(args)
+    except ModuleNotFoundError as e:
+        print(f"planecam: {e}", file=sys.stderr)
+        return EXIT_INPUT
+    if args.image_size:
+        size = (args.image_size[0], args.image_size[1])
+    if size is None:
+        raise InvalidInputError(
+            "the image size is unknown: pass --image-size W H (or put image_size in the file)",
+            argument="image_size",
+        )
+    views = list(zip(objs, imgs))
+    kwargs: dict[str, Any] = {
+        "model": args.model,
+        "principal_point": tuple(args.principal_point) if args.principal_point else None,
+        "fix_alpha": args.fix_alpha,
+        "uncertainty": args.uncertainty,
+        "reject_outliers": args.reject_outliers,
+    }
+    c = calibrate(views, size, names=names, **kwargs)
+    n_points = int(sum(len(q) for q in imgs))
+    out: dict[str, Any] = c.to_dict()
+    out["not_detected"] = notes
+    cv_text = ""
+    if args.cross_validate:
+        from .crossval import cross_validate
+
+        sizes = [s for s in (3, 5, 8) if 2 * s <= len(views)]
+        if not sizes:
+            raise InvalidInputError(
+                f"--cross-validate needs at least 6 views (two disjoint sets of 3); got "
+                f"{len(views)}"
+            )
+        cv = cross_validate(views, size, sizes=sizes, splits=args.cross_validate, **kwargs)
+        out["cross_validation"] = cv.summary()
+        cv_text = (
+            "cross-validation (disjoint random halves; honest std give |z| <= 2 in about 95 % "
+            "of the splits):\n" + cv.table()
+        )
+    if args.out:
+        d = Path(args.out)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / "calibration.json").write_text(json.dumps(out, indent=2))
+        write_opencv_yaml(c, d / "calibration.yaml")
+        try:
+            (d / "cameras.txt").write_text(
+                "# COLMAP camera list: CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+                + c.colmap()
+                + "\n"
+            )
+        except InvalidInputError:
+            pass
+        from ._report import report_figure
+
+        report_figure(c, imgs, d / "report.png", names=names)
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        print(format_calibration(c, names, n_points))
+        for n in notes:
+            print(f"  not detected: {n}")
+        if cv_text:
+            print(cv_text)
+        if args.out:
+            print(
+                f"wrote {args.out}/calibration.json, calibration.yaml (OpenCV FileStorage), "
+                "cameras.txt (COLMAP), report.png"
+            )
+    return 0
+
+
+def add_calibrate_parser(sub: Any) -> None:
+    p = sub.add_parser(
+        "calibrate",
+        help="calibrate one camera from several photos of a plane (or their corners)",
+        description="Calibrate one camera. INPUT is a corners JSON file (the layout of "
+        "tests/data/corners.json) or photos: a folder, a glob or a file, with --chessboard or "
+        '--circles (finding the pattern needs OpenCV: pip install "planecam[detect]").',
+    )
+    p.add_argument("input", metavar="INPUT", help="corners JSON, or a folder / glob of photos")
+    p.add_argument("--chessboard", metavar="COLSxROWS", help="chessboard, inner corners")
+    p.add_argument("--circles", metavar="COLSxROWS", help="asymmetric circle grid")
+    p.add_argument(
+        "--square",
+        type=float,
+        default=1.0,
+        metavar="SIZE",
+        help="square size (circle grids: half the spacing in a row), object units "
+        "(default %(default)s)",
+    )
+    p.add_argument(
+        "--detector",
+        default="auto",
+        choices=("auto", "sb", "classic"),
+        help="chessboard detector: sector-based, classic + cornerSubPix, or auto (sb, then "
+        "classic) (default %(default)s)",
+    )
+    p.add_argument(
+        "--model",
+        default="k1k2p1p2",
+        choices=list(MODELS),
+        help="distortion model (default %(default)s)",
+    )
+    p.add_argument(
+        "--principal-point",
+        nargs=2,
+        type=float,
+        metavar=("CX", "CY"),
+        help="keep the principal point fixed at this value",
+    )
+    p.add_argument("--fix-alpha", type=float, metavar="A", help="keep alpha = fy/fx fixed")
+    p.add_argument(
+        "--image-size",
+        nargs=2,
+        type=float,
+        metavar=("W", "H"),
+        help="image size (overrides the file)",
+    )
+    p.add_argument(
+        "--uncertainty",
+        default="larger",
+        choices=("larger", "noise", "jackknife"),
+        help="which uncertainty std reports (default %(default)s)",
+    )
+    p.add_argument(
+        "--reject-outliers",
+        action="store_true",
+        help="leave out the flagged views and corners and solve again",
+    )
+    p.add_argument(
+        "--cross-validate",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also check the std by N random disjoint splits per set size",
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help="write calibration.json, calibration.yaml, cameras.txt and report.png there",
+    )
+    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_calibrate)
