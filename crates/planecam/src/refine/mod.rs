@@ -363,6 +363,19 @@ pub fn refine(
                 }
             }
             _ => {
+                // At a minimum to rounding every step is refused, and growing lambda from
+                // ~1e-12 to 1e16 takes some 40 more refusals (measured: 40 % of a 540-point
+                // calibration). Stop as soon as a refused step is negligible by the same test
+                // as an accepted one and its cost differs from the current one by rounding
+                // only.
+                if let Some(next) = next.filter(|n| n.is_finite()) {
+                    if (next - current).abs() <= 1e-12 * current
+                        && step_size(problem, &camera, &poses, &dc, &dp) <= 1e-10
+                    {
+                        converged = true;
+                        break;
+                    }
+                }
                 lambda *= 4.0;
                 if lambda > 1e16 {
                     // No descent direction left: at a minimum to rounding.

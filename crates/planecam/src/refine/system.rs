@@ -81,8 +81,11 @@ pub(crate) fn view_system(
         for i in 0..n {
             let (ai, bi) = (a[i], b[i]);
             g[i] += ai * res.x + bi * res.y;
-            for j in i..n {
-                h[i][j] += ai * a[j] + bi * b[j];
+            // Whole rows of fixed length (the entries past n are zero): the compiler
+            // vectorizes this loop, not one with a data-dependent start. Only the upper
+            // triangle is read.
+            for (hj, (aj, bj)) in h[i].iter_mut().zip(a.iter().zip(&b)) {
+                *hj += ai * aj + bi * bj;
             }
         }
     }
