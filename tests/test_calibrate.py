@@ -214,3 +214,18 @@ def test_cli_from_photos_and_its_errors(tmp_path):
     assert p.returncode == 2 and "--chessboard COLSxROWS" in p.stderr
     p = run("calibrate", photos, "--chessboard", "9x9")
     assert p.returncode == 2 and "found in none of the 5 photos" in p.stderr
+
+
+def test_a_start_without_real_conic_falls_back_and_still_calibrates():
+    """Three real views whose absolute conic has no real solution (noise): the start is
+    eq. (10) at the image centre, as OpenCV's, with a warning; the refinement frees it."""
+    names, objs, imgs, size = read_corners_json(DATA / "corners.json")
+    pick = ["left01.jpg", "left04.jpg", "left05.jpg"]
+    views = [(o, q) for n, o, q in zip(names, objs, imgs) if n in pick]
+    s = pc.calibrate_start(views, size)
+    assert s.method == "eq10_centre" and s.principal_point == (319.5, 239.5)
+    assert "no real camera" in s.warnings[0]
+    c = pc.calibrate(views, size)
+    assert c.start["method"] == "eq10_centre" and any("Zhang" in w for w in c.warnings)
+    fx = REFERENCE["left"][0]
+    assert abs(c.f - fx) < 3 * c.std["f"], (c.f, c.std["f"])

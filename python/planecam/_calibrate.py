@@ -126,8 +126,10 @@ def _size(image_size: Any) -> tuple[float, float]:
 class CalibrationStart:
     """The closed-form start of a calibration from all views together (no distortion).
 
-    ``method`` is ``"eq10"`` (the paper's eq. 10 stacked over the views, known principal point)
-    or ``"zhang"`` (the image of the absolute conic, Zhang 2000, principal point estimated).
+    ``method`` is ``"eq10"`` (the paper's eq. 10 stacked over the views, known principal point),
+    ``"zhang"`` (the image of the absolute conic, Zhang 2000, principal point estimated) or
+    ``"eq10_centre"`` (the conic had no real solution: eq. 10 with the principal point at the
+    image centre, as OpenCV starts; ``warnings`` says so).
     ``R`` (V, 3, 3), ``t`` (V, 3), ``rvecs`` (V, 3) are each view's pose (NaN for views that
     failed), ``H`` (V, 3, 3) its homography, ``view_rms`` (V,) its reprojection RMS with this
     start, and ``failed_views`` the views that could not be used, as (index, reason).
@@ -144,6 +146,7 @@ class CalibrationStart:
     H: F64
     view_rms: F64
     failed_views: list[tuple[int, str]]
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def K(self) -> F64:
@@ -187,6 +190,7 @@ def calibrate_start(
         H=d["H"],
         view_rms=d["view_rms"],
         failed_views=[(int(i), str(m)) for i, m in d["failed"]],
+        warnings=list(d["warnings"]),
     )
 
 

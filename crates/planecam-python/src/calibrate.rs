@@ -137,6 +137,7 @@ fn _calibration_start<'py>(
         failed.append((view, e.innermost().to_string()))?;
     }
     d.set_item("failed", failed)?;
+    d.set_item("warnings", s.warnings.clone())?;
     Ok(d)
 }
 

@@ -634,6 +634,9 @@ fn larger(noise: &Mat9, jack: &Mat9) -> Mat9 {
     })
 }
 
+/// Views from which the jackknife's refits run in parallel (with the `parallel` feature).
+pub const JACKKNIFE_PARALLEL_MIN_VIEWS: usize = 8;
+
 /// The jackknife over views: each view left out in turn, refined from the full solution.
 fn jackknife(
     active: &Active,
@@ -646,29 +649,36 @@ fn jackknife(
     if v < 3 {
         return None;
     }
-    let mut thetas = Vec::with_capacity(v);
-    for leave in 0..v {
-        let sub = Active {
-            views: active
-                .views
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| *k != leave)
-                .map(|(_, x)| x.clone())
-                .collect(),
-        };
+    let data = active.data();
+    // Each view left out in turn, from the full solution; no copies of the points.
+    let refit = |leave: usize| -> Option<[f64; 9]> {
+        let sub: Vec<ViewData<'_>> = data
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != leave)
+            .map(|(_, d)| *d)
+            .collect();
         let sub_poses: Vec<Pose> = poses
             .iter()
             .enumerate()
             .filter(|(k, _)| *k != leave)
             .map(|(_, p)| *p)
             .collect();
-        let r = solve(&sub, modes, camera, &sub_poses, opts.max_iterations);
-        if !r.pixel_cost.is_finite() {
-            return None;
-        }
-        thetas.push(r.camera.params());
-    }
+        let problem = Problem::new(&sub, modes, 1.0);
+        let r = refine(&problem, camera, &sub_poses, opts.max_iterations);
+        r.pixel_cost.is_finite().then(|| r.camera.params())
+    };
+    // The refits are independent: on all cores (rayon) from JACKKNIFE_PARALLEL_MIN_VIEWS on.
+    #[cfg(feature = "parallel")]
+    let thetas: Option<Vec<[f64; 9]>> = if v >= JACKKNIFE_PARALLEL_MIN_VIEWS {
+        use rayon::prelude::*;
+        (0..v).into_par_iter().map(refit).collect()
+    } else {
+        (0..v).map(refit).collect()
+    };
+    #[cfg(not(feature = "parallel"))]
+    let thetas: Option<Vec<[f64; 9]>> = (0..v).map(refit).collect();
+    let thetas = thetas?;
     let vf = v as f64;
     let mean: [f64; 9] = std::array::from_fn(|k| thetas.iter().map(|t| t[k]).sum::<f64>() / vf);
     let mut c = Mat9::zeros();
