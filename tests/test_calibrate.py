@@ -203,6 +203,18 @@ def test_cli_from_corners_json(tmp_path):
     assert k[0, 0] == pytest.approx(json.loads((out / "calibration.json").read_text())["f"])
 
 
+def test_cli_cross_validation(tmp_path):
+    left = tmp_path / "left.json"
+    full = json.loads((DATA / "corners.json").read_text())
+    full["views"] = {k: v for k, v in full["views"].items() if k.startswith("right")}
+    left.write_text(json.dumps(full))
+    p = run("calibrate", str(left), "--cross-validate", "10", "--json")
+    assert p.returncode == 0, p.stderr
+    cv = json.loads(p.stdout)["cross_validation"]
+    assert cv["by_size"]["pooled"]["splits"] == 30
+    assert cv["by_size"]["pooled"]["within_2"]["f"] >= 0.8
+
+
 def test_cli_from_photos_and_its_errors(tmp_path):
     pytest.importorskip("cv2")
     photos = str(EXAMPLES / "chessboard" / "left0[1-5].jpg")

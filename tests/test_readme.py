@@ -17,3 +17,4 @@ def test_readme_python_examples_run(capsys):
     out = capsys.readouterr().out
     assert out.startswith("Solution(f=1101.07, alpha=0.9797")
     assert "[ True  True False] ['OK', 'OK', 'INVALID_INPUT']" in out
+    assert "f = 962.8 ± 14.7 px, flagged views [3]" in out

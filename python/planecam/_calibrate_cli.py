@@ -37,7 +37,7 @@ def format_calibration(c: Calibration, names: list[str], n_points: int) -> str:
         + ", ".join(
             f"{n} {_pm(float(v), s[n], '.5f')}" for n, v in zip(INTRINSIC_NAMES[4:], c.dist)
         ),
-        f"  RMS               {c.rms:.4f} px (pixel noise estimate {c.sigma:.4f} px, "
+        f"  RMS               {c.rms:.4f} px (noise estimate {c.sigma:.4f} px per coordinate, "
         f"{c.dof} degrees of freedom)",
         f"  std               {c.uncertainty}: "
         + {
