@@ -721,7 +721,10 @@ mod tests {
         }
     }
 
-    fn scene(camera: &Camera) -> (Vec<Vector2<f64>>, Vec<Vec<Vector2<f64>>>, Vec<Pose>) {
+    /// The board, its pixels in each view, and the views' poses.
+    type Scene = (Vec<Vector2<f64>>, Vec<Vec<Vector2<f64>>>, Vec<Pose>);
+
+    fn scene(camera: &Camera) -> Scene {
         let board: Vec<Vector2<f64>> = (0..6)
             .flat_map(|r| (0..9).map(move |c| Vector2::new(c as f64 - 4.0, r as f64 - 2.5)))
             .map(|p| p * 0.025)
