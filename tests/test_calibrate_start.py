@@ -290,3 +290,17 @@ def test_splits_are_disjoint_and_sized():
         assert len(a) == len(b) == 8 and not set(a) & set(b)
     with pytest.raises(pc.InvalidInputError, match="at least 20 views"):
         split_indices(18, 10, 1, rng)
+
+
+def test_circle_grid_detection_on_a_drawn_grid(tmp_path):
+    cv2 = pytest.importorskip("cv2")
+    pts = board_points((4, 11), 20.0, "circles") + [60, 40]
+    img = np.full((480, 640), 255, np.uint8)
+    for x, y in pts:
+        cv2.circle(img, (round(x), round(y)), 7, 0, -1)
+    cv2.imwrite(str(tmp_path / "grid.png"), img)
+    d = detect(tmp_path, (4, 11), kind="circles", square=20.0)
+    assert d.failed == [] and d.image_size == (640, 480)
+    # The centres, in the order of the object points.
+    assert np.abs(d.image_points["grid.png"] - pts).max() < 0.05
+    assert np.array_equal(d.object_points, board_points((4, 11), 20.0, "circles"))
