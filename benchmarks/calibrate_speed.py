@@ -8,6 +8,7 @@
 
 planecam is timed with uncertainty="noise" (the solve and its noise covariance, what
 calibrateCamera does) and with the default (plus the jackknife over views, V more solves).
+The calls are interleaved and the minimum over the repeats is kept (the machine is shared).
 
     pip install ".[bench]" && python benchmarks/calibrate_speed.py
 
@@ -30,15 +31,18 @@ HERE = Path(__file__).resolve().parent
 DATA = HERE.parent / "tests" / "data" / "corners.json"
 
 
-def timed(fn: Any, repeat: int) -> tuple[float, Any]:
-    """Median seconds over `repeat` runs, and the last result."""
-    times = []
-    out = None
+def timed_together(fns: dict[str, Any], repeat: int) -> tuple[dict[str, float], dict[str, Any]]:
+    """Seconds per call of each function, the calls interleaved (a, b, c, a, b, c, ...) so
+    that the load of this shared machine falls on all of them alike; the minimum over
+    `repeat` rounds (the least disturbed run), and each function's last result."""
+    times: dict[str, list[float]] = {k: [] for k in fns}
+    out: dict[str, Any] = {}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            out[k] = fn()
+            times[k].append(time.perf_counter() - t0)
+    return {k: float(np.min(v)) for k, v in times.items()}, out
 
 
 def opencv_inputs(views: list[tuple[Any, Any]]) -> tuple[list[Any], list[Any]]:
@@ -50,23 +54,27 @@ def opencv_inputs(views: list[tuple[Any, Any]]) -> tuple[list[Any], list[Any]]:
 def compare(views: list[tuple[Any, Any]], size: tuple[int, int], repeat: int) -> dict[str, Any]:
     obj, img = opencv_inputs(views)
     flags = cv2.CALIB_FIX_K3
-    t_cv, (rms_cv, k_cv, d_cv, *_rest) = timed(
-        lambda: cv2.calibrateCamera(obj, img, size, None, None, flags=flags), repeat
-    )
     start = pc.calibrate_start(views, size)
-    t_cv_start, (rms_cv2, k_cv2, *_r) = timed(
-        lambda: cv2.calibrateCamera(
-            obj,
-            img,
-            size,
-            start.K.copy(),
-            np.zeros(5),
-            flags=flags | cv2.CALIB_USE_INTRINSIC_GUESS,
-        ),
+    t, r = timed_together(
+        {
+            "cv": lambda: cv2.calibrateCamera(obj, img, size, None, None, flags=flags),
+            "cv_start": lambda: cv2.calibrateCamera(
+                obj,
+                img,
+                size,
+                start.K.copy(),
+                np.zeros(5),
+                flags=flags | cv2.CALIB_USE_INTRINSIC_GUESS,
+            ),
+            "pc": lambda: pc.calibrate(views, size, uncertainty="noise"),
+        },
         repeat,
     )
-    t_pc, c = timed(lambda: pc.calibrate(views, size, uncertainty="noise"), repeat)
-    t_pc_full, _ = timed(lambda: pc.calibrate(views, size), repeat)
+    t_full, _ = timed_together({"pc_full": lambda: pc.calibrate(views, size)}, max(3, repeat // 3))
+    t_cv, t_cv_start, t_pc, t_pc_full = t["cv"], t["cv_start"], t["pc"], t_full["pc_full"]
+    rms_cv, k_cv = r["cv"][0], r["cv"][1]
+    rms_cv2 = r["cv_start"][0]
+    c = r["pc"]
     ours = np.array([c.fx, c.fy, *c.principal_point])
     theirs = np.array([k_cv[0, 0], k_cv[1, 1], k_cv[0, 2], k_cv[1, 2]])
     return {
@@ -113,7 +121,7 @@ def main() -> None:
     report: dict[str, Any] = {"real": {}, "growth": []}
     for cam in ("left", "right"):
         views = [(o, q) for n, o, q in zip(names, objs, imgs) if n.startswith(cam)]
-        report["real"][cam] = compare(views, wh, repeat=15)
+        report["real"][cam] = compare(views, wh, repeat=21)
     rng = np.random.default_rng(0)
     for grid in ((9, 6), (15, 10)):
         for n in (10, 30, 100):
