@@ -568,7 +568,7 @@ pub fn calibrate(
     // The jackknife costs one solve per view: only when it is reported.
     let covariance_jackknife = match opts.uncertainty {
         Uncertainty::Noise => None,
-        _ => jackknife(&active, modes, &camera, &pose_list, opts),
+        _ => jackknife(&active, modes, &camera, &pose_list, opts.max_iterations),
     };
     let nan = Mat9::from_element(f64::NAN);
     let covariance = match (opts.uncertainty, &covariance_noise, &covariance_jackknife) {
@@ -638,51 +638,43 @@ fn larger(noise: &Mat9, jack: &Mat9) -> Mat9 {
     })
 }
 
-/// Views from which the jackknife's refits run in parallel (with the `parallel` feature).
-pub const JACKKNIFE_PARALLEL_MIN_VIEWS: usize = 8;
+/// Views from which the jackknife takes one Gauss-Newton step per left-out view instead of a
+/// full refinement.
+pub const JACKKNIFE_ONE_STEP_MIN_VIEWS: usize = 10;
 
-/// The jackknife over views: each view left out in turn, refined from the full solution.
+/// The jackknife over views: each view left out in turn, refined from the full solution (one
+/// Gauss-Newton step from [`JACKKNIFE_ONE_STEP_MIN_VIEWS`] views on).
 fn jackknife(
     active: &Active,
     modes: Modes,
     camera: &Camera,
     poses: &[Pose],
-    opts: &CalibrateOptions,
+    max_iterations: usize,
 ) -> Option<Mat9> {
     let v = active.views.len();
     if v < 3 {
         return None;
     }
     let data = active.data();
-    // Each view left out in turn, from the full solution; no copies of the points.
-    let refit = |leave: usize| -> Option<[f64; 9]> {
-        let sub: Vec<ViewData<'_>> = data
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| *k != leave)
-            .map(|(_, d)| *d)
-            .collect();
-        let sub_poses: Vec<Pose> = poses
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| *k != leave)
-            .map(|(_, p)| *p)
-            .collect();
-        let problem = Problem::new(&sub, modes, 1.0);
-        let r = refine(&problem, camera, &sub_poses, opts.max_iterations);
-        r.pixel_cost.is_finite().then(|| r.camera.params())
-    };
-    // The refits are independent: on all cores (rayon) from JACKKNIFE_PARALLEL_MIN_VIEWS on.
-    #[cfg(feature = "parallel")]
-    let thetas: Option<Vec<[f64; 9]>> = if v >= JACKKNIFE_PARALLEL_MIN_VIEWS {
-        use rayon::prelude::*;
-        (0..v).into_par_iter().map(refit).collect()
+    let thetas = if v >= JACKKNIFE_ONE_STEP_MIN_VIEWS {
+        // Many views: leaving one out is a small change, and one Gauss-Newton step from the
+        // full solution gets it (the one-step jackknife, [`crate::refine::leave_one_out`]): one
+        // assembly of the normal equations instead of one refinement per view.
+        let problem = Problem::new(&data, modes, 1.0);
+        crate::refine::leave_one_out(&problem, camera, poses)?
     } else {
-        (0..v).map(refit).collect()
+        // Few views: each left out in turn and refined from the full solution (measured: the
+        // one-step version understates the spread there, cx covered in 78 % of 8-view splits).
+        let refit = |leave: usize| -> Option<[f64; 9]> {
+            let keep = |k: &usize| *k != leave;
+            let sub: Vec<ViewData<'_>> = (0..v).filter(keep).map(|k| data[k]).collect();
+            let sub_poses: Vec<Pose> = (0..v).filter(keep).map(|k| poses[k]).collect();
+            let problem = Problem::new(&sub, modes, 1.0);
+            let r = refine(&problem, camera, &sub_poses, max_iterations);
+            r.pixel_cost.is_finite().then(|| r.camera.params())
+        };
+        (0..v).map(refit).collect::<Option<Vec<_>>>()?
     };
-    #[cfg(not(feature = "parallel"))]
-    let thetas: Option<Vec<[f64; 9]>> = (0..v).map(refit).collect();
-    let thetas = thetas?;
     let vf = v as f64;
     let mean: [f64; 9] = std::array::from_fn(|k| thetas.iter().map(|t| t[k]).sum::<f64>() / vf);
     let mut c = Mat9::zeros();

@@ -420,6 +420,44 @@ pub fn refine(
     }
 }
 
+/// The intrinsics with each view left out in turn, by one Gauss-Newton step from the solution
+/// of all views (the one-step jackknife): leaving view j out takes its share
+/// S_j = U_j - W_j V_j^-1 W_j^T out of the reduced system S and its reduced gradient
+/// r_j = g_j - W_j V_j^-1 g_pj out of the (zero) total, so the intrinsics move by
+/// (S - S_j)^-1 r_j. One assembly of the normal equations instead of one refinement per view.
+/// `None` if a reduced system is singular or a point is not in front of the camera.
+pub fn leave_one_out(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    poses: &[Pose],
+) -> Option<Vec<[f64; 9]>> {
+    let system = assemble(problem, camera, poses)?;
+    let nc = problem.free.len();
+    let mut shares = Vec::with_capacity(poses.len());
+    let mut s = system.u;
+    for v in &system.views {
+        let y = v.w * inverse6(&v.v)?;
+        let share = v.u - y * v.w.transpose();
+        let reduced = v.g_c - y * v.g_p;
+        s -= y * v.w.transpose();
+        shares.push((share, reduced));
+    }
+    let zero_poses = vec![Vector6::zeros(); poses.len()];
+    shares
+        .iter()
+        .map(|(share, reduced)| {
+            let mut m = s - share;
+            let mut b = *reduced;
+            for k in nc..9 {
+                m[(k, k)] = 1.0;
+                b[k] = 0.0;
+            }
+            let dc = m.cholesky()?.solve(&b);
+            Some(apply(problem, camera, poses, &dc, &zero_poses).0.params())
+        })
+        .collect()
+}
+
 /// The covariance of the estimate: the inverse of J^T W J (W = 1 / pixel_sigma^2 on the pixel
 /// residuals, 1 on the whitened priors) in the physical parametrisation (f and alpha, not
 /// their logs), by blocks.
