@@ -608,16 +608,21 @@ fn finish(
     let mut camera = camera;
     let mut pose = pose;
     let (mut iterations, mut converged) = (0, true);
-    let mut run = |problem: &Problem<'_>, camera: &mut Camera, pose: &mut Pose| {
+    // Refines (unless told not to) and returns the pixel cost at the result.
+    let mut run = |problem: &Problem<'_>, camera: &mut Camera, pose: &mut Pose| -> f64 {
         if opts.refine {
             let r = refine(problem, camera, &[*pose], opts.max_iterations);
+            iterations += r.iterations;
+            converged = r.converged;
             if r.pixel_cost.is_finite() {
                 *camera = r.camera;
                 *pose = r.poses[0];
+                return r.pixel_cost;
             }
-            iterations += r.iterations;
-            converged = r.converged;
         }
+        problem
+            .pixel_cost(camera, &[*pose])
+            .unwrap_or(f64::INFINITY)
     };
     // Pass 1: the parameters under a prior held at their means (the paper's camera when the
     // principal point is known and there is no distortion to estimate).
@@ -627,12 +632,7 @@ fn finish(
         other => other,
     }));
     let first = Problem::new(&views, held, 1.0);
-    run(&first, &mut camera, &mut pose);
-    let pixel_cost = |camera: &Camera, pose: &Pose| {
-        Problem::new(&views, modes, 1.0)
-            .pixel_cost(camera, &[*pose])
-            .unwrap_or(f64::INFINITY)
-    };
+    let mut cost = run(&first, &mut camera, &mut pose);
     fn noise(
         problem: &Problem<'_>,
         camera: &Camera,
@@ -643,21 +643,19 @@ fn finish(
         (dof > 0.5).then(|| (cost / dof).sqrt())
     }
     // The pixel noise that weighs the data against the priors: given, or estimated.
-    let mut sigma = opts
-        .sigma
-        .or_else(|| noise(&first, &camera, pixel_cost(&camera, &pose), None));
+    let mut sigma = opts.sigma.or_else(|| noise(&first, &camera, cost, None));
     let floor = 1e-6;
     if has_prior {
         // Pass 2 and on: maximum a posteriori, re-estimating the noise until it settles.
         for _ in 0..6 {
             let weight = sigma.unwrap_or(1.0).max(floor);
             let problem = Problem::new(&views, modes, weight);
-            run(&problem, &mut camera, &mut pose);
+            cost = run(&problem, &mut camera, &mut pose);
             if opts.sigma.is_some() {
                 break;
             }
             let cov = covariance(&problem, &camera, &[pose]);
-            let next = noise(&problem, &camera, pixel_cost(&camera, &pose), cov.as_ref());
+            let next = noise(&problem, &camera, cost, cov.as_ref());
             let settled = match (next, sigma) {
                 (Some(a), Some(b)) => (a.max(floor) / b.max(floor) - 1.0).abs() < 0.01,
                 (None, None) => true,
@@ -675,7 +673,6 @@ fn finish(
             opts.max_iterations
         ));
     }
-    let cost = pixel_cost(&camera, &pose);
     let full = |c: &crate::refine::Covariance| {
         let mut m = Mat15::zeros();
         m.fixed_view_mut::<9, 9>(0, 0).copy_from(&c.intrinsics);
