@@ -313,6 +313,26 @@ def _add_experiment_parser(sub: Any) -> None:
     exp.set_defaults(func=_cmd_experiment)
 
 
+def _cmd_ui(args: argparse.Namespace) -> int:
+    from .ui import run
+
+    return run(Path(args.photo) if args.photo else None, args.port, not args.no_browser)
+
+
+def _add_ui_parser(sub: Any) -> None:
+    ui = sub.add_parser(
+        "ui",
+        help="click points on a photo in the browser, get the camera, see it drawn back",
+        description="Serves a local page on 127.0.0.1 (a free port unless --port) and opens it "
+        "in the default browser: load a photo, click the corners of a known rectangle or grid "
+        "or points of known plane coordinates, and read f, alpha and the pose. Ctrl-C stops it.",
+    )
+    ui.add_argument("photo", nargs="?", metavar="PHOTO", help="a JPEG or PNG photo to open")
+    ui.add_argument("--port", type=int, default=0, help="port (default: a free one)")
+    ui.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    ui.set_defaults(func=_cmd_ui)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="planecam",
@@ -399,6 +419,7 @@ def build_parser() -> argparse.ArgumentParser:
     from ._calibrate_cli import add_calibrate_parser
 
     add_calibrate_parser(sub)
+    _add_ui_parser(sub)
     return parser
 
 
