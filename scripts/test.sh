@@ -22,5 +22,19 @@ python3 -m ruff format --check python tests benchmarks
 python3 -m mypy
 python3 -m mypy.stubtest planecam._planecam
 
+step "chromium for the browser test of planecam ui (tests/test_ui_browser.py)"
+if command -v chromium >/dev/null || command -v chromium-browser >/dev/null; then
+    echo "found $(command -v chromium || command -v chromium-browser)"
+elif [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "installing Debian's chromium with apt-get"
+    if ! { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+        --no-install-recommends chromium fonts-liberation >/dev/null; }; then
+        echo "could not install chromium: the browser test will be skipped"
+        if [ "${CI:-}" = true ]; then exit 1; fi
+    fi
+else
+    echo "no chromium, and apt-get needs root: the browser test will be skipped"
+fi
+
 step "pytest"
 python3 -m pytest -q tests

@@ -106,8 +106,8 @@ def test_clicking_the_chessboard_corners_gives_the_estimate(page):  # type: igno
     assert _solved(pg) == "ok"
     # The points the page holds are the clicked pixels (to float32 event coordinates).
     np.testing.assert_allclose(_held(pg), img, atol=1e-3)
-    text = pg.locator("#res-f .v").inner_text()
-    m = re.match(r"([0-9.]+) px ± ([0-9.]+)", text)
+    text = pg.locator("#res-f").inner_text()
+    m = re.fullmatch(r"f\s+([0-9.]+) px\s+± ([0-9.]+)", text)
     assert m, text
     f_page, f_std = float(m.group(1)), float(m.group(2))
     e = pc.estimate(obj, img, image_size=(640, 480), sigma=0.5)

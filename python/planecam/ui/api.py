@@ -312,7 +312,9 @@ def propagate_std(cam: Camera, std: dict[str, float], cov: F64) -> dict[str, flo
             continue
         jac[:, j] = [(hi[k] - lo[k]) / (2 * d) for k in base]
     var = np.einsum("ij,jk,ik->i", jac, cov, jac)
-    return {k: float(math.sqrt(max(v, 0.0))) for k, v in zip(base, var)}
+    out: dict[str, float | None] = {k: math.sqrt(max(v, 0.0)) for k, v in zip(base, var)}
+    out.update({k: std[k] for k in ("f", "alpha") if k in std})  # exactly the estimate's
+    return out
 
 
 def nice_step(span: float) -> float:

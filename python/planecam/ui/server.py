@@ -110,6 +110,9 @@ class Handler(BaseHTTPRequestHandler):
                     "photo": {"name": photo.name, "url": "/photo"} if photo else None,
                 },
             )
+        elif path == "/favicon.ico":
+            self.send_response(HTTPStatus.NO_CONTENT)
+            self.end_headers()
         elif path == "/photo" and self.server.photo is not None:
             photo = self.server.photo
             try:

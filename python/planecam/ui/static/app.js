@@ -291,6 +291,8 @@
     v.ox = mx - ((mx - v.ox) * s) / v.s;
     v.oy = my - ((my - v.oy) * s) / v.s;
     v.s = s;
+    const [u, w] = toImage(ev);
+    if (!state.drag) state.hover = { u, v: w, clientX: ev.clientX, clientY: ev.clientY };
     draw();
   }, { passive: false });
 
@@ -555,12 +557,14 @@
     box.appendChild(document.createTextNode(err.message));
   }
 
+  // A value and its std as two cells: "974.24 px" and "± 81" ("fixed" for a fixed one).
   function pm(q, digits, unit = "") {
-    if (!q || q.value === null || q.value === undefined) return "—";
-    const v = q.value.toFixed(digits) + unit;
-    if (q.std === null || q.std === undefined) return v;
-    if (q.std === 0) return `${v} (fixed)`;
-    return `${v} ± ${Number(q.std.toPrecision(2))}`;
+    if (!q || q.value === null || q.value === undefined) return ["—", ""];
+    return [q.value.toFixed(digits) + unit, sd(q.std)];
+  }
+  function sd(std) {
+    if (std === null || std === undefined) return "";
+    return std === 0 ? "fixed" : `± ${Number(std.toPrecision(2))}`;
   }
   function setResult(res) {
     state.result = res;
@@ -574,38 +578,43 @@
     const q = res.summary;
     const units = res.result.units ? ` ${res.result.units}` : "";
     const [cx, cy] = res.principal_point;
-    const ppStd = res.result.std && res.result.std.cx !== undefined
-      ? ` ± (${Number(res.result.std.cx.toPrecision(2))}, ${Number(res.result.std.cy.toPrecision(2))})`
-      : " (fixed)";
-    const pos = ["x", "y", "z"].map((k) => q[k].value.toFixed(3)).join(", ");
-    const posStd = q.x.std === null ? "" : " ± (" + ["x", "y", "z"].map((k) => Number(q[k].std.toPrecision(2))).join(", ") + ")";
+    const std = res.result.std || {};
     const rows = [
-      ["f", "f", pm(q.f, 2, " px")],
-      ["f35", "35 mm equivalent", pm(q.f35, 1, " mm")],
-      ["fov-h", "field of view, horizontal", pm(q.fov_horizontal, 2, "°")],
-      ["fov-v", "field of view, vertical", pm(q.fov_vertical, 2, "°")],
-      ["fov-d", "field of view, diagonal", pm(q.fov_diagonal, 2, "°")],
-      ["alpha", "alpha = fy / fx", pm(q.alpha, 5)],
-      ["pp", "principal point", `(${cx.toFixed(2)}, ${cy.toFixed(2)}) px${ppStd}`],
-      ["position", "camera position (plane frame)", `(${pos})${units}${posStd}`],
-      ["distance", "distance to the origin", pm(q.distance, 3, units)],
-      ["height", "distance to the plane", pm(q.height, 3, units)],
-      ["tilt", "tilt (0° = facing the plane)", pm(q.tilt, 2, "°")],
-      ["rms", "reprojection RMS", pm(q.reprojection_error, 3, " px")],
-      ["kappa", "conditioning κ (eq. 11)", res.conditioning === null ? "—" : res.conditioning.toFixed(3)],
+      ["f", "f", ...pm(q.f, 2, " px")],
+      ["f35", "35 mm equivalent", ...pm(q.f35, 1, " mm")],
+      ["fov-h", "field of view, horizontal", ...pm(q.fov_horizontal, 2, "°")],
+      ["fov-v", "field of view, vertical", ...pm(q.fov_vertical, 2, "°")],
+      ["fov-d", "field of view, diagonal", ...pm(q.fov_diagonal, 2, "°")],
+      ["alpha", "alpha = fy / fx", ...pm(q.alpha, 5)],
+      ["pp", "principal point", `(${cx.toFixed(2)}, ${cy.toFixed(2)}) px`,
+        std.cx === undefined ? "fixed" : `± (${sd(std.cx).slice(2)}, ${sd(std.cy).slice(2)})`],
+      ["x", "camera x (plane frame)", ...pm(q.x, 3, units)],
+      ["y", "camera y", ...pm(q.y, 3, units)],
+      ["z", "camera z (z = x × y)", ...pm(q.z, 3, units)],
+      ["distance", "distance to the origin", ...pm(q.distance, 3, units)],
+      ["height", "distance to the plane", ...pm(q.height, 3, units)],
+      ["tilt", "tilt (0° = facing the plane)", ...pm(q.tilt, 2, "°")],
+      ["rms", "reprojection RMS", ...pm(q.reprojection_error, 3, " px")],
+      ["kappa", "conditioning κ (eq. 11)",
+        res.conditioning === null ? "—" : res.conditioning.toFixed(3), ""],
     ];
-    for (const [id, label, text] of rows) {
+    for (const [id, label, value, spread] of rows) {
       const tr = body.insertRow();
       tr.id = `res-${id}`;
       tr.insertCell().textContent = label;
-      const td = tr.insertCell();
-      td.className = "v";
-      td.textContent = text;
+      const v = tr.insertCell();
+      v.className = "v";
+      v.textContent = value;
+      const s = tr.insertCell();
+      s.className = "s";
+      s.textContent = spread;
     }
     for (const w of res.warnings) $("warnings").appendChild(document.createElement("li")).textContent = w;
     const r = res.result;
     $("method").textContent = `${r.method}, ${r.n_points} points` +
-      (r.iterations !== undefined ? `, ${r.iterations} iterations from the ${r.start} start` : "") +
+      (r.iterations !== undefined
+        ? `, ${r.iterations} iteration${r.iterations === 1 ? "" : "s"} from the ${r.start} start`
+        : "") +
       `; grid step ${fmtNum(res.spacing)}${units}.`;
   }
 
