@@ -175,6 +175,32 @@ def test_derived_quantities_of_a_known_camera(server):
     assert q["f35"] == pytest.approx(f * math.hypot(36, 24) / 1000, rel=1e-9)
 
 
+def test_a_weakly_tilted_view_warns_that_f_is_poorly_determined(server):
+    req, K, R, t = synthetic()
+    assert all("conditioning" not in w for w in solve(server, req)[1]["warnings"])
+    R = rodrigues([0.08, 0.05, 0.0])
+    img = project(
+        K,
+        R,
+        np.array([-1.0, -0.7, 5.0]),
+        np.array([[0, 0, 0], [2, 0, 0], [2, 1.5, 0], [0, 1.5, 0]], float),
+    )
+    req["image_points"] = img.tolist()
+    status, out = solve(server, req)
+    assert status == 200
+    kappa = out["conditioning"]
+    n = R[:, 2]
+    assert kappa == pytest.approx(
+        2 * abs(n[0] * n[1] * n[2]) / ((1 - n[0] ** 2) * (1 - n[1] ** 2)), rel=1e-6
+    )
+    assert kappa < 0.05
+    assert any(
+        w.startswith(f"the conditioning kappa = {kappa:.3f} (eq. 11) is small")
+        for w in out["warnings"]
+    )
+    assert out["summary"]["f"]["std"] > 10 * solve(server, synthetic()[0])[1]["summary"]["f"]["std"]
+
+
 def test_grid_lines_lie_on_the_plane_at_the_grid_spacing(server):
     req, K, R, t = synthetic()
     status, out = solve(server, req)

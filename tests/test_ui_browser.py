@@ -116,7 +116,16 @@ def test_clicking_the_chessboard_corners_gives_the_estimate(page):  # type: igno
     alpha = float(pg.locator("#res-alpha .v").inner_text().split()[0])
     assert abs(alpha - e.alpha) < 1e-5
     assert "0.000 px" in pg.locator("#res-rms .v").inner_text()  # 4 points fit exactly
-    assert pg.locator("#export-blender").is_enabled()
+    # The exports download: the clicked points as `planecam solve` input, and Blender Python.
+    with pg.expect_download() as dl:
+        pg.click("#export-input")
+    assert dl.value.suggested_filename == "left13.planecam.json"
+    exported = json.loads(Path(dl.value.path()).read_text())
+    assert exported["object_points"] == obj.tolist() and exported["image_size"] == [640, 480]
+    np.testing.assert_array_equal(exported["image_points"], _held(pg))
+    with pg.expect_download() as dl:
+        pg.click("#export-blender")
+    compile(Path(dl.value.path()).read_text(), "left13_blender_camera.py", "exec")
     out = Path(os.environ.get("PLANECAM_ARTIFACTS", ROOT / "test-artifacts"))
     out.mkdir(parents=True, exist_ok=True)
     pg.mouse.move(0, 0)  # no loupe in the picture

@@ -41,6 +41,10 @@ FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
 
 MAX_POINTS = 10_000
 
+#: Below this eq. (11) conditioning the page warns that f is poorly determined (on the real
+#: photos of tests/data, views above 0.05 give f within 10 % of the calibration).
+WEAK_CONDITIONING = 0.05
+
 
 # --- request parsing ---------------------------------------------------------------------------
 
@@ -545,6 +549,12 @@ def solve(request: Any) -> dict[str, Any]:
             conditioning = None
     else:
         conditioning = s.conditioning
+    if conditioning is not None and conditioning < WEAK_CONDITIONING:
+        warnings.append(
+            f"the conditioning kappa = {conditioning:.3f} (eq. 11) is small: the plane is nearly "
+            "parallel to a camera axis or to the image, so f is poorly determined (its error "
+            "grows like 1 / kappa); a view more tilted about both image axes helps"
+        )
     reproj, _ = cam.project(obj)
     residuals = np.linalg.norm(reproj - img, axis=1)
     result = solution_to_dict(s, len(img))
@@ -558,7 +568,7 @@ def solve(request: Any) -> dict[str, Any]:
         "principal_point": list(s.principal_point),
         "conditioning": conditioning,
         "object_points": obj.tolist(),
-        "reprojected": reproj.tolist(),
+        "reprojected": [[_finite(float(c)) for c in p] for p in reproj],
         "residuals": residuals.tolist(),
         "warnings": warnings,
         **plane_grid(cam, obj),
