@@ -136,7 +136,8 @@ def test_four_corners_give_the_estimate_of_the_library(server):
     assert out["object_points"] == obj.tolist()
     np.testing.assert_allclose(out["reprojected"], img, atol=1e-8)  # 4 points fit exactly
     assert max(out["residuals"]) < 1e-8
-    assert out["principal_point"] == [319.5, 239.5]
+    assert out["principal_point"] == list(e.principal_point)
+    assert out["result"]["modes"] == e.modes and out["result"]["dist"] == e.dist.tolist()
     assert out["conditioning"] == pc.solve_p4p(obj, img, image_size=(640, 480)).conditioning
     assert out["warnings"] == list(e.warnings)
     # The plane frame's origin is the first corner; its axes run along the clicked sides.
@@ -198,7 +199,8 @@ def test_a_weakly_tilted_view_warns_that_f_is_poorly_determined(server):
         w.startswith(f"the conditioning kappa = {kappa:.3f} (eq. 11) is small")
         for w in out["warnings"]
     )
-    assert out["summary"]["f"]["std"] > 10 * solve(server, synthetic()[0])[1]["summary"]["f"]["std"]
+    good = solve(server, synthetic()[0])[1]["summary"]["f"]["std"]
+    assert out["summary"]["f"]["std"] > 5 * good
 
 
 def test_grid_lines_lie_on_the_plane_at_the_grid_spacing(server):
@@ -221,9 +223,11 @@ def test_grid_lines_lie_on_the_plane_at_the_grid_spacing(server):
 
 def test_the_std_of_derived_quantities_follows_the_covariance(server):
     req, K, R, t = synthetic()
-    req["options"] = {"sigma": 1.0}
+    # Without priors (they are in pixels, independent of sigma) the std scale with sigma.
+    fixed = {"principal_point": "centre", "distortion": "none"}
+    req["options"] = {"sigma": 1.0, **fixed}
     _, out1 = solve(server, req)
-    req["options"] = {"sigma": 2.0}
+    req["options"] = {"sigma": 2.0, **fixed}
     _, out2 = solve(server, req)
     for k in ("f", "f35", "fov_horizontal", "x", "distance", "tilt"):
         s1, s2 = out1["summary"][k]["std"], out2["summary"][k]["std"]
@@ -349,57 +353,60 @@ def test_bad_bodies_are_json_errors(server):
 
 def test_estimate_kwargs_maps_the_page_options():
     size = (640.0, 480.0)
-    assert estimate_kwargs({}, size) == {"image_size": size}
+    assert estimate_kwargs({}, size) == {"image_size": size, "distortion": "auto"}
     kw = estimate_kwargs(
         {"principal_point": "known", "cx": 300, "cy": 200, "fix_alpha": True, "sigma": 0.5}, size
     )
-    assert kw == {"principal_point": (300.0, 200.0), "fix_alpha": 1.0, "sigma": 0.5}
-    everything = frozenset(
-        {
-            "image_size",
-            "principal_point",
-            "principal_point_sigma",
-            "distortion",
-            "fix_alpha",
-            "sigma",
-        }
-    )
+    assert kw == {
+        "principal_point": (300.0, 200.0),
+        "fix_alpha": 1.0,
+        "sigma": 0.5,
+        "distortion": "auto",
+    }
     kw = estimate_kwargs(
-        {"principal_point": "centre_prior", "principal_point_sigma": 20, "distortion": "k1k2"},
-        size,
-        supported=lambda: everything,
+        {"principal_point": "centre", "principal_point_sigma": 9, "distortion": "k1k2"}, size
     )
-    assert kw == {"image_size": size, "principal_point_sigma": 20.0, "distortion": "k1k2"}
-    # Every argument it produces is one of estimate's (with the installed estimate).
-    params = set(api._estimate_parameters())
-    assert (
-        set(
-            estimate_kwargs(
-                {"principal_point": "known", "cx": 1, "cy": 2, "sigma": 1, "fix_alpha": True}, size
-            )
+    assert kw == {"principal_point": (319.5, 239.5), "distortion": "k1k2"}
+    kw = estimate_kwargs({"principal_point_sigma": 20, "distortion": "none"}, size)
+    assert kw == {"image_size": size, "principal_point_sigma": 20.0, "distortion": "none"}
+
+
+def test_principal_point_and_distortion_options_reach_estimate(server, corners):
+    v = corners["views"]["left13.jpg"]
+    base = {
+        "image_points": v["image_points"],
+        "image_size": v["image_size"],
+        "plane": {"kind": "grid", "cols": 6, "rows": 5, "spacing": 1},
+    }
+    args = (corners["object_points"], v["image_points"])
+    cases = [
+        ({"principal_point": "centre"}, {"principal_point": (319.5, 239.5)}),
+        (
+            {"principal_point_sigma": 5, "distortion": "k1"},
+            {"image_size": (640, 480), "principal_point_sigma": 5.0, "distortion": "k1"},
+        ),
+        (
+            {"principal_point": "known", "cx": 322.2, "cy": 270.9, "distortion": "none"},
+            {"principal_point": (322.2, 270.9), "distortion": "none"},
+        ),
+    ]
+    for options, kw in cases:
+        status, out = solve(server, {**base, "options": options})
+        assert status == 200, out
+        e = pc.estimate(*args, **kw)
+        assert out["result"]["f"] == e.f and out["result"]["modes"] == e.modes, options
+        assert out["result"]["dist"] == e.dist.tolist()
+        assert out["summary"]["f"]["std"] == e.std["f"]
+        np.testing.assert_allclose(
+            out["reprojected"],
+            pc.project_points(np.array(corners["object_points"], float), e.K, e.dist, e.R, e.t),
+            atol=1e-9,
         )
-        <= params
-    )
-
-
-@pytest.mark.skipif(
-    "distortion" in api._estimate_parameters(), reason="estimate supports distortion"
-)
-def test_options_estimate_does_not_have_yet_say_so(server):
-    obj, img = corners4()
-    status, out = solve(server, rect_request(img, distortion="k1"))
-    assert status == 422
-    assert out["error"]["message"].startswith(
-        "this planecam's estimate does not support lens distortion (distortion) yet"
-    )
-    status, out = solve(
-        server, rect_request(img, principal_point="centre_prior", principal_point_sigma=10)
-    )
-    assert status == 422 and "a prior on the principal point" in out["error"]["message"]
-    status, out = solve(server, rect_request(img, principal_point="centre_prior"))
-    assert (
-        status == 422 and "principal_point_sigma (the prior's std, px)" in out["error"]["message"]
-    )
+    # A bad name gets the library's message.
+    status, out = solve(server, {**base, "options": {"distortion": "fisheye"}})
+    with pytest.raises(pc.InvalidInputError) as err:
+        pc.estimate(*args, image_size=(640, 480), distortion="fisheye")
+    assert status == 422 and out["error"]["message"] == str(err.value)
 
 
 # --- exports ----------------------------------------------------------------------------------
@@ -556,3 +563,37 @@ def test_the_page_files_ship_in_the_package():
         assert "http://" not in text.replace("http://127.0.0.1", "") and "https://" not in text
     assert 'src="/static/app.js"' in html
     assert Path(api.__file__).parent.joinpath("static", "app.js").exists()
+
+
+def test_a_distorted_view_is_drawn_and_measured_through_the_lens(server):
+    cv2 = pytest.importorskip("cv2")
+    f, pp, dist = 450.0, (412.0, 296.0), np.array([-0.15, 0.0, 0.0, 0.0, 0.0])
+    K = np.array([[f, 0, pp[0]], [0, f, pp[1]], [0, 0, 1]])
+    R = rodrigues([0.5, -0.35, 0.1])
+    t = np.array([-3.0, -2.0, 4.2])  # the points reach 76 % of f from the principal point
+    obj = np.array([[i, j] for j in range(5) for i in range(7)], float)
+    img = pc.project_points(obj, K, dist, R, t)
+    req = {
+        "image_points": img.tolist(),
+        "image_size": [800, 600],
+        "plane": {"kind": "grid", "cols": 7, "rows": 5, "spacing": 1},
+        "options": {"principal_point": "known", "cx": pp[0], "cy": pp[1], "distortion": "k1"},
+    }
+    status, out = solve(server, req)
+    assert status == 200, out
+    r = out["result"]
+    assert r["modes"]["k1"] != "fixed", out["warnings"]
+    assert r["f"] == pytest.approx(f, rel=1e-6) and r["dist"][0] == pytest.approx(-0.15, abs=1e-6)
+    np.testing.assert_allclose(out["reprojected"], img, atol=1e-6)  # through the lens
+    # The field of view between the undistorted rays of the image edges (OpenCV's undistortion).
+    edges = np.array([[[-0.5, pp[1]]], [[799.5, pp[1]]]])
+    n = cv2.undistortPoints(edges, K, dist, criteria=(3, 100, 1e-12)).reshape(2, 2)
+    rays = np.c_[n, np.ones(2)]
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    fov = math.degrees(math.acos(rays[0] @ rays[1]))
+    assert out["summary"]["fov_horizontal"]["value"] == pytest.approx(fov, rel=1e-6)
+    assert fov > math.degrees(math.atan(412.5 / f) + math.atan(387.5 / f)) + 1  # barrel: wider
+    # The image corners lie beyond the largest radius this k1 reaches: no diagonal, no error.
+    assert out["summary"]["fov_diagonal"] == {"value": None, "std": None}
+    assert any("Blender's camera has no lens distortion" in w for w in out["warnings"])
+    assert "is not reproduced" in out["exports"]["blender"]

@@ -19,16 +19,22 @@ The rectangle's corners are (0, 0), (W, 0), (W, H), (0, H) in click order; a gri
 
 from __future__ import annotations
 
-import inspect
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from .._errors import InvalidInputError
-from .._planecam import Estimate, Solution, estimate, solve_p4p
+from .._errors import InvalidInputError, PlanecamError
+from .._planecam import (
+    Estimate,
+    Solution,
+    estimate,
+    project_points,
+    solve_p4p,
+    undistort_points,
+)
 from ..cli import solution_to_dict
 
 F64 = npt.NDArray[np.float64]
@@ -123,78 +129,41 @@ def object_points(plane: Any, n: int) -> F64:
     )
 
 
-def _estimate_parameters() -> frozenset[str]:
-    return frozenset(inspect.signature(estimate).parameters)
+def estimate_kwargs(options: dict[str, Any], image_size: tuple[float, float]) -> dict[str, Any]:
+    """The page's options as keyword arguments of :func:`planecam.estimate`: the one place
+    where the page's controls meet the library (which checks the values and says what is
+    wrong). ``options``, all optional:
 
-
-def estimate_kwargs(
-    options: dict[str, Any],
-    image_size: tuple[float, float],
-    supported: Callable[[], frozenset[str]] = _estimate_parameters,
-) -> dict[str, Any]:
-    """The page's options as keyword arguments of :func:`planecam.estimate`.
-
-    The one place where the page's controls meet the library. ``options`` (all optional):
-
-    - ``principal_point``: ``"centre"`` (default: ``((w - 1) / 2, (h - 1) / 2)``, fixed),
-      ``"centre_prior"`` (the image centre as a prior of ``principal_point_sigma`` px, the
-      principal point estimated) or ``"known"`` (``cx``, ``cy``; with ``principal_point_sigma``
-      a prior, without it fixed);
+    - ``principal_point``: ``"centre_prior"`` (default, as ``estimate`` given the image size:
+      the image centre as a prior of std ``principal_point_sigma`` px, or the library's default
+      of 0.03 of the diagonal), ``"centre"`` (fixed at ``((w - 1) / 2, (h - 1) / 2)``) or
+      ``"known"`` (``cx``, ``cy``, fixed, or under a prior of ``principal_point_sigma``);
     - ``fix_alpha`` (bool): alpha = 1, f alone estimated;
-    - ``distortion``: ``"none"`` (default), ``"k1"`` or ``"k1k2"`` (radial, estimated);
+    - ``distortion``: ``"auto"`` (default, the library's), ``"none"``, ``"k1"``, ``"k1k2"``;
     - ``sigma``: the pixel noise of the clicks, for the std (else from the residuals).
-
-    An option the installed :func:`planecam.estimate` has no argument for (``supported()``
-    lists its parameters) raises :class:`InvalidInputError` saying so, never a silent default.
     """
     kw: dict[str, Any] = {}
-    mode = options.get("principal_point", "centre")
-    pp_sigma = options.get("principal_point_sigma")
+    mode = options.get("principal_point", "centre_prior")
     if mode == "centre":
-        kw["image_size"] = image_size
+        kw["principal_point"] = ((image_size[0] - 1) / 2, (image_size[1] - 1) / 2)
     elif mode == "centre_prior":
         kw["image_size"] = image_size
-        kw["principal_point_sigma"] = _number(
-            pp_sigma, "principal_point_sigma (the prior's std, px)", positive=True
-        )
     elif mode == "known":
-        kw["principal_point"] = (
-            _number(options.get("cx"), "cx"),
-            _number(options.get("cy"), "cy"),
-        )
-        if pp_sigma is not None:
-            kw["principal_point_sigma"] = _number(
-                pp_sigma, "principal_point_sigma (the prior's std, px)", positive=True
-            )
+        kw["principal_point"] = (_number(options.get("cx"), "cx"), _number(options.get("cy"), "cy"))
     else:
         raise InvalidInputError(
             f"principal_point must be 'centre', 'centre_prior' or 'known'; got {mode!r}",
             argument="principal_point",
         )
+    if mode != "centre" and options.get("principal_point_sigma") is not None:
+        kw["principal_point_sigma"] = _number(
+            options["principal_point_sigma"], "principal_point_sigma (the prior's std, px)"
+        )
     if options.get("fix_alpha"):
         kw["fix_alpha"] = 1.0
-    distortion = options.get("distortion", "none")
-    if distortion not in ("none", "k1", "k1k2"):
-        raise InvalidInputError(
-            f"distortion must be 'none', 'k1' or 'k1k2'; got {distortion!r}",
-            argument="distortion",
-        )
-    if distortion != "none":
-        kw["distortion"] = distortion
+    kw["distortion"] = options.get("distortion", "auto")
     if options.get("sigma") is not None:
         kw["sigma"] = _number(options["sigma"], "sigma (click precision, px)", positive=True)
-    missing = sorted(set(kw) - supported())
-    if missing:
-        what = {
-            "principal_point_sigma": "a prior on the principal point",
-            "distortion": "lens distortion",
-        }
-        names = ", ".join(f"{what.get(m, m)} ({m})" for m in missing)
-        raise InvalidInputError(
-            f"this planecam's estimate does not support {names} yet: choose a fixed principal "
-            "point and no distortion",
-            argument=missing[0],
-        )
     return kw
 
 
@@ -214,15 +183,27 @@ def _exp_so3(r: Sequence[float]) -> F64:
     return rot
 
 
+DIST_NAMES = ("k1", "k2", "p1", "p2", "k3")
+
+
 class Camera:
-    """f, alpha, principal point and pose, and the quantities the page shows, as functions of
-    them (so that their std can be propagated from the estimate's covariance)."""
+    """f, alpha, principal point, distortion (k1, k2, p1, p2, k3, OpenCV's model) and pose, and
+    the quantities the page shows, as functions of them (so that their std can be propagated
+    from the estimate's covariance)."""
 
     def __init__(
-        self, f: float, alpha: float, pp: tuple[float, float], R: F64, t: F64, size: Sequence[float]
+        self,
+        f: float,
+        alpha: float,
+        pp: tuple[float, float],
+        R: F64,
+        t: F64,
+        size: Sequence[float],
+        dist: F64 | None = None,
     ) -> None:
         self.f, self.alpha, self.pp, self.R, self.t = f, alpha, pp, R, t
         self.w, self.h = float(size[0]), float(size[1])
+        self.dist: F64 = np.zeros(5) if dist is None else np.asarray(dist, np.float64)
 
     @property
     def K(self) -> F64:
@@ -233,12 +214,15 @@ class Camera:
         """The camera with one estimated parameter moved by d, in the estimate's convention
         (rx, ry, rz: R -> exp([r]x) R, about the camera axes)."""
         f, alpha, (cx, cy), R, t = self.f, self.alpha, self.pp, self.R, self.t.copy()
+        dist = self.dist.copy()
         if name == "f":
             f += d
         elif name == "alpha":
             alpha += d
         elif name in ("cx", "cy"):
             cx, cy = (cx + d, cy) if name == "cx" else (cx, cy + d)
+        elif name in DIST_NAMES:
+            dist[DIST_NAMES.index(name)] += d
         elif name in ("rx", "ry", "rz"):
             r = [0.0, 0.0, 0.0]
             r["xyz".index(name[1])] = d
@@ -247,17 +231,36 @@ class Camera:
             t["xyz".index(name[1])] += d
         else:
             raise KeyError(name)
-        return Camera(f, alpha, (cx, cy), R, t, (self.w, self.h))
+        return Camera(f, alpha, (cx, cy), R, t, (self.w, self.h), dist)
 
     def project(self, X: F64) -> tuple[F64, F64]:
-        """Pixels and depths of plane points (N, 2) or 3-D points (N, 3)."""
+        """Pixels (NaN behind the camera) and depths of plane points (N, 2) or 3-D points
+        (N, 3), through the library's camera model (:func:`planecam.project_points`)."""
         X3 = np.c_[X, np.zeros(len(X))] if X.shape[1] == 2 else X
         xc = X3 @ self.R.T + self.t
-        uv = xc @ self.K.T
+        z = xc[:, 2]
+        uv = np.full((len(X3), 2), np.nan)
+        ok = z > 0
         with np.errstate(divide="ignore", invalid="ignore"):
-            return uv[:, :2] / uv[:, 2:], xc[:, 2]
+            r2 = ((xc[:, :2] / z[:, None]) ** 2).sum(axis=1)
+        k1, k2, _, _, k3 = self.dist
+        # Where the radial model folds over (d r_distorted / d r <= 0) there is no pixel.
+        ok &= 1 + 3 * k1 * r2 + 5 * k2 * r2**2 + 7 * k3 * r2**3 > 0
+        try:
+            if ok.any():
+                uv[ok] = project_points(X3[ok], self.K, self.dist, self.R, self.t)
+        except PlanecamError:  # folded by the tangential terms: point by point
+            for i in np.flatnonzero(ok):
+                try:
+                    uv[i] = project_points(X3[i : i + 1], self.K, self.dist, self.R, self.t)[0]
+                except PlanecamError:
+                    pass
+        return uv, z
 
     def _ray(self, u: float, v: float) -> F64:
+        """The unit ray of a pixel (through the lens distortion)."""
+        if self.dist.any():
+            u, v = (float(c) for c in undistort_points([[u, v]], self.K, self.dist)[0])
         cx, cy = self.pp
         d: F64 = np.array([(u - cx) / self.f, (v - cy) / (self.alpha * self.f), 1.0])
         d /= np.linalg.norm(d)
@@ -267,26 +270,28 @@ class Camera:
         """What the page shows, as plain numbers (angles in degrees, lengths in object units).
 
         Field of view: the angle between the rays through opposite image edges (pixel edges at
-        -0.5 and w - 0.5), exact for any principal point. Camera position C = -R^T t in the
-        plane frame (z = x cross y); tilt: angle between the optical axis and the plane normal
-        (0 = fronto-parallel)."""
+        -0.5 and w - 0.5, undistorted), exact for any principal point. Camera position
+        C = -R^T t in the plane frame (z = x cross y); tilt: angle between the optical axis and
+        the plane normal (0 = fronto-parallel)."""
         w, h = self.w, self.h
         cx, cy = self.pp
 
-        def angle(a: F64, b: F64) -> float:
+        def fov(p: tuple[float, float], q: tuple[float, float]) -> float:
+            try:
+                a, b = self._ray(*p), self._ray(*q)
+            except PlanecamError:  # beyond the range of the distortion model: NaN
+                return math.nan
             return math.degrees(math.acos(max(-1.0, min(1.0, float(a @ b)))))
 
-        left, right = self._ray(-0.5, cy), self._ray(w - 0.5, cy)
-        top, bottom = self._ray(cx, -0.5), self._ray(cx, h - 0.5)
         c = -self.R.T @ self.t
         axis = self.R[2]  # the optical axis in the plane frame
         return {
             "f": self.f,
             "alpha": self.alpha,
             "f35": self.f * FULL_FRAME_DIAGONAL_MM / math.hypot(w, h),
-            "fov_horizontal": angle(left, right),
-            "fov_vertical": angle(top, bottom),
-            "fov_diagonal": angle(self._ray(-0.5, -0.5), self._ray(w - 0.5, h - 0.5)),
+            "fov_horizontal": fov((-0.5, cy), (w - 0.5, cy)),
+            "fov_vertical": fov((cx, -0.5), (cx, h - 0.5)),
+            "fov_diagonal": fov((-0.5, -0.5), (w - 0.5, h - 0.5)),
             "x": float(c[0]),
             "y": float(c[1]),
             "z": float(c[2]),
@@ -398,7 +403,7 @@ def solve_input(
 BLENDER_TEMPLATE = """\
 # Blender camera reproducing the view solved by planecam {version}{photo}.
 # Run in Blender's Python console or Text Editor (Blender >= 2.8).
-# World frame: the plane's frame (z = x cross y){flip}, in metres{unit_note}.
+# World frame: the plane's frame (z = x cross y){flip}, in metres{unit_note}.{dist_note}
 import bpy
 from mathutils import Matrix
 
@@ -472,6 +477,11 @@ def blender_script(cam: Camera, obj: F64, units: str, photo: str, version: str) 
         shift_y=(cy - (cam.h - 1) / 2) / (cam.alpha * cam.w),
         cx=cx,
         cy=cy,
+        dist_note="\n# Lens distortion (k1, k2, p1, p2, k3) = ("
+        + ", ".join(f"{v:.6g}" for v in cam.dist)
+        + ") is not reproduced:\n# Blender's camera has none; match it to the undistorted photo."
+        if cam.dist.any()
+        else "",
         matrix=matrix,
         verts=verts,
     )
@@ -517,6 +527,8 @@ def solve(request: Any) -> dict[str, Any]:
     solver = options.get("solver", "estimate")
     s: Solution | Estimate
     if solver == "linear":
+        if kw.get("distortion") == "auto":
+            del kw["distortion"]  # the default: the paper's solver has no distortion
         extra = sorted(set(kw) - {"principal_point", "image_size"})
         if extra:
             raise InvalidInputError(
@@ -531,7 +543,8 @@ def solve(request: Any) -> dict[str, Any]:
         raise InvalidInputError(
             f"solver must be 'estimate' or 'linear'; got {solver!r}", argument="solver"
         )
-    cam = Camera(s.f, s.alpha, s.principal_point, s.R, s.t, image_size)
+    dist = s.dist if isinstance(s, Estimate) else None
+    cam = Camera(s.f, s.alpha, s.principal_point, s.R, s.t, image_size, dist)
     values = cam.quantities()
     std: dict[str, float | None] = {k: None for k in values}
     warnings: list[str] = []
@@ -558,8 +571,17 @@ def solve(request: Any) -> dict[str, Any]:
     reproj, _ = cam.project(obj)
     residuals = np.linalg.norm(reproj - img, axis=1)
     result = solution_to_dict(s, len(img))
+    if isinstance(s, Estimate):
+        result["dist"] = s.dist.tolist()
+        result["modes"] = dict(s.modes)
+        result["pixel_sigma"] = _finite(s.pixel_sigma)
+        if s.dist.any():
+            warnings.append(
+                "Blender's camera has no lens distortion: the Blender export reproduces the "
+                "view of the undistorted photo"
+            )
     result["units"] = units
-    summary = {k: {"value": v, "std": _finite(std.get(k))} for k, v in values.items()}
+    summary = {k: {"value": _finite(v), "std": _finite(std.get(k))} for k, v in values.items()}
     summary["reprojection_error"] = {"value": s.reprojection_error, "std": None}
     return {
         "ok": True,

@@ -453,6 +453,7 @@
     const mode = $("pp-mode").value;
     $("pp-known").hidden = mode !== "known";
     $("pp-prior").hidden = mode === "centre";
+    $("pp-sigma").placeholder = mode === "known" ? "fixed" : "0.03 × diagonal";
     if (mode === "known" && $("cx").value === "" && state.image) {
       $("cx").value = String((state.image.naturalWidth - 1) / 2);
       $("cy").value = String((state.image.naturalHeight - 1) / 2);
@@ -587,7 +588,11 @@
       ["fov-d", "field of view, diagonal", ...pm(q.fov_diagonal, 2, "°")],
       ["alpha", "alpha = fy / fx", ...pm(q.alpha, 5)],
       ["pp", "principal point", `(${cx.toFixed(2)}, ${cy.toFixed(2)}) px`,
-        std.cx === undefined ? "fixed" : `± (${sd(std.cx).slice(2)}, ${sd(std.cy).slice(2)})`],
+        !std.cx ? sd(std.cx === undefined ? 0 : std.cx)
+          : `± (${Number(std.cx.toPrecision(2))}, ${Number(std.cy.toPrecision(2))})`],
+      ...["k1", "k2"].filter((k, i) => res.result.dist && (res.result.dist[i] || std[k]))
+        .map((k) => [k, `distortion ${k}`,
+          res.result.dist[k === "k1" ? 0 : 1].toFixed(5), sd(std[k])]),
       ["x", "camera x (plane frame)", ...pm(q.x, 3, units)],
       ["y", "camera y", ...pm(q.y, 3, units)],
       ["z", "camera z (z = x × y)", ...pm(q.z, 3, units)],
