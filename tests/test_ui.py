@@ -6,6 +6,7 @@ from __future__ import annotations
 import http.client
 import json
 import math
+import shlex
 import sys
 import types
 from collections.abc import Iterator
@@ -134,17 +135,22 @@ def test_four_corners_give_the_estimate_of_the_library(server):
     assert r["units"] == "squares" and r["n_points"] == 4
     assert out["summary"]["f"] == {"value": e.f, "std": e.std["f"]}
     assert out["object_points"] == obj.tolist()
-    np.testing.assert_allclose(out["reprojected"], img, atol=1e-8)  # 4 points fit exactly
-    assert max(out["residuals"]) < 1e-8
+    # The points through the estimated camera, by the library's own projection.
+    np.testing.assert_allclose(
+        out["reprojected"], pc.project_points(obj, e.K, e.dist, e.R, e.t), atol=1e-9
+    )
+    np.testing.assert_allclose(
+        out["residuals"], np.linalg.norm(np.array(out["reprojected"]) - img, axis=1), atol=1e-12
+    )
     assert out["principal_point"] == list(e.principal_point)
     assert out["result"]["modes"] == e.modes and out["result"]["dist"] == e.dist.tolist()
     assert out["conditioning"] == pc.solve_p4p(obj, img, image_size=(640, 480)).conditioning
     assert out["warnings"] == list(e.warnings)
     # The plane frame's origin is the first corner; its axes run along the clicked sides.
     ax = out["axes"]
-    np.testing.assert_allclose(ax["origin"], img[0], atol=1e-8)
-    d_x = np.subtract(ax["x"], img[0])
-    d_side = img[1] - img[0]
+    np.testing.assert_allclose(ax["origin"], out["reprojected"][0], atol=1e-8)
+    d_x = np.subtract(ax["x"], ax["origin"])
+    d_side = np.subtract(out["reprojected"][1], ax["origin"])
     assert abs(d_x[0] * d_side[1] - d_x[1] * d_side[0]) < 1e-6 * np.linalg.norm(d_side) ** 2
 
 
@@ -155,25 +161,29 @@ def test_without_sigma_four_points_have_no_std_and_say_why(server):
     assert any("pass sigma" in w for w in out["warnings"])
 
 
-def test_derived_quantities_of_a_known_camera(server):
-    req, K, R, t = synthetic()
+def test_derived_quantities_of_the_solved_camera(server):
+    req, K, R0, t0 = synthetic()
     status, out = solve(server, req)
     assert status == 200, out
     q = {k: v["value"] for k, v in out["summary"].items()}
-    f, alpha = K[0, 0], K[1, 1] / K[0, 0]
-    assert q["f"] == pytest.approx(f, rel=1e-9) and q["alpha"] == pytest.approx(alpha, rel=1e-9)
+    r = out["result"]
+    f, alpha, (cx, cy) = r["f"], r["alpha"], r["principal_point"]
+    R, t = np.array(r["R"]), np.array(r["t"])
+    assert r["dist"] == [0.0] * 5  # 4 points: no distortion estimated
+    assert f == pytest.approx(900, rel=1e-3) and alpha == pytest.approx(1.1, rel=1e-3)
     c = -R.T @ t
-    np.testing.assert_allclose([q["x"], q["y"], q["z"]], c, rtol=1e-8)
-    assert q["distance"] == pytest.approx(np.linalg.norm(c), rel=1e-8)
-    assert q["height"] == pytest.approx(abs(c[2]), rel=1e-8)
+    np.testing.assert_allclose([q["x"], q["y"], q["z"]], c, rtol=1e-12)
+    np.testing.assert_allclose(c, -R0.T @ t0, rtol=1e-2)
+    assert q["distance"] == pytest.approx(np.linalg.norm(c), rel=1e-12)
+    assert q["height"] == pytest.approx(abs(c[2]), rel=1e-12)
     # Tilt: angle between the optical axis (the third row of R in the plane frame) and the normal.
-    assert q["tilt"] == pytest.approx(math.degrees(math.acos(abs(R[2, 2]))), rel=1e-8)
-    # Principal point at the centre: the textbook field-of-view formulas hold exactly.
-    assert q["fov_horizontal"] == pytest.approx(math.degrees(2 * math.atan(400 / f)), rel=1e-9)
-    assert q["fov_vertical"] == pytest.approx(
-        math.degrees(2 * math.atan(300 / (alpha * f))), rel=1e-9
-    )
-    assert q["f35"] == pytest.approx(f * math.hypot(36, 24) / 1000, rel=1e-9)
+    assert q["tilt"] == pytest.approx(math.degrees(math.acos(abs(R[2, 2]))), rel=1e-12)
+    # The field of view from the image edges (pixel edges at -0.5 and w - 0.5).
+    h_fov = math.atan((cx + 0.5) / f) + math.atan((799.5 - cx) / f)
+    v_fov = math.atan((cy + 0.5) / (alpha * f)) + math.atan((599.5 - cy) / (alpha * f))
+    assert q["fov_horizontal"] == pytest.approx(math.degrees(h_fov), rel=1e-12)
+    assert q["fov_vertical"] == pytest.approx(math.degrees(v_fov), rel=1e-12)
+    assert q["f35"] == pytest.approx(f * math.hypot(36, 24) / 1000, rel=1e-12)
 
 
 def test_a_weakly_tilted_view_warns_that_f_is_poorly_determined(server):
@@ -223,20 +233,22 @@ def test_grid_lines_lie_on_the_plane_at_the_grid_spacing(server):
 
 def test_the_std_of_derived_quantities_follows_the_covariance(server):
     req, K, R, t = synthetic()
-    # Without priors (they are in pixels, independent of sigma) the std scale with sigma.
-    fixed = {"principal_point": "centre", "distortion": "none"}
-    req["options"] = {"sigma": 1.0, **fixed}
-    _, out1 = solve(server, req)
-    req["options"] = {"sigma": 2.0, **fixed}
-    _, out2 = solve(server, req)
-    for k in ("f", "f35", "fov_horizontal", "x", "distance", "tilt"):
-        s1, s2 = out1["summary"][k]["std"], out2["summary"][k]["std"]
-        assert s1 > 0 and s2 == pytest.approx(2 * s1, rel=1e-6), k
+    req["options"] = {"sigma": 1.0}
+    _, out = solve(server, req)
+    q, r = out["summary"], out["result"]
     # f35 is f scaled: its std is the std of f scaled the same way.
-    s = out1["summary"]
-    assert s["f35"]["std"] == pytest.approx(
-        s["f"]["std"] * s["f35"]["value"] / s["f"]["value"], rel=1e-5
-    )
+    assert q["f35"]["std"] == pytest.approx(q["f"]["std"] * q["f35"]["value"] / q["f"]["value"])
+    # C = -R^T t with R -> exp([r]x) R, t -> t + dt: dC/dr = -R^T [t]x, dC/dt = -R^T.
+    names = list(r["std"])
+    cov = np.array(r["covariance"], dtype=float)
+    R, t = np.array(r["R"]), np.array(r["t"])
+    tx = np.array([[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]])
+    J = np.zeros((3, len(names)))
+    J[:, [names.index(k) for k in ("rx", "ry", "rz")]] = -R.T @ tx
+    J[:, [names.index(k) for k in ("tx", "ty", "tz")]] = -R.T
+    std_c = np.sqrt(np.diag(J @ cov @ J.T))
+    np.testing.assert_allclose([q[k]["std"] for k in "xyz"], std_c, rtol=1e-4)
+    assert min(std_c) > 0
 
 
 def test_a_grid_of_all_30_corners_gives_the_estimate_with_std(server, corners):
@@ -268,7 +280,7 @@ def test_points_with_plane_coordinates_and_a_known_principal_point(server):
     }
     status, out = solve(server, req)
     assert status == 200
-    e = pc.estimate(obj, img, principal_point=(322.2, 270.9), fix_alpha=1.0)
+    e = pc.estimate(obj, img, principal_point=(322.2, 270.9), image_size=(640, 480), fix_alpha=1)
     assert out["result"]["f"] == e.f and out["result"]["alpha"] == 1.0
     assert out["principal_point"] == [322.2, 270.9]
     assert out["exports"]["solve_input"]["principal_point"] == [322.2, 270.9]
@@ -358,6 +370,7 @@ def test_estimate_kwargs_maps_the_page_options():
         {"principal_point": "known", "cx": 300, "cy": 200, "fix_alpha": True, "sigma": 0.5}, size
     )
     assert kw == {
+        "image_size": size,
         "principal_point": (300.0, 200.0),
         "fix_alpha": 1.0,
         "sigma": 0.5,
@@ -366,7 +379,7 @@ def test_estimate_kwargs_maps_the_page_options():
     kw = estimate_kwargs(
         {"principal_point": "centre", "principal_point_sigma": 9, "distortion": "k1k2"}, size
     )
-    assert kw == {"principal_point": (319.5, 239.5), "distortion": "k1k2"}
+    assert kw == {"image_size": size, "principal_point": (319.5, 239.5), "distortion": "k1k2"}
     kw = estimate_kwargs({"principal_point_sigma": 20, "distortion": "none"}, size)
     assert kw == {"image_size": size, "principal_point_sigma": 20.0, "distortion": "none"}
 
@@ -381,6 +394,7 @@ def test_principal_point_and_distortion_options_reach_estimate(server, corners):
     args = (corners["object_points"], v["image_points"])
     cases = [
         ({"principal_point": "centre"}, {"principal_point": (319.5, 239.5)}),
+        ({"principal_point": "centre", "solver": "linear"}, None),
         (
             {"principal_point_sigma": 5, "distortion": "k1"},
             {"image_size": (640, 480), "principal_point_sigma": 5.0, "distortion": "k1"},
@@ -393,7 +407,11 @@ def test_principal_point_and_distortion_options_reach_estimate(server, corners):
     for options, kw in cases:
         status, out = solve(server, {**base, "options": options})
         assert status == 200, out
-        e = pc.estimate(*args, **kw)
+        if kw is None:  # the paper's solver: principal point alone
+            lin = pc.solve_p4p(*args, principal_point=(319.5, 239.5))
+            assert out["result"]["f"] == lin.f and out["conditioning"] == lin.conditioning
+            continue
+        e = pc.estimate(*args, **{"image_size": (640, 480), **kw})
         assert out["result"]["f"] == e.f and out["result"]["modes"] == e.modes, options
         assert out["result"]["dist"] == e.dist.tolist()
         assert out["summary"]["f"]["std"] == e.std["f"]
@@ -412,13 +430,35 @@ def test_principal_point_and_distortion_options_reach_estimate(server, corners):
 # --- exports ----------------------------------------------------------------------------------
 
 
-def test_the_solve_input_export_round_trips_through_the_command(server, tmp_path, capsys):
-    _, out = solve(server, rect_request(corners4()[1]))
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"sigma": 0.5, "distortion": "none", "principal_point_sigma": 5},
+        {"principal_point": "known", "cx": 322.2, "cy": 270.9, "fix_alpha": True},
+        {"principal_point": "centre", "distortion": "k1"},
+        {"solver": "linear"},
+    ],
+)
+def test_the_solve_input_export_round_trips_through_the_command(
+    server, corners, tmp_path, capsys, options
+):
+    v = corners["views"]["left13.jpg"]
+    req = {
+        "image_points": v["image_points"],
+        "image_size": v["image_size"],
+        "plane": {"kind": "grid", "cols": 6, "rows": 5, "spacing": 1},
+        "options": options,
+    }
+    _, out = solve(server, req)
+    export = out["exports"]["solve_input"]
     path = tmp_path / "clicked.json"
-    path.write_text(json.dumps(out["exports"]["solve_input"]))
-    assert main(["solve", str(path), "--json"]) == 0
+    path.write_text(json.dumps(export))
+    command = shlex.split(export["_comment"].split("the same estimate: ")[1])
+    assert command[:3] == ["planecam", "solve", "FILE"]
+    assert main(["solve", str(path), "--json", *command[3:]]) == 0
     cli = json.loads(capsys.readouterr().out)
-    assert cli["f"] == out["result"]["f"] and cli["R"] == out["result"]["R"]
+    assert cli == {k: v for k, v in out["result"].items() if k != "units"}
 
 
 class _Recorder(types.SimpleNamespace):
@@ -510,7 +550,8 @@ def test_the_blender_camera_reproduces_the_view(server, alpha):
     assert min(scene.render.pixel_aspect_x, scene.render.pixel_aspect_y) == 1.0
     assert world[:3, 3] @ np.array([0, 0, 1]) > 0  # the camera above the plane (z up)
     uv = blender_project(scene, data, world, np.array(verts, dtype=float))
-    np.testing.assert_allclose(uv, img, atol=1e-6)
+    np.testing.assert_allclose(uv, out["reprojected"], atol=1e-6)  # the solved camera's view
+    np.testing.assert_allclose(uv, img, atol=0.05)
     # Centimetres: the points are placed in metres.
     assert np.ptp(np.array(verts)[:, 0]) == pytest.approx(0.02)
 

@@ -115,7 +115,8 @@ def test_clicking_the_chessboard_corners_gives_the_estimate(page):  # type: igno
     assert f_std == float(f"{e.std['f']:.2g}")
     alpha = float(pg.locator("#res-alpha .v").inner_text().split()[0])
     assert abs(alpha - e.alpha) < 1e-5
-    assert "0.000 px" in pg.locator("#res-rms .v").inner_text()  # 4 points fit exactly
+    rms = pg.locator("#res-rms .v").inner_text()
+    assert rms == f"{e.reprojection_error:.3f} px", rms
     # The exports download: the clicked points as `planecam solve` input, and Blender Python.
     with pg.expect_download() as dl:
         pg.click("#export-input")

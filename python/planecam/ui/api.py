@@ -132,7 +132,8 @@ def object_points(plane: Any, n: int) -> F64:
 def estimate_kwargs(options: dict[str, Any], image_size: tuple[float, float]) -> dict[str, Any]:
     """The page's options as keyword arguments of :func:`planecam.estimate`: the one place
     where the page's controls meet the library (which checks the values and says what is
-    wrong). ``options``, all optional:
+    wrong). The image size is always passed, as by ``planecam solve``. ``options``, all
+    optional:
 
     - ``principal_point``: ``"centre_prior"`` (default, as ``estimate`` given the image size:
       the image centre as a prior of std ``principal_point_sigma`` px, or the library's default
@@ -142,15 +143,13 @@ def estimate_kwargs(options: dict[str, Any], image_size: tuple[float, float]) ->
     - ``distortion``: ``"auto"`` (default, the library's), ``"none"``, ``"k1"``, ``"k1k2"``;
     - ``sigma``: the pixel noise of the clicks, for the std (else from the residuals).
     """
-    kw: dict[str, Any] = {}
+    kw: dict[str, Any] = {"image_size": image_size}  # also sets the prior on f, as the CLI
     mode = options.get("principal_point", "centre_prior")
     if mode == "centre":
         kw["principal_point"] = ((image_size[0] - 1) / 2, (image_size[1] - 1) / 2)
-    elif mode == "centre_prior":
-        kw["image_size"] = image_size
     elif mode == "known":
         kw["principal_point"] = (_number(options.get("cx"), "cx"), _number(options.get("cy"), "cy"))
-    else:
+    elif mode != "centre_prior":
         raise InvalidInputError(
             f"principal_point must be 'centre', 'centre_prior' or 'known'; got {mode!r}",
             argument="principal_point",
@@ -386,11 +385,33 @@ def plane_grid(cam: Camera, obj: F64) -> dict[str, Any]:
 
 
 def solve_input(
-    obj: F64, img: F64, image_size: tuple[float, float], kw: dict[str, Any], photo: str
+    obj: F64,
+    img: F64,
+    image_size: tuple[float, float],
+    kw: dict[str, Any],
+    photo: str,
+    linear: bool = False,
 ) -> dict[str, Any]:
-    """The ``planecam solve`` JSON input of these points (as clicked)."""
+    """The ``planecam solve`` JSON input of these points (as clicked), with the command line
+    that reproduces the page's options in its comment."""
+    flags = {
+        "principal_point_sigma": "--principal-point-sigma",
+        "distortion": "--distortion",
+        "fix_alpha": "--fix-alpha",
+        "sigma": "--sigma",
+    }
+    command = (
+        "planecam solve FILE"
+        + " --linear" * linear
+        + "".join(
+            f" {flags[k]} {v:g}" if isinstance(v, float) else f" {flags[k]} {v}"
+            for k, v in kw.items()
+            if k in flags and v is not None and not (k == "distortion" and v == "auto")
+        )
+    )
     out: dict[str, Any] = {
-        "_comment": f"Clicked in planecam ui{' on ' + photo if photo else ''}.",
+        "_comment": f"Clicked in planecam ui{' on ' + photo if photo else ''}; the same "
+        f"estimate: {command}",
         "object_points": obj.tolist(),
         "image_points": img.tolist(),
         "image_size": list(image_size),
@@ -527,8 +548,10 @@ def solve(request: Any) -> dict[str, Any]:
     solver = options.get("solver", "estimate")
     s: Solution | Estimate
     if solver == "linear":
-        if kw.get("distortion") == "auto":
-            del kw["distortion"]  # the default: the paper's solver has no distortion
+        if kw.get("distortion") in ("auto", "none"):
+            del kw["distortion"]  # the paper's solver has no distortion
+        if "principal_point" in kw:
+            del kw["image_size"]
         extra = sorted(set(kw) - {"principal_point", "image_size"})
         if extra:
             raise InvalidInputError(
@@ -555,8 +578,9 @@ def solve(request: Any) -> dict[str, Any]:
         if not s.converged:
             warnings.append(f"the refinement did not converge in {s.iterations} iterations")
         try:  # the paper's eq. (11) conditioning of the same homography, when it exists
+            pp = kw.get("principal_point")
             conditioning = solve_p4p(
-                obj, img, **{k: v for k, v in kw.items() if k in ("principal_point", "image_size")}
+                obj, img, principal_point=pp, image_size=None if pp else image_size
             ).conditioning
         except ValueError:
             conditioning = None
@@ -572,9 +596,6 @@ def solve(request: Any) -> dict[str, Any]:
     residuals = np.linalg.norm(reproj - img, axis=1)
     result = solution_to_dict(s, len(img))
     if isinstance(s, Estimate):
-        result["dist"] = s.dist.tolist()
-        result["modes"] = dict(s.modes)
-        result["pixel_sigma"] = _finite(s.pixel_sigma)
         if s.dist.any():
             warnings.append(
                 "Blender's camera has no lens distortion: the Blender export reproduces the "
@@ -595,7 +616,7 @@ def solve(request: Any) -> dict[str, Any]:
         "warnings": warnings,
         **plane_grid(cam, obj),
         "exports": {
-            "solve_input": solve_input(obj, img, image_size, kw, photo),
+            "solve_input": solve_input(obj, img, image_size, kw, photo, solver == "linear"),
             "blender": blender_script(cam, obj, units, photo, __version__),
         },
     }
