@@ -16,15 +16,17 @@ from typing import Any
 import numpy as np
 import planecam as pc
 import pytest
-from conftest import DATA, EXAMPLES, project, rodrigues
+from conftest import EXAMPLES, project, rodrigues
 from planecam.cli import main
 from planecam.ui import api, estimate_kwargs
 from planecam.ui.server import UIServer, start
 
+PHOTO = EXAMPLES / "chessboard" / "left13.jpg"
+
 
 @pytest.fixture(scope="module")
 def server() -> Iterator[UIServer]:
-    srv = start(photo=DATA / "left13.jpg")
+    srv = start(photo=PHOTO)
     yield srv
     srv.shutdown()
     srv.server_close()
@@ -104,7 +106,7 @@ def test_serves_the_page_its_files_the_config_and_the_photo(server):
     }
     status, ctype, body = call(server, "GET", "/photo")
     assert status == 200 and ctype == "image/jpeg"
-    assert body == (DATA / "left13.jpg").read_bytes()
+    assert body == PHOTO.read_bytes()
     assert server.url.startswith("http://127.0.0.1:")
 
 
@@ -570,7 +572,7 @@ def test_ui_command_serves_until_interrupted(tmp_path):
     import urllib.request
 
     p = subprocess.Popen(
-        [sys.executable, "-m", "planecam.cli", "ui", "--no-browser", str(DATA / "left13.jpg")],
+        [sys.executable, "-m", "planecam.cli", "ui", "--no-browser", str(PHOTO)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -18,9 +18,10 @@ from pathlib import Path
 import numpy as np
 import planecam as pc
 import pytest
-from conftest import DATA, EXAMPLES
+from conftest import EXAMPLES
 
 ROOT = Path(__file__).parent.parent
+PHOTO = EXAMPLES / "chessboard" / "left13.jpg"  # its corners: examples/left13.json
 
 
 def _chromium() -> str | None:
@@ -93,7 +94,7 @@ def _solved(pg) -> str:  # type: ignore[no-untyped-def]
 
 def test_clicking_the_chessboard_corners_gives_the_estimate(page):  # type: ignore[no-untyped-def]
     pg = page
-    pg.set_input_files("#file", str(DATA / "left13.jpg"))
+    pg.set_input_files("#file", str(PHOTO))
     pg.wait_for_function("document.getElementById('photo-info').textContent.includes('640')")
     assert "left13.jpg, 640 × 480 px" in pg.locator("#photo-info").inner_text()
     pg.fill("#rect-w", "5")
