@@ -648,7 +648,9 @@ fn finish(
     if has_prior {
         // Pass 2 and on: maximum a posteriori, re-estimating the noise until it settles.
         for _ in 0..6 {
-            let weight = sigma.unwrap_or(1.0).max(floor);
+            // Without a noise estimate (no degree of freedom) the data must win: a negligible
+            // pixel noise (1e-3 px) leaves the priors only what the points do not fix.
+            let weight = sigma.unwrap_or(1e-3).max(floor);
             let problem = Problem::new(&views, modes, weight);
             cost = run(&problem, &mut camera, &mut pose);
             if opts.sigma.is_some() {
