@@ -8,6 +8,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use crate::error::{Arg, Error, ErrorKind, Result};
+use crate::interrupt::{Interrupt, Never, Throttle};
 use crate::{solve_p4p, solve_p4p_3d, Solution, SolveOptions};
 
 /// Problems per chunk of work: large enough that the scratch buffers and the scheduling are
@@ -37,6 +38,9 @@ impl From<ErrorKind> for Status {
             ErrorKind::InvalidInput => Status::InvalidInput,
             ErrorKind::Degenerate => Status::Degenerate,
             ErrorKind::NoRealSolution => Status::NoRealSolution,
+            // A single problem is solved without an interrupt, so no row is ever interrupted
+            // (an interrupted batch returns the error as a whole).
+            ErrorKind::Interrupted => Status::InvalidInput,
         }
     }
 }
@@ -192,6 +196,19 @@ impl<'a> Outputs<'a> {
         }
     }
 
+    /// The buffers of problems `first..last` (lengths already checked).
+    fn range(&mut self, first: usize, last: usize) -> Outputs<'_> {
+        Outputs {
+            f: &mut self.f[first..last],
+            alpha: &mut self.alpha[first..last],
+            rotation: &mut self.rotation[9 * first..9 * last],
+            translation: &mut self.translation[3 * first..3 * last],
+            reprojection_error: &mut self.reprojection_error[first..last],
+            conditioning: &mut self.conditioning[first..last],
+            status: &mut self.status[first..last],
+        }
+    }
+
     /// The buffers cut into consecutive pieces of [`CHUNK`] problems (lengths already checked).
     #[cfg(feature = "parallel")]
     fn into_chunks(self) -> Vec<Outputs<'a>> {
@@ -251,24 +268,52 @@ impl<'a> Outputs<'a> {
 /// (and NaN results). Returns an error only for invalid options or arrays that do not have the
 /// lengths the counts imply. Uses all cores (rayon's global pool) from [`PARALLEL_MIN_PROBLEMS`] problems on, if
 /// the `parallel` feature is on.
-pub fn solve_batch(
+pub fn solve_batch(problems: &Problems<'_>, opts: &SolveOptions, out: Outputs<'_>) -> Result<()> {
+    solve_batch_with(problems, opts, out, &Never)
+}
+
+/// Chunks solved between two questions to the interrupt, per thread of the pool.
+#[cfg(feature = "parallel")]
+const CHUNKS_PER_ROUND_PER_THREAD: usize = 4;
+
+/// [`solve_batch`] that stops with [`Error::Interrupted`] when `interrupt` says so: it is asked
+/// on the calling thread between chunks of [`CHUNK`] problems (between rounds of chunks when
+/// the pool works on them), at most once per [`crate::interrupt::CHECK_INTERVAL`]. The rows
+/// not reached by then keep whatever `out` held.
+pub fn solve_batch_with(
     problems: &Problems<'_>,
     opts: &SolveOptions,
-    mut out: Outputs<'_>,
+    out: Outputs<'_>,
+    interrupt: &dyn Interrupt,
 ) -> Result<()> {
     opts.check()?;
     problems.check()?;
     out.check(problems.count)?;
+    let mut throttle = Throttle::new(interrupt);
     #[cfg(feature = "parallel")]
     if problems.count >= PARALLEL_MIN_PROBLEMS {
         use rayon::prelude::*;
-        out.into_chunks()
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(c, mut chunk)| chunk.fill(problems, c * CHUNK, opts));
+        let round = CHUNKS_PER_ROUND_PER_THREAD * rayon::current_num_threads().max(1);
+        let mut chunks: Vec<(usize, Outputs<'_>)> =
+            out.into_chunks().into_iter().enumerate().collect();
+        while !chunks.is_empty() {
+            throttle.check()?;
+            let rest = chunks.split_off(round.min(chunks.len()));
+            chunks
+                .into_par_iter()
+                .for_each(|(c, mut chunk)| chunk.fill(problems, c * CHUNK, opts));
+            chunks = rest;
+        }
         return Ok(());
     }
-    out.fill(problems, 0, opts);
+    let mut out = out;
+    let mut first = 0;
+    while first < problems.count {
+        throttle.check()?;
+        let last = (first + CHUNK).min(problems.count);
+        out.range(first, last).fill(problems, first, opts);
+        first = last;
+    }
     Ok(())
 }
 

@@ -187,6 +187,8 @@ pub enum ErrorKind {
     InvalidInput,
     Degenerate,
     NoRealSolution,
+    /// The caller asked the computation to stop ([`crate::interrupt`]).
+    Interrupted,
 }
 
 /// Everything that can go wrong in planecam.
@@ -218,6 +220,17 @@ pub enum Error {
     /// A scalar or pair argument is invalid (non-finite principal point, non-positive size, ...).
     #[error("{arg} {problem}")]
     InvalidValue { arg: Arg, problem: String },
+    /// An option (a keyword argument such as `degeneracy_tol` or `max_iterations`) is out of
+    /// its range; `option` is its name as the Python API spells it.
+    #[error("{option} {problem}")]
+    InvalidOption {
+        option: &'static str,
+        problem: String,
+    },
+    /// A coordinate is finite but beyond what the solver represents ([`crate::MAX_COORDINATE`]),
+    /// or the points span less than [`crate::MIN_SPAN`].
+    #[error("{arg} {problem}")]
+    OutOfRange { arg: Arg, problem: String },
     /// 3-D object points that do not lie on one plane.
     #[error(
         "object_points are not coplanar: point {index} is {distance:.3e} from the best-fit plane, \
@@ -240,6 +253,9 @@ pub enum Error {
          use more points, check the principal point, or fix alpha"
     )]
     NoRealSolution { u: f64, w: f64 },
+    /// The computation was stopped by its [`crate::interrupt::Interrupt`] (Ctrl-C in Python).
+    #[error("interrupted")]
+    Interrupted,
 }
 
 impl Error {
@@ -248,6 +264,7 @@ impl Error {
         match self {
             Error::Degenerate(_) => ErrorKind::Degenerate,
             Error::NoRealSolution { .. } => ErrorKind::NoRealSolution,
+            Error::Interrupted => ErrorKind::Interrupted,
             _ => ErrorKind::InvalidInput,
         }
     }

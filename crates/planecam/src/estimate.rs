@@ -18,7 +18,7 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 
 use crate::camera::Intrinsics;
 use crate::degeneracy::{classify, eq10_system};
-use crate::error::{Arg, Degeneracy, Error, Result};
+use crate::error::{Degeneracy, Error, Result};
 use crate::homography::homography_about;
 use crate::plane::PlaneFrame;
 use crate::pose::{flipped_pose, in_front, pose_from_homography};
@@ -53,17 +53,43 @@ impl Default for EstimateOptions {
     }
 }
 
+/// The largest `max_iterations` accepted: far beyond what a converging refinement needs (it
+/// takes 3 to 30 iterations), and a bound on the work of one call.
+pub const MAX_ITERATIONS: usize = 10_000;
+
+/// The range of `fix_alpha` (alpha = fy / fx): beyond it no real camera, and fy = alpha f
+/// would lose the precision of f.
+pub const FIX_ALPHA_RANGE: (f64, f64) = (1e-3, 1e3);
+
+/// The largest `sigma` (pixels): its square must stay finite in the covariance.
+pub const MAX_SIGMA: f64 = 1e6;
+
 impl EstimateOptions {
     fn check(&self) -> Result<()> {
-        let positive = |name: &str, v: Option<f64>| match v {
-            Some(x) if !(x.is_finite() && x > 0.0) => Err(Error::InvalidValue {
-                arg: Arg::Options,
-                problem: format!("{name} must be a positive finite number; got {x}"),
-            }),
+        let in_range = |option: &'static str, v: Option<f64>, lo: f64, hi: f64, open: bool| match v
+        {
+            Some(x) if !(x <= hi && (x > lo || (!open && x == lo))) => {
+                let (l, r) = if open { ("(", "]") } else { ("[", "]") };
+                Err(Error::InvalidOption {
+                    option,
+                    problem: format!("must be a number in {l}{lo:e}, {hi:e}{r}; got {x}"),
+                })
+            }
             _ => Ok(()),
         };
-        positive("fix_alpha", self.fix_alpha)?;
-        positive("sigma", self.sigma)
+        let (alo, ahi) = FIX_ALPHA_RANGE;
+        in_range("fix_alpha", self.fix_alpha, alo, ahi, false)?;
+        in_range("sigma", self.sigma, 0.0, MAX_SIGMA, true)?;
+        if self.max_iterations > MAX_ITERATIONS {
+            return Err(Error::InvalidOption {
+                option: "max_iterations",
+                problem: format!(
+                    "must be at most {MAX_ITERATIONS}; got {}",
+                    self.max_iterations
+                ),
+            });
+        }
+        Ok(())
     }
 }
 

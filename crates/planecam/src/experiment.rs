@@ -22,7 +22,10 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 
 use crate::camera::Intrinsics;
 use crate::error::{Arg, Error, ErrorKind, Result};
-use crate::sim::{check_noise_level, paper_scene, NoiseModel, PaperScene, PaperSceneSpec, Rng};
+use crate::interrupt::{Interrupt, Never, CHECK_INTERVAL};
+use crate::sim::{
+    check_noise_level, paper_scene, NoiseModel, PaperScene, PaperSceneSpec, Rng, MAX_NOISE_LEVEL,
+};
 use crate::{solve_p4p, SolveOptions};
 
 /// Trials per noise level in the paper (section 5).
@@ -207,7 +210,7 @@ pub fn solve_trial(config: &ExperimentConfig, trial: &Trial) -> Result<Outcome> 
         Err(e) => match e.kind() {
             ErrorKind::NoRealSolution => Ok(Outcome::NoRealSolution),
             ErrorKind::Degenerate => Ok(Outcome::Degenerate),
-            ErrorKind::InvalidInput => Err(e),
+            ErrorKind::InvalidInput | ErrorKind::Interrupted => Err(e),
         },
     }
 }
@@ -332,40 +335,97 @@ pub fn level_stats(config: &ExperimentConfig, noise: f64, outcomes: &[Outcome]) 
 pub fn run_level(config: &ExperimentConfig, level: f64) -> Result<LevelStats> {
     config.check()?;
     check_noise_level(level)?;
-    let outcomes = (0..config.trials as u64)
-        .map(|k| solve_trial(config, &make_trial(config, k, level)?))
-        .collect::<Result<Vec<_>>>()?;
+    let mut monitor = Monitor::new(&Never, |_, _| true, config.trials as u64);
+    level_with(config, level, &mut monitor)
+}
+
+/// Asks the interrupt and reports progress at most once per [`CHECK_INTERVAL`] of the trials.
+struct Monitor<'a, P> {
+    interrupt: &'a dyn Interrupt,
+    on_progress: P,
+    done: u64,
+    total: u64,
+    next: Option<std::time::Instant>,
+}
+
+impl<'a, P: FnMut(u64, u64) -> bool> Monitor<'a, P> {
+    fn new(interrupt: &'a dyn Interrupt, on_progress: P, total: u64) -> Self {
+        Monitor {
+            interrupt,
+            on_progress,
+            done: 0,
+            total,
+            next: None,
+        }
+    }
+
+    /// Counts one trial done; asks and reports when the interval has passed.
+    fn trial_done(&mut self) -> Result<()> {
+        self.done += 1;
+        let now = std::time::Instant::now();
+        if self.next.is_some_and(|next| now < next) {
+            return Ok(());
+        }
+        self.next = Some(now + CHECK_INTERVAL);
+        self.report()
+    }
+
+    fn report(&mut self) -> Result<()> {
+        crate::interrupt::check(self.interrupt)?;
+        if (self.on_progress)(self.done, self.total) {
+            Ok(())
+        } else {
+            Err(Error::Interrupted)
+        }
+    }
+}
+
+fn level_with<P: FnMut(u64, u64) -> bool>(
+    config: &ExperimentConfig,
+    level: f64,
+    monitor: &mut Monitor<'_, P>,
+) -> Result<LevelStats> {
+    let mut outcomes = Vec::with_capacity(config.trials.min(1 << 20));
+    for k in 0..config.trials as u64 {
+        outcomes.push(solve_trial(config, &make_trial(config, k, level)?)?);
+        monitor.trial_done()?;
+    }
     Ok(level_stats(config, level, &outcomes))
 }
 
-/// The whole experiment: [`run_level`] for each level, in order. `on_level(i, stats)` is called
-/// after level i; returning `false` stops the run (the levels done so far are returned).
-/// All arguments are checked before any trial runs.
+/// The whole experiment: [`run_level`] for each level, in order, stoppable. All arguments are
+/// checked before any trial runs. While the trials run, at most once per [`CHECK_INTERVAL`]
+/// (and after each level), `interrupt` is asked and `on_progress(done, total)` told the trials
+/// done so far and in all (levels x trials); if the interrupt says stop or `on_progress`
+/// returns `false`, the run stops with [`Error::Interrupted`].
 pub fn run_with(
     config: &ExperimentConfig,
     levels: &[f64],
-    mut on_level: impl FnMut(usize, &LevelStats) -> bool,
+    interrupt: &dyn Interrupt,
+    on_progress: impl FnMut(u64, u64) -> bool,
 ) -> Result<Vec<LevelStats>> {
     config.check()?;
     for (i, &level) in levels.iter().enumerate() {
         check_noise_level(level).map_err(|_| Error::InvalidValue {
             arg: Arg::NoiseLevels,
-            problem: format!("must all be finite and >= 0 (pixels); noise_levels[{i}] is {level}"),
+            problem: format!(
+                "must all be in [0, {MAX_NOISE_LEVEL:e}] (pixels); noise_levels[{i}] is {level}"
+            ),
         })?;
     }
+    let total = (config.trials as u64).saturating_mul(levels.len() as u64);
+    let mut monitor = Monitor::new(interrupt, on_progress, total);
     let mut out = Vec::with_capacity(levels.len());
-    for (i, &level) in levels.iter().enumerate() {
-        out.push(run_level(config, level)?);
-        if !on_level(i, &out[i]) {
-            break;
-        }
+    for &level in levels {
+        out.push(level_with(config, level, &mut monitor)?);
+        monitor.report()?;
     }
     Ok(out)
 }
 
 /// The whole experiment, without progress reports.
 pub fn run(config: &ExperimentConfig, levels: &[f64]) -> Result<Vec<LevelStats>> {
-    run_with(config, levels, |_, _| true)
+    run_with(config, levels, &Never, |_, _| true)
 }
 
 #[cfg(test)]
@@ -474,13 +534,19 @@ mod tests {
             e.to_string(),
             "method must be one of 'linear', 'refined'; got 'ml'"
         );
-        let mut stopped = 0;
-        let out = run_with(&small(2), &[0.0, 0.1, 0.2], |i, _| {
-            stopped = i;
-            i < 1
-        })
-        .unwrap();
-        assert_eq!((out.len(), stopped), (2, 1));
+        let mut reports = Vec::new();
+        let out = run_with(&small(2), &[0.0, 0.1, 0.2], &Never, |done, total| {
+            reports.push((done, total));
+            done < 4
+        });
+        assert_eq!(out, Err(Error::Interrupted));
+        assert_eq!(reports.first(), Some(&(1, 6)));
+        assert_eq!(reports.last(), Some(&(4, 6)));
+        let stop = || true;
+        assert_eq!(
+            run_with(&small(2), &[0.0], &stop, |_, _| true),
+            Err(Error::Interrupted)
+        );
     }
 
     #[test]

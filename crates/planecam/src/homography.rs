@@ -78,16 +78,8 @@ pub(crate) fn diagnose_point_set(arg: Arg, points: &[Vector2<f64>]) -> Option<De
         });
     };
     let q: Vec<Vector2<f64>> = points.iter().map(|p| (p - c) * s).collect();
-    for i in 0..q.len() {
-        for j in i + 1..q.len() {
-            if (q[i] - q[j]).norm() <= 1e-12 {
-                return Some(Degeneracy::RepeatedPoints {
-                    arg,
-                    first: i,
-                    second: j,
-                });
-            }
-        }
+    if let Some((first, second)) = first_repeat(&q, REPEAT_TOL) {
+        return Some(Degeneracy::RepeatedPoints { arg, first, second });
     }
     if is_collinear(&q) {
         return Some(Degeneracy::AllCollinear { arg });
@@ -104,6 +96,42 @@ pub(crate) fn diagnose_point_set(arg: Arg, points: &[Vector2<f64>]) -> Option<De
                 });
             }
         }
+    }
+    None
+}
+
+/// Distance (in Hartley-normalized units) below which two points count as the same point.
+const REPEAT_TOL: f64 = 1e-12;
+
+/// The first repeated point: the smallest `second` such that an earlier point lies within
+/// `tol` of it, and the smallest such `first`. Expected O(N): the points are hashed into a grid
+/// of cells `tol` wide, and each is compared with the points of its cell and the 8 around it (a
+/// cell holds at most 4 points more than `tol` apart). Finite coordinates of moderate size (as
+/// normalized points have) are assumed.
+fn first_repeat(q: &[Vector2<f64>], tol: f64) -> Option<(usize, usize)> {
+    use std::collections::HashMap;
+    let cell = |p: &Vector2<f64>| ((p.x / tol).floor() as i64, (p.y / tol).floor() as i64);
+    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::with_capacity(q.len());
+    for (j, p) in q.iter().enumerate() {
+        let (cx, cy) = cell(p);
+        let mut first: Option<usize> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let Some(members) = grid.get(&(cx.saturating_add(dx), cy.saturating_add(dy)))
+                else {
+                    continue;
+                };
+                for &i in members {
+                    if (q[i] - p).norm() <= tol && first.is_none_or(|f| i < f) {
+                        first = Some(i);
+                    }
+                }
+            }
+        }
+        if let Some(i) = first {
+            return Some((i, j));
+        }
+        grid.entry((cx, cy)).or_default().push(j);
     }
     None
 }
@@ -401,6 +429,42 @@ mod tests {
                 arg: Arg::ObjectPoints
             }))
         ));
+    }
+
+    #[test]
+    fn the_first_repeat_is_found_in_linear_time_as_the_pairwise_search_would() {
+        let pairwise = |q: &[Vector2<f64>], tol: f64| {
+            (1..q.len()).find_map(|j| {
+                (0..j)
+                    .find(|&i| (q[i] - q[j]).norm() <= tol)
+                    .map(|i| (i, j))
+            })
+        };
+        let mut rng = 12345u64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..200 {
+            let n = 2 + trial % 40;
+            // Points on a coarse lattice of spacing 0.6 tol: neighbours at 0.6, 0.85 and 1.2 tol.
+            let tol = 1e-12;
+            let q: Vec<_> = (0..n)
+                .map(|_| {
+                    Vector2::new(
+                        (next() * 12.0).floor() * 0.6 * tol,
+                        (next() * 12.0).floor() * 0.6 * tol,
+                    )
+                })
+                .collect();
+            assert_eq!(first_repeat(&q, tol), pairwise(&q, tol), "{q:?}");
+        }
+        let line: Vec<_> = (0..100_000)
+            .map(|k| Vector2::new(k as f64 * 1e-5, 0.0))
+            .collect();
+        assert_eq!(first_repeat(&line, 1e-12), None);
     }
 
     #[test]

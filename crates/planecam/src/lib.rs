@@ -32,6 +32,7 @@ pub mod error;
 pub mod estimate;
 pub mod experiment;
 pub mod homography;
+pub mod interrupt;
 pub mod plane;
 pub mod pose;
 pub mod refine;
@@ -72,20 +73,32 @@ impl Default for SolveOptions {
 
 impl SolveOptions {
     pub(crate) fn check(&self) -> Result<()> {
-        for (name, v) in [
+        // kappa lies in [0, 1] (eq. 11), and a distance from the plane beyond the points' own
+        // spread means they are not on a plane at all: both tolerances live in [0, 1].
+        for (option, v) in [
             ("degeneracy_tol", self.degeneracy_tol),
             ("planarity_tol", self.planarity_tol),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::InvalidValue {
-                    arg: Arg::Options,
-                    problem: format!("{name} must be a finite number >= 0; got {v}"),
+            if !(0.0..=1.0).contains(&v) {
+                return Err(Error::InvalidOption {
+                    option,
+                    problem: format!("must be a number in [0, 1]; got {v}"),
                 });
             }
         }
         Ok(())
     }
 }
+
+/// The largest absolute value of a coordinate (object points, pixels, principal point) that
+/// the solvers accept. Beyond it the products of the homography's entries in eq. (10)
+/// overflow or underflow and the answer would be a wrong error or a wrong number.
+pub const MAX_COORDINATE: f64 = 1e30;
+
+/// The smallest extent (largest coordinate range over the axes) of a set of object points that
+/// the solvers accept, in object units; points that coincide exactly (extent 0) are reported
+/// as repeated points instead.
+pub const MIN_SPAN: f64 = 1e-100;
 
 /// The result of [`solve_p4p`] / [`solve_p4p_3d`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -120,11 +133,12 @@ impl Solution {
 }
 
 fn check_finite<const D: usize>(arg: Arg, points: &[SVector<f64, D>]) -> Result<()> {
-    // Branch-free scan first (`&`, not `&&`); the search for the culprit only on failure.
-    let all_finite = points
-        .iter()
-        .fold(true, |ok, p| p.iter().fold(ok, |ok, v| ok & v.is_finite()));
-    if all_finite {
+    // Branch-free scan first (`&`, not `&&`; NaN fails the comparison); the search for the
+    // culprit only on failure.
+    let all_ok = points.iter().fold(true, |ok, p| {
+        p.iter().fold(ok, |ok, v| ok & (v.abs() <= MAX_COORDINATE))
+    });
+    if all_ok {
         return Ok(());
     }
     for (index, p) in points.iter().enumerate() {
@@ -132,6 +146,37 @@ fn check_finite<const D: usize>(arg: Arg, points: &[SVector<f64, D>]) -> Result<
             let what = if v.is_nan() { "NaN" } else { "infinite" };
             return Err(Error::NonFinite { arg, index, what });
         }
+        if let Some(v) = p.iter().find(|v| !(v.abs() <= MAX_COORDINATE)) {
+            return Err(Error::OutOfRange {
+                arg,
+                problem: format!(
+                    "[{index}] has the coordinate {v:e}, beyond the supported range \
+                     [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}]: express the points in a \
+                     smaller unit or relative to a nearby origin"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Refuses object points whose extent is positive but below [`MIN_SPAN`] (O(N)).
+fn check_span<const D: usize>(arg: Arg, points: &[SVector<f64, D>]) -> Result<()> {
+    let Some(first) = points.first() else {
+        return Ok(());
+    };
+    let (lo, hi) = points
+        .iter()
+        .fold((*first, *first), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    let span = (hi - lo).max();
+    if span > 0.0 && span < MIN_SPAN {
+        return Err(Error::OutOfRange {
+            arg,
+            problem: format!(
+                "span only {span:e} units, below the supported {MIN_SPAN:e}: express the points \
+                 in a larger unit"
+            ),
+        });
     }
     Ok(())
 }
@@ -157,7 +202,8 @@ fn check_counts<const D: usize>(object: &[SVector<f64, D>], image: &[Vector2<f64
         });
     }
     check_finite(Arg::ObjectPoints, object)?;
-    check_finite(Arg::ImagePoints, image)
+    check_finite(Arg::ImagePoints, image)?;
+    check_span(Arg::ObjectPoints, object)
 }
 
 pub(crate) fn check_inputs<const D: usize>(
@@ -168,6 +214,15 @@ pub(crate) fn check_inputs<const D: usize>(
 ) -> Result<()> {
     check_counts(object, image)?;
     camera::check_principal_point(pp)?;
+    if !(pp.abs().max() <= MAX_COORDINATE) {
+        return Err(Error::OutOfRange {
+            arg: Arg::PrincipalPoint,
+            problem: format!(
+                "({:e}, {:e}) is beyond the supported range [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}]",
+                pp.x, pp.y
+            ),
+        });
+    }
     opts.check()
 }
 

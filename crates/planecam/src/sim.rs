@@ -441,14 +441,20 @@ impl NoiseModel {
     }
 }
 
-/// Checks a noise level (amplitude or sigma, pixels): finite and >= 0.
+/// The largest noise level (pixels): a million times the paper's largest, far beyond the
+/// 512-pixel image, and small enough that noisy pixels stay in the solvers' range.
+pub const MAX_NOISE_LEVEL: f64 = 1e6;
+
+/// Checks a noise level (amplitude or sigma, pixels): in [0, [`MAX_NOISE_LEVEL`]].
 pub fn check_noise_level(level: f64) -> Result<()> {
-    if level.is_finite() && level >= 0.0 {
+    if (0.0..=MAX_NOISE_LEVEL).contains(&level) {
         Ok(())
     } else {
         Err(Error::InvalidValue {
             arg: Arg::NoiseLevels,
-            problem: format!("must be finite and >= 0 (pixels); got {level}"),
+            problem: format!(
+                "must be finite and in [0, {MAX_NOISE_LEVEL:e}] (pixels); got {level}"
+            ),
         })
     }
 }
