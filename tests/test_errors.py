@@ -100,10 +100,15 @@ def test_principal_point_errors_say_what_to_pass():
 
 
 def test_bad_tolerances():
-    with pytest.raises(pc.InvalidInputError, match="degeneracy_tol must be a finite number >= 0"):
+    with pytest.raises(pc.InvalidInputError, match=r"degeneracy_tol must be a number in \[0, 1\]"):
         pc.solve_p4p(*GOOD, principal_point=PP, degeneracy_tol=float("nan"))
-    with pytest.raises(pc.InvalidInputError, match="planarity_tol"):
+    with pytest.raises(pc.InvalidInputError, match="planarity_tol") as e:
         pc.solve_p4p(*GOOD, principal_point=PP, planarity_tol=-1.0)
+    assert e.value.argument == "planarity_tol"
+    # kappa lies in [0, 1]: a threshold above 1 would call every view degenerate.
+    with pytest.raises(pc.InvalidInputError, match=r"got 1.5$") as e:
+        pc.estimate(*GOOD, principal_point=PP, degeneracy_tol=1.5)
+    assert e.value.argument == "degeneracy_tol"
 
 
 def test_non_coplanar_3d_points():

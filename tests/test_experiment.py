@@ -167,12 +167,15 @@ def test_the_refined_method_answers_where_the_linear_solver_cannot():
     assert ref20["solved"] == 60
 
 
-def test_progress_is_reported_per_level_and_a_failing_callback_stops_the_run():
+def test_progress_counts_trials_after_each_level_and_a_failing_callback_stops_the_run():
     calls: list[tuple[int, int]] = []
     experiment.run(
         trials=2, noise_levels=[0.0, 0.5, 1.0], progress=lambda d, n: calls.append((d, n))
     )
-    assert calls == [(1, 3), (2, 3), (3, 3)]
+    # The first trial, then at most every 50 ms, and after each level: (trials done, in all).
+    assert calls[0] == (1, 6) and calls[-1] == (6, 6)
+    assert {(2, 6), (4, 6), (6, 6)} <= set(calls)
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
 
     def boom(done: int, total: int) -> None:
         raise KeyError("stop")
@@ -205,8 +208,15 @@ def test_bad_arguments_raise_invalid_input_naming_them(kwargs, argument, message
 
 
 def test_simulate_rejects_bad_arguments():
-    with pytest.raises(pc.InvalidInputError, match="noise_levels must be finite"):
+    with pytest.raises(pc.InvalidInputError, match="noise_level must be finite") as e:
         pc.simulate(noise_level=-1.0)
+    assert e.value.argument == "noise_level"
+    with pytest.raises(pc.InvalidInputError, match="too large for a float") as e:
+        pc.simulate(noise_level=10**400)
+    assert e.value.argument == "noise_level" and isinstance(e.value, ValueError)
+    with pytest.raises(pc.InvalidTypeError, match="noise must be a string") as e:
+        pc.simulate(noise=3)
+    assert isinstance(e.value, TypeError)
     with pytest.raises(pc.InvalidInputError, match="trial must be a whole number >= 0") as e:
         pc.simulate(trial=-1)
     assert e.value.argument == "trial"

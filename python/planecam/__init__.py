@@ -8,7 +8,14 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 """
 
 from ._batch import BatchResult, Status, solve_p4p_batch
-from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
+from ._errors import (
+    DegenerateError,
+    InternalError,
+    InvalidInputError,
+    InvalidTypeError,
+    NoRealSolutionError,
+    PlanecamError,
+)
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_PLANARITY_TOL,
@@ -28,7 +35,9 @@ __all__ = [
     "DEFAULT_PLANARITY_TOL",
     "DegenerateError",
     "Estimate",
+    "InternalError",
     "InvalidInputError",
+    "InvalidTypeError",
     "NoRealSolutionError",
     "PlanecamError",
     "Solution",

@@ -31,6 +31,17 @@ class InvalidInputError(PlanecamError):
         self.argument = argument
 
 
+class InvalidTypeError(InvalidInputError, TypeError):
+    """An argument of the wrong Python type or dtype: a string, None or a complex number where a
+    number is needed, ``refine=1`` instead of ``True``, a complex, masked, object or string
+    array. Catch it as :class:`InvalidInputError` (a ``ValueError``) or as ``TypeError``."""
+
+
+class InternalError(PlanecamError):
+    """A bug in planecam: a Rust panic caught at the Python boundary (the last line of defence;
+    no input should cause it). Please report it with the input that caused it."""
+
+
 class DegenerateError(PlanecamError):
     """The configuration determines no unique solution.
 

@@ -5,11 +5,12 @@
 use numpy::ndarray::ArrayViewD;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use planecam::batch::{Outputs, PerProblem, Problems};
-use planecam::{Arg, Error, SolveOptions};
+use planecam::{Arg, Error};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::{read_array, shape_error, to_py_err};
+use crate::options::{finish, guard, Given, Signals};
+use crate::{read_array, shape_error, solve_options, to_py_err};
 
 /// A copy of the array's numbers in C order (for input that is not contiguous float64).
 fn numbers(a: &ArrayViewD<'_, f64>) -> Vec<f64> {
@@ -36,18 +37,45 @@ fn batch_size(py: Python<'_>, arg: Arg, b: usize, seen: &mut Option<(usize, Arg)
 /// Solves B problems: returns (f, alpha, R, t, reprojection_error, conditioning, status) as
 /// arrays (B,), (B,), (B, 3, 3), (B, 3), (B,), (B,) float64 and (B,) int8.
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point, *, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[pyo3(signature = (object_points, image_points, principal_point, *, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, principal_point, *, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+)]
 fn _solve_p4p_batch<'py>(
     py: Python<'py>,
     object_points: &Bound<'py, PyAny>,
     image_points: &Bound<'py, PyAny>,
     principal_point: &Bound<'py, PyAny>,
-    degeneracy_tol: f64,
-    planarity_tol: f64,
+    degeneracy_tol: Given<'py>,
+    planarity_tol: Given<'py>,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    let image_arr = read_array(py, Arg::ImagePoints, image_points)?;
-    let object_arr = read_array(py, Arg::ObjectPoints, object_points)?;
-    let pp_arr = read_array(py, Arg::PrincipalPoint, principal_point)?;
+    guard(py, "solve_p4p_batch", || {
+        batch(
+            py,
+            object_points,
+            image_points,
+            principal_point,
+            &degeneracy_tol,
+            &planarity_tol,
+        )
+    })
+}
+
+fn batch<'py>(
+    py: Python<'py>,
+    object_points: &Bound<'py, PyAny>,
+    image_points: &Bound<'py, PyAny>,
+    principal_point: &Bound<'py, PyAny>,
+    degeneracy_tol: &Given<'py>,
+    planarity_tol: &Given<'py>,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let opts = solve_options(py, degeneracy_tol, planarity_tol)?;
+    const IMAGE: &str = "a (B, N, 2) array of pixels";
+    const OBJECT: &str = "an (N, 2|3) array shared by all problems or a (B, N, 2|3) array";
+    const PP: &str = "a pair (cx, cy) or a (B, 2) array";
+    let image_arr = read_array(py, Arg::ImagePoints, image_points, IMAGE)?;
+    let object_arr = read_array(py, Arg::ObjectPoints, object_points, OBJECT)?;
+    let pp_arr = read_array(py, Arg::PrincipalPoint, principal_point, PP)?;
     let (image, object, pp) = (
         image_arr.as_array(),
         object_arr.as_array(),
@@ -57,15 +85,9 @@ fn _solve_p4p_batch<'py>(
     let mut seen = None;
     let (b, n) = match image.shape() {
         [b, n, 2] => (*b, *n),
-        shape => {
-            return Err(to_py_err(
-                py,
-                shape_error(Arg::ImagePoints, "a (B, N, 2) array of pixels", shape),
-            ))
-        }
+        shape => return Err(to_py_err(py, shape_error(Arg::ImagePoints, IMAGE, shape))),
     };
     batch_size(py, Arg::ImagePoints, b, &mut seen)?;
-    const OBJECT: &str = "an (N, 2|3) array shared by all problems or a (B, N, 2|3) array";
     let (object_shared, object_n, dim) = match object.shape() {
         [n, d @ (2 | 3)] => (true, *n, *d),
         [ob, n, d @ (2 | 3)] => {
@@ -89,16 +111,7 @@ fn _solve_p4p_batch<'py>(
             batch_size(py, Arg::PrincipalPoint, *pb, &mut seen)?;
             false
         }
-        shape => {
-            return Err(to_py_err(
-                py,
-                shape_error(
-                    Arg::PrincipalPoint,
-                    "a pair (cx, cy) or a (B, 2) array",
-                    shape,
-                ),
-            ))
-        }
+        shape => return Err(to_py_err(py, shape_error(Arg::PrincipalPoint, PP, shape))),
     };
 
     // Contiguous float64 input is read in place; anything else is copied once, here.
@@ -139,10 +152,6 @@ fn _solve_p4p_batch<'py>(
         image: image_s,
         principal_point: per(pp_shared, pp_s),
     };
-    let opts = SolveOptions {
-        degeneracy_tol,
-        planarity_tol,
-    };
 
     let f = PyArray1::<f64>::zeros(py, b, false);
     let alpha = PyArray1::<f64>::zeros(py, b, false);
@@ -172,8 +181,11 @@ fn _solve_p4p_batch<'py>(
             conditioning: cw.as_slice_mut().expect(contiguous),
             status: sw.as_slice_mut().expect(contiguous),
         };
-        py.detach(|| planecam::solve_batch(&problems, &opts, out))
-            .map_err(|e| to_py_err(py, e))?;
+        // Ctrl-C is honoured between chunks of 1024 problems (planecam::interrupt).
+        let signals = Signals::default();
+        let result =
+            py.detach(|| planecam::batch::solve_batch_with(&problems, &opts, out, &signals));
+        finish(py, &signals, result)?;
     }
     PyTuple::new(
         py,

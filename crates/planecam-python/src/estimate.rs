@@ -5,14 +5,15 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use planecam::camera::Intrinsics;
 use planecam::refine::PARAM_NAMES;
-use planecam::{Arg, EstimateOptions, SolveOptions};
+use planecam::{Arg, EstimateOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+use crate::options::{detached, flag, optional_number, whole, Given};
 use crate::result::{camera_result_class, CameraView, HasCamera};
 use crate::{
     fmt_vec, g, principal_point, read_array, read_image_points, read_object_points, shape_error,
-    to_py_err, ObjectPoints, DETACH_MIN_POINTS,
+    solve_options, to_py_err, ObjectPoints,
 };
 
 /// The result of `estimate` / `estimate_pose`: the maximum-likelihood intrinsics and pose
@@ -94,30 +95,43 @@ camera_result_class!(PyEstimate, {
     }
 });
 
-fn run<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Send) -> T {
-    if n >= DETACH_MIN_POINTS {
-        py.detach(f)
-    } else {
-        f()
-    }
+/// The refinement takes microseconds even for 4 points: always without the GIL, and a panic
+/// becomes `planecam.InternalError`.
+fn run<T: Send>(py: Python<'_>, _n: usize, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    detached(py, "estimate", f)
+}
+
+/// `max_iterations` as given (its upper bound: the core's `MAX_ITERATIONS`).
+fn iterations(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+    let max = planecam::estimate::MAX_ITERATIONS;
+    let what = format!("a whole number in [0, {max}]");
+    whole(py, "max_iterations", obj, 100, (0, max as i128), &what)
 }
 
 /// Maximum-likelihood f, alpha, R, t from N >= 4 coplanar points (see planecam.estimate).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, fix_alpha=None, refine=true, sigma=None, max_iterations=100, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, fix_alpha=None, refine=Given::ABSENT, sigma=None, max_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, fix_alpha=None, refine=True, sigma=None, max_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+)]
 fn estimate(
     py: Python<'_>,
     object_points: &Bound<'_, PyAny>,
     image_points: &Bound<'_, PyAny>,
     principal_point: Option<&Bound<'_, PyAny>>,
     image_size: Option<&Bound<'_, PyAny>>,
-    fix_alpha: Option<f64>,
-    refine: bool,
-    sigma: Option<f64>,
-    max_iterations: usize,
-    degeneracy_tol: f64,
-    planarity_tol: f64,
+    fix_alpha: Option<&Bound<'_, PyAny>>,
+    refine: Given<'_>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
+    degeneracy_tol: Given<'_>,
+    planarity_tol: Given<'_>,
 ) -> PyResult<PyEstimate> {
+    let fix_alpha = optional_number(py, "fix_alpha", fix_alpha)?;
+    let refine = flag(py, "refine", &refine, true)?;
+    let sigma = optional_number(py, "sigma", sigma)?;
+    let max_iterations = iterations(py, max_iterations)?;
+    let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
     let object = read_object_points(py, object_points)?;
     let image = read_image_points(py, image_points)?;
     let pp = self::principal_point(py, principal_point, image_size)?;
@@ -126,15 +140,12 @@ fn estimate(
         refine,
         sigma,
         max_iterations,
-        solve: SolveOptions {
-            degeneracy_tol,
-            planarity_tol,
-        },
+        solve,
     };
     let result = run(py, image.len(), || match &object {
         ObjectPoints::Plane(o) => planecam::estimate(o, &image, pp, &opts),
         ObjectPoints::Space(o) => planecam::estimate_3d(o, &image, pp, &opts),
-    });
+    })?;
     result
         .map(|inner| PyEstimate { inner })
         .map_err(|e| to_py_err(py, e))
@@ -142,21 +153,28 @@ fn estimate(
 
 /// Pose with known intrinsics K from N >= 4 coplanar points (see planecam.estimate_pose).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, K, *, refine=true, sigma=None, max_iterations=100, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[pyo3(signature = (object_points, image_points, K, *, refine=Given::ABSENT, sigma=None, max_iterations=None, planarity_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, K, *, refine=True, sigma=None, max_iterations=100, planarity_tol=0.0001)"
+)]
 #[allow(non_snake_case)]
 fn estimate_pose(
     py: Python<'_>,
     object_points: &Bound<'_, PyAny>,
     image_points: &Bound<'_, PyAny>,
     K: &Bound<'_, PyAny>,
-    refine: bool,
-    sigma: Option<f64>,
-    max_iterations: usize,
-    planarity_tol: f64,
+    refine: Given<'_>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
+    planarity_tol: Given<'_>,
 ) -> PyResult<PyEstimate> {
+    let refine = flag(py, "refine", &refine, true)?;
+    let sigma = optional_number(py, "sigma", sigma)?;
+    let max_iterations = iterations(py, max_iterations)?;
+    let solve = solve_options(py, &Given::ABSENT, &planarity_tol)?;
     let object = read_object_points(py, object_points)?;
     let image = read_image_points(py, image_points)?;
-    let karr = read_array(py, Arg::CameraMatrix, K)?;
+    let karr = read_array(py, Arg::CameraMatrix, K, "a (3, 3) calibration matrix")?;
     let a = karr.as_array();
     if a.shape() != [3, 3] {
         return Err(to_py_err(
@@ -166,10 +184,6 @@ fn estimate_pose(
     }
     let km = Matrix3::from_fn(|i, j| a[[i, j]]);
     let intrinsics = Intrinsics::from_k(&km).map_err(|e| to_py_err(py, e))?;
-    let solve = SolveOptions {
-        planarity_tol,
-        ..SolveOptions::default()
-    };
     let opts = EstimateOptions {
         fix_alpha: None,
         refine,
@@ -180,7 +194,7 @@ fn estimate_pose(
     let result = run(py, image.len(), || match &object {
         ObjectPoints::Plane(o) => planecam::estimate_pose(o, &image, &intrinsics, &opts),
         ObjectPoints::Space(o) => planecam::estimate_pose_3d(o, &image, &intrinsics, &opts),
-    });
+    })?;
     result
         .map(|inner| PyEstimate { inner })
         .map_err(|e| to_py_err(py, e))

@@ -7,65 +7,69 @@ use numpy::{IntoPyArray, PyArray2};
 use planecam::experiment::{self, ExperimentConfig, LevelStats, Method};
 use planecam::sim::{NoiseModel, PaperSceneSpec};
 use planecam::{Arg, Error};
-use pyo3::conversion::FromPyObjectOwned;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 
+use crate::options::{callback, choice, detached, finish, guard, number, whole, Given, Signals};
 use crate::{mat3, to_py_err, vec3};
 
 fn invalid(py: Python<'_>, arg: Arg, problem: String) -> PyErr {
     to_py_err(py, Error::InvalidValue { arg, problem })
 }
 
-/// An optional whole-number argument as `T` (`default` when absent); anything that does not
-/// convert is an `InvalidInputError` naming the argument.
-fn read_int<'py, T: FromPyObjectOwned<'py>>(
-    py: Python<'py>,
-    arg: Arg,
-    obj: Option<&Bound<'py, PyAny>>,
-    default: T,
-    what: &str,
-) -> PyResult<T> {
-    let Some(obj) = obj else {
-        return Ok(default);
-    };
-    obj.extract::<T>().map_err(|_| {
-        let repr = obj.repr().map_or_else(|_| "?".into(), |r| r.to_string());
-        invalid(py, arg, format!("must be {what}; got {repr}"))
-    })
-}
-
 struct ConfigArgs<'a, 'py> {
     trials: Option<&'a Bound<'py, PyAny>>,
     seed: Option<&'a Bound<'py, PyAny>>,
     points: Option<&'a Bound<'py, PyAny>>,
-    noise: &'a str,
-    method: &'a str,
+    noise: &'a Bound<'py, PyAny>,
+    method: Option<&'a Bound<'py, PyAny>>,
 }
 
 fn config<'py>(py: Python<'py>, a: ConfigArgs<'_, 'py>) -> PyResult<ExperimentConfig> {
     let d = ExperimentConfig::default();
     let err = |e| to_py_err(py, e);
-    let points = read_int(
+    let names = |all: &[&str]| {
+        all.iter()
+            .map(|n| format!("'{n}'"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let any = (i128::MIN, i128::MAX);
+    let points = whole(
         py,
-        Arg::Points,
+        "points",
         a.points,
         d.scene.points,
+        any,
         "a whole number >= 4",
     )?;
-    Ok(ExperimentConfig {
-        scene: PaperSceneSpec { points, ..d.scene },
-        trials: read_int(py, Arg::Trials, a.trials, d.trials, "a whole number >= 1")?,
-        seed: read_int(
+    let noise_names = names(&NoiseModel::ALL.map(NoiseModel::name));
+    let noise = choice(py, "noise", a.noise, &noise_names)?;
+    let method = match a.method {
+        Some(m) => Method::from_name(&choice(
             py,
-            Arg::Seed,
+            "method",
+            m,
+            &names(&Method::ALL.map(Method::name)),
+        )?)
+        .map_err(err)?,
+        None => d.method,
+    };
+    let config = ExperimentConfig {
+        scene: PaperSceneSpec { points, ..d.scene },
+        trials: whole(py, "trials", a.trials, d.trials, any, "a whole number >= 1")?,
+        seed: whole(
+            py,
+            "seed",
             a.seed,
             d.seed,
+            any,
             "a whole number in [0, 2**64)",
         )?,
-        noise: NoiseModel::from_name(a.noise).map_err(err)?,
-        method: Method::from_name(a.method).map_err(err)?,
-    })
+        noise: NoiseModel::from_name(&noise).map_err(err)?,
+        method,
+    };
+    Ok(config)
 }
 
 fn points2<'py>(py: Python<'py>, p: &[Vector2<f64>]) -> Bound<'py, PyArray2<f64>> {
@@ -111,54 +115,81 @@ fn paper_setup(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 /// One trial of the paper's experiment, exactly as `experiment` generates it: the scene of
 /// trial `trial` for `seed`, its pixels with noise of level `noise_level`, and the truth.
 #[pyfunction]
-#[pyo3(signature = (seed=None, trial=None, *, noise_level=0.0, points=None, noise="uniform"))]
+#[pyo3(signature = (seed=None, trial=None, *, noise_level=Given::ABSENT, points=None, noise=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(seed=None, trial=None, *, noise_level=0.0, points=None, noise='uniform')"
+)]
 fn simulate<'py>(
     py: Python<'py>,
     seed: Option<&Bound<'py, PyAny>>,
     trial: Option<&Bound<'py, PyAny>>,
-    noise_level: f64,
+    noise_level: Given<'py>,
     points: Option<&Bound<'py, PyAny>>,
-    noise: &str,
+    noise: Given<'py>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = config(
-        py,
-        ConfigArgs {
-            trials: None,
-            seed,
-            points,
-            noise,
-            method: Method::Linear.name(),
-        },
-    )?;
-    let k: u64 = read_int(
-        py,
-        Arg::Trial,
-        trial,
-        0,
-        "a whole number >= 0 (the trial index)",
-    )?;
-    let t = experiment::trial(&cfg, k, noise_level).map_err(|e| to_py_err(py, e))?;
-    let s = &t.scene.scene;
-    let d = PyDict::new(py);
-    d.set_item("object_points", points2(py, &s.object))?;
-    d.set_item("image_points", points2(py, &t.image))?;
-    d.set_item("image_points_exact", points2(py, &s.image))?;
-    d.set_item("f", s.intrinsics.f)?;
-    d.set_item("alpha", s.intrinsics.alpha)?;
-    d.set_item("principal_point", (s.intrinsics.cx, s.intrinsics.cy))?;
-    d.set_item("image_size", cfg.scene.image_size)?;
-    d.set_item("R", mat3(py, &s.rotation))?;
-    d.set_item("t", vec3(py, &s.translation))?;
-    d.set_item("conditioning", s.true_conditioning())?;
-    d.set_item("attempts", t.scene.attempts)?;
-    Ok(d)
+    guard(py, "simulate", || {
+        let uniform = PyString::new(py, NoiseModel::Uniform.name()).into_any();
+        let cfg = config(
+            py,
+            ConfigArgs {
+                trials: None,
+                seed,
+                points,
+                noise: noise.get().unwrap_or(&uniform),
+                method: None,
+            },
+        )?;
+        let level = noise_level.number(py, "noise_level", 0.0)?;
+        let k: u64 = whole(
+            py,
+            "trial",
+            trial,
+            0,
+            (i128::MIN, i128::MAX),
+            "a whole number >= 0 (the trial index)",
+        )?;
+        let t = detached(py, "simulate", || experiment::trial(&cfg, k, level))?.map_err(|e| {
+            // The core names the levels of a run; one trial has one level.
+            match e {
+                Error::InvalidValue {
+                    arg: Arg::NoiseLevels,
+                    problem,
+                } => to_py_err(
+                    py,
+                    Error::InvalidOption {
+                        option: "noise_level",
+                        problem,
+                    },
+                ),
+                e => to_py_err(py, e),
+            }
+        })?;
+        let s = &t.scene.scene;
+        let d = PyDict::new(py);
+        d.set_item("object_points", points2(py, &s.object))?;
+        d.set_item("image_points", points2(py, &t.image))?;
+        d.set_item("image_points_exact", points2(py, &s.image))?;
+        d.set_item("f", s.intrinsics.f)?;
+        d.set_item("alpha", s.intrinsics.alpha)?;
+        d.set_item("principal_point", (s.intrinsics.cx, s.intrinsics.cy))?;
+        d.set_item("image_size", cfg.scene.image_size)?;
+        d.set_item("R", mat3(py, &s.rotation))?;
+        d.set_item("t", vec3(py, &s.translation))?;
+        d.set_item("conditioning", s.true_conditioning())?;
+        d.set_item("attempts", t.scene.attempts)?;
+        Ok(d)
+    })
 }
 
 /// The paper's experiment (section 5): for each noise level, `trials` trials on the same
-/// scenes, solved in Rust without the GIL; one dict of statistics per level. `progress(done,
-/// total)` is called after each level.
+/// scenes, solved in Rust without the GIL; one dict of statistics per level.
+/// `progress(done, total)` is told the trials done and in all, at most every 50 ms and after
+/// each level; Ctrl-C stops the run within about 50 ms (`KeyboardInterrupt`).
 #[pyfunction(name = "experiment")]
-#[pyo3(signature = (noise_levels, *, trials=None, seed=None, points=None, noise="uniform", method="linear", progress=None))]
+#[pyo3(signature = (noise_levels, *, trials=None, seed=None, points=None, noise=Given::ABSENT, method=Given::ABSENT, progress=None))]
+#[pyo3(
+    text_signature = "(noise_levels, *, trials=None, seed=None, points=None, noise='uniform', method='linear', progress=None)"
+)]
 #[allow(clippy::too_many_arguments)]
 fn run_experiment<'py>(
     py: Python<'py>,
@@ -166,46 +197,70 @@ fn run_experiment<'py>(
     trials: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
     points: Option<&Bound<'py, PyAny>>,
-    noise: &str,
-    method: &str,
-    progress: Option<Py<PyAny>>,
+    noise: Given<'py>,
+    method: Given<'py>,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let levels: Vec<f64> = noise_levels.extract().map_err(|_| {
+    guard(py, "experiment", || {
+        let levels = read_levels(py, noise_levels)?;
+        let uniform = PyString::new(py, NoiseModel::Uniform.name()).into_any();
+        let linear = PyString::new(py, Method::Linear.name()).into_any();
+        let cfg = config(
+            py,
+            ConfigArgs {
+                trials,
+                seed,
+                points,
+                noise: noise.get().unwrap_or(&uniform),
+                method: Some(method.get().unwrap_or(&linear)),
+            },
+        )?;
+        let progress = callback(py, "progress", progress)?;
+        let signals = Signals::default();
+        let result = py.detach(|| {
+            experiment::run_with(&cfg, &levels, &signals, |done, total| match &progress {
+                None => true,
+                Some(cb) => Python::attach(|py| match cb.call1(py, (done, total)) {
+                    Ok(_) => true,
+                    Err(e) => {
+                        signals.keep(e);
+                        false
+                    }
+                }),
+            })
+        });
+        let stats = finish(py, &signals, result)?;
+        stats.iter().map(|s| stats_dict(py, s)).collect()
+    })
+}
+
+/// The noise levels: a sized sequence (not a string) of real numbers.
+fn read_levels(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let bad = || {
         invalid(
             py,
             Arg::NoiseLevels,
             "must be a sequence of numbers (pixels)".into(),
         )
-    })?;
-    let cfg = config(
-        py,
-        ConfigArgs {
-            trials,
-            seed,
-            points,
-            noise,
-            method,
-        },
-    )?;
-    let total = levels.len();
-    let mut callback_error: Option<PyErr> = None;
-    let result = py.detach(|| {
-        experiment::run_with(&cfg, &levels, |i, _| match &progress {
-            None => true,
-            Some(cb) => Python::attach(|py| match cb.call1(py, (i + 1, total)) {
-                Ok(_) => true,
-                Err(e) => {
-                    callback_error = Some(e);
-                    false
-                }
-            }),
-        })
-    });
-    if let Some(e) = callback_error {
-        return Err(e);
+    };
+    if obj.is_instance_of::<PyString>() || obj.len().is_err() {
+        return Err(bad());
     }
-    let stats = result.map_err(|e| to_py_err(py, e))?;
-    stats.iter().map(|s| stats_dict(py, s)).collect()
+    let mut levels = Vec::new();
+    for (i, item) in obj.try_iter().map_err(|_| bad())?.enumerate() {
+        let item = item?;
+        levels.push(number(py, "noise_levels", &item).map_err(|_| {
+            invalid(
+                py,
+                Arg::NoiseLevels,
+                format!(
+                    "must be a sequence of numbers (pixels); noise_levels[{i}] is {}",
+                    item
+                ),
+            )
+        })?);
+    }
+    Ok(levels)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -7,21 +7,30 @@
 mod batch;
 mod estimate;
 mod experiment;
+mod options;
 mod result;
 
 use result::HasCamera;
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 use numpy::ndarray::{Array1, Array2};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn,
+    PyUntypedArray, PyUntypedArrayMethods,
+};
+use options::{guard, type_error, Given};
 use planecam::{Arg, Degeneracy, Error, SolveOptions};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
-/// Point counts above which a single solve releases the GIL; below it the solve takes well
-/// under a microsecond and releasing would cost more than it frees.
-pub(crate) const DETACH_MIN_POINTS: usize = 64;
+/// Point counts from which a single solve releases the GIL: the 4-point closed form takes
+/// about 0.2 us, less than releasing and taking back the GIL; the DLT of 8 points takes a few
+/// microseconds.
+pub(crate) const DETACH_MIN_POINTS: usize = 8;
+
+/// Point counts from which the copy of an input array into Rust runs without the GIL.
+const DETACH_MIN_COPY: usize = 4096;
 
 // ---------------------------------------------------------------------------------------------
 // Errors: the exception classes live in `planecam._errors` (pure Python, so they pickle and
@@ -39,15 +48,17 @@ fn error_class<'py>(
     cell.import(py, "planecam._errors", name)
 }
 
-fn error_argument(e: &Error) -> Option<Arg> {
+fn error_argument(e: &Error) -> Option<&'static str> {
     match e {
         Error::Shape { arg, .. }
         | Error::TooFewPoints { arg, .. }
         | Error::NonFinite { arg, .. }
-        | Error::InvalidValue { arg, .. } => Some(*arg),
-        Error::LengthMismatch { .. } => Some(Arg::ImagePoints),
-        Error::NotCoplanar { .. } => Some(Arg::ObjectPoints),
-        Error::Degenerate(_) | Error::NoRealSolution { .. } => None,
+        | Error::InvalidValue { arg, .. }
+        | Error::OutOfRange { arg, .. } => Some(arg.name()),
+        Error::InvalidOption { option, .. } => Some(option),
+        Error::LengthMismatch { .. } => Some(Arg::ImagePoints.name()),
+        Error::NotCoplanar { .. } => Some(Arg::ObjectPoints.name()),
+        Error::Degenerate(_) | Error::NoRealSolution { .. } | Error::Interrupted => None,
     }
 }
 
@@ -72,8 +83,11 @@ pub(crate) fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
                 kwargs.set_item("w", *w)?;
                 error_class(py, &NO_REAL_SOLUTION, "NoRealSolutionError")?
             }
+            Error::Interrupted => {
+                return Ok(pyo3::exceptions::PyKeyboardInterrupt::new_err(message));
+            }
             other => {
-                kwargs.set_item("argument", error_argument(other).map(Arg::name))?;
+                kwargs.set_item("argument", error_argument(other))?;
                 error_class(py, &INVALID_INPUT, "InvalidInputError")?
             }
         };
@@ -95,22 +109,94 @@ pub(crate) fn shape_error(arg: Arg, expected: &'static str, shape: &[usize]) -> 
 // ---------------------------------------------------------------------------------------------
 // Input conversion: any array-like of numbers, read as float64.
 
+static AS_ARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static MASKED_ARRAY: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+/// The most dimensions any array argument has ((B, N, 2) for batches): more is a shape error,
+/// found before rust-numpy's views (which panic beyond 32 dimensions) see the array.
+const MAX_NDIM: usize = 3;
+
+/// Any array-like of real numbers as a float64 array. Refused with `InvalidTypeError`: what
+/// numpy cannot convert, complex, boolean, object, string and other non-numeric dtypes, and
+/// masked arrays (their mask would be ignored); with a shape error: more than [`MAX_NDIM`]
+/// dimensions (`expected` describes the shape wanted).
 pub(crate) fn read_array<'py>(
     py: Python<'py>,
     arg: Arg,
     obj: &Bound<'py, PyAny>,
+    expected: &'static str,
 ) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
-    obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>()
-        .map_err(|err| {
-            to_py_err(
-                py,
-                Error::InvalidValue {
-                    arg,
-                    problem: format!(
-                        "must be an array of numbers; could not convert it ({})",
-                        err.value(py)
+    let name = arg.name();
+    let array = if obj.cast::<PyUntypedArray>().is_ok() {
+        obj.clone()
+    } else {
+        let asarray = AS_ARRAY.import(py, "numpy", "asarray")?;
+        match asarray.call1((obj,)) {
+            Ok(a) => a,
+            Err(e) if options::is_conversion_error(py, &e) => {
+                return Err(type_error(
+                    py,
+                    name,
+                    format!(
+                        "{name} must be an array of numbers; could not convert it ({})",
+                        e.value(py)
                     ),
-                },
+                ))
+            }
+            Err(e) => return Err(e),
+        }
+    };
+    let Ok(untyped) = array.cast::<PyUntypedArray>() else {
+        return Err(type_error(
+            py,
+            name,
+            format!("{name} must be an array of numbers"),
+        ));
+    };
+    if !array.is_exact_instance_of::<PyUntypedArray>()
+        && array.is_instance(MASKED_ARRAY.import(py, "numpy.ma", "MaskedArray")?)?
+    {
+        return Err(type_error(
+            py,
+            name,
+            format!(
+                "{name} is a masked array: planecam does not apply masks; pass the valid rows \
+                 only (for example a[~a.mask.any(axis=1)].data)"
+            ),
+        ));
+    }
+    let dtype = untyped.dtype();
+    let problem = match dtype.kind() {
+        b'f' | b'i' | b'u' => None,
+        b'c' => Some("holds complex numbers: pass real coordinates (a.real, if that is meant)"),
+        b'b' => Some("holds booleans: pass numbers"),
+        b'O' => Some(
+            "holds Python objects that are not all real numbers (None, strings, complex \
+             numbers, integers too large for a float, ...): pass numbers",
+        ),
+        b'U' | b'S' => Some("holds strings: pass numbers"),
+        _ => Some("does not hold numbers"),
+    };
+    if let Some(problem) = problem {
+        return Err(type_error(
+            py,
+            name,
+            format!("{name} must be an array of numbers; it {problem} (dtype {dtype})"),
+        ));
+    }
+    if untyped.ndim() > MAX_NDIM {
+        return Err(to_py_err(py, shape_error(arg, expected, untyped.shape())));
+    }
+    array
+        .extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>()
+        .map_err(|err| {
+            type_error(
+                py,
+                name,
+                format!(
+                    "{name} must be an array of numbers; could not convert it ({})",
+                    err.value(py)
+                ),
             )
         })
 }
@@ -122,7 +208,19 @@ pub(crate) enum ObjectPoints {
 
 /// The rows of a 2-D array through `f`: straight from the buffer when it is C-contiguous (the
 /// common case, and much cheaper than ndarray's generic row iterator), else row by row.
-fn rows<T>(a: &numpy::ndarray::ArrayViewD<'_, f64>, f: impl Fn(&[f64]) -> T) -> Vec<T> {
+fn rows<T: Send>(
+    py: Python<'_>,
+    a: &numpy::ndarray::ArrayViewD<'_, f64>,
+    f: impl Fn(&[f64]) -> T + Send + Sync,
+) -> Vec<T> {
+    if a.shape()[0] >= DETACH_MIN_COPY {
+        py.detach(|| rows_of(a, f))
+    } else {
+        rows_of(a, f)
+    }
+}
+
+fn rows_of<T>(a: &numpy::ndarray::ArrayViewD<'_, f64>, f: impl Fn(&[f64]) -> T) -> Vec<T> {
     let width = a.shape()[1];
     match a.as_slice() {
         Some(flat) if width > 0 => flat.chunks_exact(width).map(f).collect(),
@@ -136,11 +234,13 @@ fn rows<T>(a: &numpy::ndarray::ArrayViewD<'_, f64>, f: impl Fn(&[f64]) -> T) -> 
 pub(crate) fn read_object_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<ObjectPoints> {
     const EXPECTED: &str =
         "an (N, 2) array of plane coordinates or an (N, 3) array of coplanar points";
-    let arr = read_array(py, Arg::ObjectPoints, obj)?;
+    let arr = read_array(py, Arg::ObjectPoints, obj, EXPECTED)?;
     let a = arr.as_array();
     match a.shape() {
-        [_, 2] => Ok(ObjectPoints::Plane(rows(&a, |r| Vector2::new(r[0], r[1])))),
-        [_, 3] => Ok(ObjectPoints::Space(rows(&a, |r| {
+        [_, 2] => Ok(ObjectPoints::Plane(rows(py, &a, |r| {
+            Vector2::new(r[0], r[1])
+        }))),
+        [_, 3] => Ok(ObjectPoints::Space(rows(py, &a, |r| {
             Vector3::new(r[0], r[1], r[2])
         }))),
         shape => Err(to_py_err(
@@ -154,13 +254,14 @@ pub(crate) fn read_image_points(
     py: Python<'_>,
     obj: &Bound<'_, PyAny>,
 ) -> PyResult<Vec<Vector2<f64>>> {
-    let arr = read_array(py, Arg::ImagePoints, obj)?;
+    const EXPECTED: &str = "an (N, 2) array of pixels";
+    let arr = read_array(py, Arg::ImagePoints, obj, EXPECTED)?;
     let a = arr.as_array();
     match a.shape() {
-        [_, 2] => Ok(rows(&a, |r| Vector2::new(r[0], r[1]))),
+        [_, 2] => Ok(rows(py, &a, |r| Vector2::new(r[0], r[1]))),
         shape => Err(to_py_err(
             py,
-            shape_error(Arg::ImagePoints, "an (N, 2) array of pixels", shape),
+            shape_error(Arg::ImagePoints, EXPECTED, shape),
         )),
     }
 }
@@ -177,7 +278,7 @@ pub(crate) fn read_pair(
     if let Ok((x, y)) = obj.extract::<(f64, f64)>() {
         return Ok(Vector2::new(x, y));
     }
-    let arr = read_array(py, arg, obj)?;
+    let arr = read_array(py, arg, obj, expected)?;
     let a = arr.as_array();
     match a.shape() {
         [2] => Ok(Vector2::new(a[[0]], a[[1]])),
@@ -301,35 +402,58 @@ result::camera_result_class!(PySolution, {
 
 /// Focal length, aspect ratio and pose from N >= 4 coplanar points (Hu, Lei & Wu 2001).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+)]
 fn solve_p4p(
     py: Python<'_>,
     object_points: &Bound<'_, PyAny>,
     image_points: &Bound<'_, PyAny>,
     principal_point: Option<&Bound<'_, PyAny>>,
     image_size: Option<&Bound<'_, PyAny>>,
-    degeneracy_tol: f64,
-    planarity_tol: f64,
+    degeneracy_tol: Given<'_>,
+    planarity_tol: Given<'_>,
 ) -> PyResult<PySolution> {
-    let object = read_object_points(py, object_points)?;
-    let image = read_image_points(py, image_points)?;
-    let pp = self::principal_point(py, principal_point, image_size)?;
-    let opts = SolveOptions {
-        degeneracy_tol,
-        planarity_tol,
-    };
-    let run = || match &object {
-        ObjectPoints::Plane(o) => planecam::solve_p4p(o, &image, pp, &opts),
-        ObjectPoints::Space(o) => planecam::solve_p4p_3d(o, &image, pp, &opts),
-    };
-    let result = if image.len() >= DETACH_MIN_POINTS {
-        py.detach(run)
-    } else {
-        run()
-    };
-    result
-        .map(|inner| PySolution { inner })
-        .map_err(|e| to_py_err(py, e))
+    guard(py, "solve_p4p", || {
+        let opts = solve_options(py, &degeneracy_tol, &planarity_tol)?;
+        let object = read_object_points(py, object_points)?;
+        let image = read_image_points(py, image_points)?;
+        let pp = self::principal_point(py, principal_point, image_size)?;
+        let run = || match &object {
+            ObjectPoints::Plane(o) => planecam::solve_p4p(o, &image, pp, &opts),
+            ObjectPoints::Space(o) => planecam::solve_p4p_3d(o, &image, pp, &opts),
+        };
+        let result = if image.len() >= DETACH_MIN_POINTS {
+            py.detach(run)
+        } else {
+            run()
+        };
+        result
+            .map(|inner| PySolution { inner })
+            .map_err(|e| to_py_err(py, e))
+    })
+}
+
+/// The tolerances of the linear solver from their keyword arguments (ranges: the core's
+/// `SolveOptions::check`).
+pub(crate) fn solve_options(
+    py: Python<'_>,
+    degeneracy_tol: &Given<'_>,
+    planarity_tol: &Given<'_>,
+) -> PyResult<SolveOptions> {
+    Ok(SolveOptions {
+        degeneracy_tol: degeneracy_tol.number(
+            py,
+            "degeneracy_tol",
+            planecam::DEFAULT_DEGENERACY_TOL,
+        )?,
+        planarity_tol: planarity_tol.number(
+            py,
+            "planarity_tol",
+            planecam::DEFAULT_PLANARITY_TOL,
+        )?,
+    })
 }
 
 /// The homography H (3, 3) taking plane points (x, y, 1) to pixels: exact for 4 points,
@@ -340,27 +464,29 @@ fn homography<'py>(
     object_points: &Bound<'py, PyAny>,
     image_points: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let object = match read_object_points(py, object_points)? {
-        ObjectPoints::Plane(o) => o,
-        ObjectPoints::Space(_) => {
-            return Err(to_py_err(
-                py,
-                Error::Shape {
-                    arg: Arg::ObjectPoints,
-                    expected: "an (N, 2) array of plane coordinates",
-                    got: "(N, 3)".into(),
-                },
-            ))
-        }
-    };
-    let image = read_image_points(py, image_points)?;
-    let run = || planecam::find_homography(&object, &image);
-    let result = if image.len() >= DETACH_MIN_POINTS {
-        py.detach(run)
-    } else {
-        run()
-    };
-    result.map(|h| mat3(py, &h)).map_err(|e| to_py_err(py, e))
+    guard(py, "homography", || {
+        let object = match read_object_points(py, object_points)? {
+            ObjectPoints::Plane(o) => o,
+            ObjectPoints::Space(_) => {
+                return Err(to_py_err(
+                    py,
+                    Error::Shape {
+                        arg: Arg::ObjectPoints,
+                        expected: "an (N, 2) array of plane coordinates",
+                        got: "(N, 3)".into(),
+                    },
+                ))
+            }
+        };
+        let image = read_image_points(py, image_points)?;
+        let run = || planecam::find_homography(&object, &image);
+        let result = if image.len() >= DETACH_MIN_POINTS {
+            py.detach(run)
+        } else {
+            run()
+        };
+        result.map(|h| mat3(py, &h)).map_err(|e| to_py_err(py, e))
+    })
 }
 
 #[pymodule]

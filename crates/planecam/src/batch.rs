@@ -15,6 +15,16 @@ use crate::{solve_p4p, solve_p4p_3d, Solution, SolveOptions};
 /// amortized, small enough to balance the load between threads.
 const CHUNK: usize = 1024;
 
+/// Points per chunk at most: problems with many points come in smaller chunks, so that a chunk
+/// takes milliseconds whatever N (a 4-point problem takes 0.2 us, a 1000-point one 0.4 ms),
+/// and an interrupt is answered soon.
+const CHUNK_POINTS: usize = 1 << 16;
+
+/// Problems per chunk for problems of `points` points.
+fn chunk_len(points: usize) -> usize {
+    (CHUNK_POINTS / points.max(4)).clamp(1, CHUNK)
+}
+
 /// Batches smaller than this are solved on the calling thread: below it, waking the thread
 /// pool costs more than it saves (a 4-point solve takes about 0.2 us).
 pub const PARALLEL_MIN_PROBLEMS: usize = 4096;
@@ -209,18 +219,18 @@ impl<'a> Outputs<'a> {
         }
     }
 
-    /// The buffers cut into consecutive pieces of [`CHUNK`] problems (lengths already checked).
+    /// The buffers cut into consecutive pieces of `chunk` problems (lengths already checked).
     #[cfg(feature = "parallel")]
-    fn into_chunks(self) -> Vec<Outputs<'a>> {
+    fn into_chunks(self, chunk: usize) -> Vec<Outputs<'a>> {
         const CHECKED: &str = "output lengths were checked against the problem count";
-        let mut alpha = self.alpha.chunks_mut(CHUNK);
-        let mut rotation = self.rotation.chunks_mut(9 * CHUNK);
-        let mut translation = self.translation.chunks_mut(3 * CHUNK);
-        let mut reprojection_error = self.reprojection_error.chunks_mut(CHUNK);
-        let mut conditioning = self.conditioning.chunks_mut(CHUNK);
-        let mut status = self.status.chunks_mut(CHUNK);
+        let mut alpha = self.alpha.chunks_mut(chunk);
+        let mut rotation = self.rotation.chunks_mut(9 * chunk);
+        let mut translation = self.translation.chunks_mut(3 * chunk);
+        let mut reprojection_error = self.reprojection_error.chunks_mut(chunk);
+        let mut conditioning = self.conditioning.chunks_mut(chunk);
+        let mut status = self.status.chunks_mut(chunk);
         self.f
-            .chunks_mut(CHUNK)
+            .chunks_mut(chunk)
             .map(|f| Outputs {
                 f,
                 alpha: alpha.next().expect(CHECKED),
@@ -277,7 +287,8 @@ pub fn solve_batch(problems: &Problems<'_>, opts: &SolveOptions, out: Outputs<'_
 const CHUNKS_PER_ROUND_PER_THREAD: usize = 4;
 
 /// [`solve_batch`] that stops with [`Error::Interrupted`] when `interrupt` says so: it is asked
-/// on the calling thread between chunks of [`CHUNK`] problems (between rounds of chunks when
+/// on the calling thread between chunks of problems (up to 1024 problems, fewer when they have
+/// many points; between rounds of chunks when
 /// the pool works on them), at most once per [`crate::interrupt::CHECK_INTERVAL`]. The rows
 /// not reached by then keep whatever `out` held.
 pub fn solve_batch_with(
@@ -290,18 +301,19 @@ pub fn solve_batch_with(
     problems.check()?;
     out.check(problems.count)?;
     let mut throttle = Throttle::new(interrupt);
+    let chunk = chunk_len(problems.points);
     #[cfg(feature = "parallel")]
     if problems.count >= PARALLEL_MIN_PROBLEMS {
         use rayon::prelude::*;
         let round = CHUNKS_PER_ROUND_PER_THREAD * rayon::current_num_threads().max(1);
         let mut chunks: Vec<(usize, Outputs<'_>)> =
-            out.into_chunks().into_iter().enumerate().collect();
+            out.into_chunks(chunk).into_iter().enumerate().collect();
         while !chunks.is_empty() {
             throttle.check()?;
             let rest = chunks.split_off(round.min(chunks.len()));
             chunks
                 .into_par_iter()
-                .for_each(|(c, mut chunk)| chunk.fill(problems, c * CHUNK, opts));
+                .for_each(|(c, mut part)| part.fill(problems, c * chunk, opts));
             chunks = rest;
         }
         return Ok(());
@@ -310,7 +322,7 @@ pub fn solve_batch_with(
     let mut first = 0;
     while first < problems.count {
         throttle.check()?;
-        let last = (first + CHUNK).min(problems.count);
+        let last = (first + chunk).min(problems.count);
         out.range(first, last).fill(problems, first, opts);
         first = last;
     }

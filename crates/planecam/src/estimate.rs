@@ -66,20 +66,32 @@ pub const MAX_SIGMA: f64 = 1e6;
 
 impl EstimateOptions {
     fn check(&self) -> Result<()> {
-        let in_range = |option: &'static str, v: Option<f64>, lo: f64, hi: f64, open: bool| match v
-        {
-            Some(x) if !(x <= hi && (x > lo || (!open && x == lo))) => {
-                let (l, r) = if open { ("(", "]") } else { ("[", "]") };
-                Err(Error::InvalidOption {
-                    option,
-                    problem: format!("must be a number in {l}{lo:e}, {hi:e}{r}; got {x}"),
-                })
-            }
-            _ => Ok(()),
-        };
         let (alo, ahi) = FIX_ALPHA_RANGE;
-        in_range("fix_alpha", self.fix_alpha, alo, ahi, false)?;
-        in_range("sigma", self.sigma, 0.0, MAX_SIGMA, true)?;
+        for (option, v, lo, hi, what) in [
+            (
+                "fix_alpha",
+                self.fix_alpha,
+                alo,
+                ahi,
+                "a positive number in [0.001, 1000]",
+            ),
+            (
+                "sigma",
+                self.sigma,
+                0.0,
+                MAX_SIGMA,
+                "a positive finite number at most 1e6 (pixels)",
+            ),
+        ] {
+            if let Some(x) = v {
+                if !(x > 0.0 && x >= lo && x <= hi) {
+                    return Err(Error::InvalidOption {
+                        option,
+                        problem: format!("must be {what}; got {}", crate::fmt_num(x)),
+                    });
+                }
+            }
+        }
         if self.max_iterations > MAX_ITERATIONS {
             return Err(Error::InvalidOption {
                 option: "max_iterations",

@@ -31,6 +31,10 @@ use crate::{solve_p4p, SolveOptions};
 /// Trials per noise level in the paper (section 5).
 pub const PAPER_TRIALS: usize = 200;
 
+/// The most trials per noise level: the outcomes of a level are kept for its medians (about
+/// 50 bytes each), and 10^7 trials take minutes per level.
+pub const MAX_TRIALS: usize = 10_000_000;
+
 /// The paper's noise levels, 0.05 to 1.0 pixel in steps of 0.05 (section 5), preceded by 0.
 pub fn paper_noise_levels() -> Vec<f64> {
     (0..=20).map(|i| f64::from(i) / 20.0).collect()
@@ -123,6 +127,12 @@ impl ExperimentConfig {
             return Err(Error::InvalidValue {
                 arg: Arg::Trials,
                 problem: "must be at least 1; got 0".into(),
+            });
+        }
+        if self.trials > MAX_TRIALS {
+            return Err(Error::InvalidValue {
+                arg: Arg::Trials,
+                problem: format!("must be at most {MAX_TRIALS}; got {}", self.trials),
             });
         }
         self.scene.check()

@@ -82,11 +82,21 @@ impl SolveOptions {
             if !(0.0..=1.0).contains(&v) {
                 return Err(Error::InvalidOption {
                     option,
-                    problem: format!("must be a number in [0, 1]; got {v}"),
+                    problem: format!("must be a number in [0, 1]; got {}", fmt_num(v)),
                 });
             }
         }
         Ok(())
+    }
+}
+
+/// A number for a message: plain for moderate magnitudes, in exponent notation otherwise (not
+/// the 300 digits of `{}` for 1e300).
+pub(crate) fn fmt_num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 
@@ -150,7 +160,7 @@ fn check_finite<const D: usize>(arg: Arg, points: &[SVector<f64, D>]) -> Result<
             return Err(Error::OutOfRange {
                 arg,
                 problem: format!(
-                    "[{index}] has the coordinate {v:e}, beyond the supported range \
+                    "has the coordinate {v:e} (point {index}), beyond the supported range \
                      [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}]: express the points in a \
                      smaller unit or relative to a nearby origin"
                 ),
