@@ -200,4 +200,5 @@ def experiment(
     statistics over the solved trials (``f_mean``, ``f_median``, ``alpha_mean``,
     ``alpha_median``, ``r1_dot_mean``, ``r2_dot_mean``, ``r3_dot_mean``, ``t_rel_error_mean``,
     ``f_rel_error_median``, ``alpha_abs_error_median``, ``t_rel_error_median``). Defaults: 200
-    trials, seed 0, 4 points. ``progress(done, total)`` is called after each level."""
+    trials, seed 0, 4 points. ``progress(done, total)`` is told the trials done and in all, at
+    most every 50 ms and after each level; Ctrl-C stops the run (``KeyboardInterrupt``)."""

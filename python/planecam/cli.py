@@ -23,9 +23,11 @@ from ._planecam import (
 )
 from .io import Problem, read_problem
 
+EXIT_INTERNAL = 1
 EXIT_INPUT = 2
 EXIT_DEGENERATE = 3
 EXIT_NO_REAL_SOLUTION = 4
+EXIT_INTERRUPTED = 130
 
 
 Result = Union[Solution, Estimate]
@@ -165,6 +167,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from . import experiment
 
+    # The bar appears once the run has taken 2 s (and only on a terminal).
     progress = experiment.ProgressBar(sys.stderr) if sys.stderr.isatty() else None
     result = experiment.run(
         trials=args.trials,
@@ -312,6 +315,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as e:
         print(f"planecam: cannot read input: {e}", file=sys.stderr)
         return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("\nplanecam: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as e:  # the last line of defence: never a traceback
+        print(
+            f"planecam: internal error ({type(e).__name__}: {e}); please report it with the "
+            "input that caused it",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """The paper's simulation experiment (Hu, Lei & Wu 2001, section 5), and options beyond it.
 
 The trials run in the Rust core (``planecam._planecam.experiment``, one call for all noise
-levels, with a progress callback after each level); this module adds the configuration record,
+levels, without the GIL; a progress callback at most every 50 ms and after each level; Ctrl-C
+stops it with ``KeyboardInterrupt``); this module adds the configuration record,
 the files (``experiment.json``, ``experiment.csv``, ``experiment.png``), the terminal table and
 the progress bar.
 
@@ -16,6 +17,7 @@ import csv
 import json
 import math
 import os
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO, Any
@@ -203,15 +205,21 @@ def format_table(result: dict[str, Any]) -> str:
 
 
 class ProgressBar:
-    """A one-line progress bar on a terminal stream, updated after each noise level."""
+    """A one-line progress bar on a terminal stream: ``progress(done, total)`` of
+    :func:`run` (trials done and in all). Nothing is drawn during the first ``delay`` seconds,
+    so quick runs stay quiet; the finished bar is wiped."""
 
-    def __init__(self, stream: IO[str], width: int = 30) -> None:
+    def __init__(self, stream: IO[str], width: int = 30, delay: float = 2.0) -> None:
         self.stream = stream
         self.width = width
+        self.delay = delay
+        self.start = time.monotonic()
 
     def __call__(self, done: int, total: int) -> None:
+        if time.monotonic() - self.start < self.delay:
+            return
         filled = self.width * done // max(total, 1)
-        line = f"  [{'#' * filled}{'-' * (self.width - filled)}] {done}/{total} noise levels"
+        line = f"  [{'#' * filled}{'-' * (self.width - filled)}] {done}/{total} trials"
         # The finished bar is wiped, so that the table that follows starts on a clean line.
         self.stream.write("\r" + (line if done < total else " " * len(line) + "\r"))
         self.stream.flush()

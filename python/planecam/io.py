@@ -15,12 +15,19 @@ JSON (several views sharing the object points, as ``corners.json`` of the shippe
 CSV: a header naming the columns ``x, y, u, v`` or ``x, y, z, u, v`` (any order), or no header
 and 4 or 5 numeric columns in that order. The principal point or image size of a CSV comes from
 the command line.
+
+Hostile files are refused with ``InvalidInputError`` and a message saying what is wrong: files
+larger than :data:`MAX_INPUT_BYTES` (read no further), text that is not UTF-8 (a UTF-8
+byte-order mark is accepted), binary files, JSON nested deeper than :data:`MAX_JSON_DEPTH`,
+values of the wrong JSON type (``"image_size": "64"``), numbers beyond the float range.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,31 +51,131 @@ class Problem:
     name: str = ""
 
 
-def _pair(value: Any, key: str, source: str) -> tuple[float, float]:
-    try:
-        a, b = (float(v) for v in value)
-    except (TypeError, ValueError):
+MAX_INPUT_BYTES = 16 * 1024 * 1024
+"""The largest input file read (16 MiB, about 300 000 correspondences of JSON)."""
+
+MAX_JSON_DEPTH = 32
+"""The deepest nesting of JSON arrays and objects accepted (a view needs 4)."""
+
+
+def read_text(path: Path) -> str:
+    """The file's text: at most :data:`MAX_INPUT_BYTES`, UTF-8 with or without a byte-order
+    mark; anything else is an ``InvalidInputError`` saying what the file is."""
+    source = str(path)
+    with path.open("rb") as fh:
+        data = fh.read(MAX_INPUT_BYTES + 1)
+    if len(data) > MAX_INPUT_BYTES:
         raise InvalidInputError(
-            f"{source}: '{key}' must be a pair of numbers; got {value!r}", argument=key
+            f"{source}: larger than {MAX_INPUT_BYTES // (1024 * 1024)} MiB, the most planecam "
+            "reads; pass a smaller file of correspondences"
+        )
+    for bom, name in (
+        (b"\xff\xfe\x00\x00", "UTF-32"),
+        (b"\x00\x00\xfe\xff", "UTF-32"),
+        (b"\xff\xfe", "UTF-16"),
+        (b"\xfe\xff", "UTF-16"),
+    ):
+        if data.startswith(bom):
+            raise InvalidInputError(f"{source}: is {name} text; save it as UTF-8")
+    if b"\x00" in data:
+        raise InvalidInputError(f"{source}: is a binary file, not a text file (JSON or CSV)")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise InvalidInputError(
+            f"{source}: is not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start}); "
+            "save it as UTF-8"
         ) from None
+
+
+def _number(value: Any, where: str, source: str, argument: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InvalidInputError(
+            f"{source}: {where} must be a number; got {_show(value)}", argument=argument
+        )
+    try:
+        return float(value)
+    except OverflowError:
+        raise InvalidInputError(
+            f"{source}: {where} is a number too large for a float ({len(str(value))} digits)",
+            argument=argument,
+        ) from None
+
+
+def _show(value: Any) -> str:
+    text = (
+        json.dumps(value) if not isinstance(value, float) or math.isfinite(value) else repr(value)
+    )
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _pair(value: Any, key: str, source: str) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise InvalidInputError(
+            f"{source}: '{key}' must be a pair of numbers [a, b]; got {_show(value)}",
+            argument=key,
+        )
+    a, b = (_number(v, f"'{key}'[{i}]", source, key) for i, v in enumerate(value))
     return (a, b)
 
 
-def _points(value: Any, key: str, source: str) -> F64:
-    try:
-        return np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
+def _points(value: Any, key: str, source: str, widths: tuple[int, ...]) -> F64:
+    shape = "[x, y] or [x, y, z]" if widths == (2, 3) else "[u, v]"
+    if not isinstance(value, list):
         raise InvalidInputError(
-            f"{source}: '{key}' must be a list of coordinate lists", argument=key
-        ) from None
+            f"{source}: '{key}' must be a list of points {shape}; got {_show(value)}",
+            argument=key,
+        )
+    rows: list[list[float]] = []
+    for i, row in enumerate(value):
+        if not isinstance(row, list) or len(row) not in widths:
+            raise InvalidInputError(
+                f"{source}: '{key}'[{i}] must be a point {shape}; got {_show(row)}",
+                argument=key,
+            )
+        rows.append([_number(v, f"'{key}'[{i}][{j}]", source, key) for j, v in enumerate(row)])
+    if len({len(r) for r in rows}) > 1:
+        raise InvalidInputError(
+            f"{source}: '{key}' mixes points with 2 and 3 coordinates", argument=key
+        )
+    return np.array(rows, dtype=np.float64).reshape(len(rows), len(rows[0]) if rows else 2)
+
+
+def _depth(text: str) -> int:
+    """The deepest nesting of brackets outside strings (a linear scan, before parsing)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
 
 
 def read_json(path: Path, view: str | None = None) -> Problem:
     source = str(path)
+    text = read_text(path)
+    if _depth(text) > MAX_JSON_DEPTH:
+        raise InvalidInputError(
+            f"{source}: JSON nested deeper than {MAX_JSON_DEPTH} levels; a view needs 4"
+        )
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(text)
     except json.JSONDecodeError as e:
         raise InvalidInputError(f"{source}: not valid JSON ({e})") from None
+    except (ValueError, RecursionError) as e:  # e.g. integers beyond Python's digit limit
+        raise InvalidInputError(f"{source}: not usable JSON ({e})") from None
     if not isinstance(data, dict):
         raise InvalidInputError(f"{source}: expected a JSON object at the top level")
     entry: dict[str, Any] = data
@@ -76,7 +183,9 @@ def read_json(path: Path, view: str | None = None) -> Problem:
     if "views" in data:
         views = data["views"]
         if not isinstance(views, dict) or not views:
-            raise InvalidInputError(f"{source}: 'views' must be a non-empty object")
+            raise InvalidInputError(
+                f"{source}: 'views' must be a non-empty object {{name: view, ...}}"
+            )
         if view is None:
             if len(views) != 1:
                 names = ", ".join(sorted(views)[:5])
@@ -87,6 +196,11 @@ def read_json(path: Path, view: str | None = None) -> Problem:
             view = next(iter(views))
         if view not in views:
             raise InvalidInputError(f"{source}: no view named {view!r}")
+        if not isinstance(views[view], dict):
+            raise InvalidInputError(
+                f"{source}: view {view!r} must be an object with 'image_points'; "
+                f"got {_show(views[view])}"
+            )
         entry = {**{k: v for k, v in data.items() if k != "views"}, **views[view]}
         name = view
     elif view is not None:
@@ -95,8 +209,8 @@ def read_json(path: Path, view: str | None = None) -> Problem:
         if key not in entry:
             raise InvalidInputError(f"{source}: missing '{key}'", argument=key)
     return Problem(
-        object_points=_points(entry["object_points"], "object_points", source),
-        image_points=_points(entry["image_points"], "image_points", source),
+        object_points=_points(entry["object_points"], "object_points", source, (2, 3)),
+        image_points=_points(entry["image_points"], "image_points", source, (2,)),
         image_size=_pair(entry["image_size"], "image_size", source)
         if "image_size" in entry
         else None,
@@ -109,8 +223,11 @@ def read_json(path: Path, view: str | None = None) -> Problem:
 
 def read_csv(path: Path) -> Problem:
     source = str(path)
-    with path.open(newline="") as fh:
-        rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+    text = read_text(path)
+    try:
+        rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)]
+    except csv.Error as e:
+        raise InvalidInputError(f"{source}: not a usable CSV file ({e})") from None
     if not rows:
         raise InvalidInputError(f"{source}: the file is empty")
     header = [c.strip().lower() for c in rows[0]]
@@ -126,12 +243,19 @@ def read_csv(path: Path) -> Problem:
             )
         index = list(range(len(header)))
         body = rows
-    try:
-        table = np.array([[float(r[i]) for i in index] for r in body], dtype=np.float64)
-    except (ValueError, IndexError) as e:
-        raise InvalidInputError(f"{source}: every row needs {len(index)} numbers ({e})") from None
-    if table.ndim != 2 or table.shape[0] == 0:
+    table_rows: list[list[float]] = []
+    for line, r in enumerate(body, start=1):
+        try:
+            table_rows.append([float(r[i]) for i in index])
+        except (ValueError, IndexError):
+            shown = ",".join(r)
+            shown = shown if len(shown) <= 40 else shown[:37] + "..."
+            raise InvalidInputError(
+                f"{source}: data row {line}: every row needs {len(index)} numbers; got {shown!r}"
+            ) from None
+    if not table_rows:
         raise InvalidInputError(f"{source}: no data rows")
+    table = np.array(table_rows, dtype=np.float64)
     return Problem(object_points=table[:, :-2], image_points=table[:, -2:], name=path.stem)
 
 
@@ -139,6 +263,8 @@ def read_problem(path: Path, view: str | None = None) -> Problem:
     """Reads a JSON or CSV correspondence file (by its extension; JSON if unsure)."""
     if not path.exists():
         raise InvalidInputError(f"{path}: no such file")
+    if path.is_dir():
+        raise InvalidInputError(f"{path}: is a directory, not a file")
     if path.suffix.lower() in (".csv", ".txt"):
         if view is not None:
             raise InvalidInputError(f"{path}: --view applies to JSON files with 'views'")
