@@ -113,3 +113,19 @@ def rng() -> np.random.Generator:
 @pytest.fixture(scope="session")
 def corners() -> dict:
     return json.loads((DATA / "corners.json").read_text())
+
+
+def pytest_terminal_summary(terminalreporter) -> None:  # type: ignore[no-untyped-def]
+    """The fuzzing harness's counts (tests/test_fuzz.py), when it ran."""
+    import sys
+
+    fuzz = sys.modules.get("test_fuzz")
+    outcomes = getattr(fuzz, "OUTCOMES", None)
+    if not outcomes:
+        return
+    tr = terminalreporter
+    tr.section("planecam fuzzing harness")
+    total = sum(outcomes.values())
+    tr.write_line(f"{total} calls, {fuzz.EXAMPLES} examples per test; outcomes:")
+    for (name, cls), n in sorted(outcomes.items()):
+        tr.write_line(f"  {name:24s} {cls:22s} {n}")

@@ -1,0 +1,397 @@
+"""The fuzzing harness of the Python API (hypothesis): every call returns a valid result
+(finite numbers, R a rotation, the points in front of the camera, a finite reprojection error)
+or raises a planecam exception (never InternalError, never another class), within a time
+limit, over shapes, dtypes, memory layouts, magnitudes and option values.
+
+The normal test run is small and derandomized (a fixed seed: the same examples every run).
+The long run of the release checklist raises the example count and draws new examples:
+
+    PLANECAM_FUZZ_EXAMPLES=5000 PLANECAM_FUZZ_RANDOM=1 python -m pytest tests/test_fuzz.py -q
+
+The outcome counts (per function and class) are printed at the end of the pytest run.
+Scale invariance (object units, pixel units) and origin invariance of the linear solver are
+property tests here too.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import Counter
+from typing import Any, Callable
+
+import numpy as np
+import planecam as pc
+import pytest
+from conftest import random_scene, rotation_angle
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+EXAMPLES = int(os.environ.get("PLANECAM_FUZZ_EXAMPLES", "40"))
+SETTINGS = settings(
+    max_examples=EXAMPLES,
+    derandomize=not os.environ.get("PLANECAM_FUZZ_RANDOM"),
+    deadline=None,  # the time limit is TIME_LIMIT below, measured on the call alone
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+TIME_LIMIT = 10.0  # seconds per call: a hang detector, not a benchmark
+
+# Outcomes by (function, class name); printed by the conftest's terminal summary.
+OUTCOMES: Counter[tuple[str, str]] = Counter()
+
+EXPECTED_ERRORS = (pc.InvalidInputError, pc.DegenerateError, pc.NoRealSolutionError)
+
+
+def check_camera(r: Any, obj: np.ndarray) -> None:
+    """A valid camera result: finite, positive f and alpha, R a rotation, every object point in
+    front of the camera, a finite reprojection error."""
+    assert np.isfinite(r.f) and r.f > 0 and np.isfinite(r.alpha) and r.alpha > 0
+    R, t = np.asarray(r.R), np.asarray(r.t)
+    assert np.all(np.isfinite(R)) and np.all(np.isfinite(t))
+    assert np.allclose(R.T @ R, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0
+    X = np.c_[obj, np.zeros(len(obj))] if obj.shape[1] == 2 else obj
+    assert np.all((X @ R.T + t)[:, 2] > 0), "a point behind the camera"
+    assert np.isfinite(r.reprojection_error) and r.reprojection_error >= 0
+    K = np.asarray(r.K)
+    assert np.all(np.isfinite(K))
+
+
+def call(name: str, fn: Callable[[], Any]) -> Any:
+    """Runs one call; records and returns the result, or records an expected error. Anything
+    else (InternalError, another exception class, a hang) fails the test."""
+    start = time.monotonic()
+    try:
+        result = fn()
+    except EXPECTED_ERRORS as e:
+        assert not isinstance(e, pc.InternalError)
+        assert str(e), "an error without a message"
+        OUTCOMES[(name, type(e).__name__)] += 1
+        result = None
+    else:
+        OUTCOMES[(name, "ok")] += 1
+    elapsed = time.monotonic() - start
+    assert elapsed < TIME_LIMIT, f"{name} took {elapsed:.1f} s"
+    return result
+
+
+# ---------------------------------------------------------------------------------------------
+# Strategies: a well-posed scene, then hostile changes to it.
+
+DTYPES = ["float64", "float32", "float16", "int64", "int32", "uint8", "complex", "object", "str"]
+LAYOUTS = ["c", "fortran", "strided", "reversed", "list", "tuple", "readonly"]
+
+
+@st.composite
+def scenes(draw: st.DrawFn, min_points: int = 4, max_points: int = 12) -> Any:
+    seed = draw(st.integers(0, 2**32 - 1))
+    n = draw(st.integers(min_points, max_points))
+    return random_scene(np.random.default_rng(seed), n)
+
+
+def layout(a: np.ndarray, how: str) -> Any:
+    if how == "fortran":
+        return np.asfortranarray(a)
+    if how == "strided":
+        wide = np.zeros((a.shape[0] * 2, a.shape[1] * 3), a.dtype)
+        wide[::2, ::3] = a
+        return wide[::2, ::3]
+    if how == "reversed":
+        return a[::-1][::-1]
+    if how == "list":
+        return a.tolist()
+    if how == "tuple":
+        return tuple(map(tuple, a.tolist()))
+    if how == "readonly":
+        b = a.copy()
+        b.flags.writeable = False
+        return b
+    return np.ascontiguousarray(a)
+
+
+def cast(a: np.ndarray, dtype: str) -> np.ndarray:
+    if dtype == "str":
+        return a.astype(str)
+    if dtype == "object":
+        return a.astype(object)
+    with np.errstate(all="ignore"):
+        return a.astype(dtype)
+
+
+@st.composite
+def hostile(draw: st.DrawFn, a: np.ndarray, clean: bool) -> Any:
+    """`a`, possibly changed: a poisoned value, a scale, a shift, a repeated or collinear
+    point, a wrong shape, another dtype or layout; if `clean`, only changes that keep the
+    problem well posed (a moderate scale, a layout, float32)."""
+    a = np.array(a, dtype=float)
+    changes = ["none", "value", "scale", "shift", "repeat", "collinear", "shape", "empty"]
+    change = draw(st.sampled_from(["none", "scale"] if clean else changes))
+    if change == "value":
+        i, j = draw(st.integers(0, len(a) - 1)), draw(st.integers(0, a.shape[1] - 1))
+        a[i, j] = draw(
+            st.sampled_from(
+                [np.nan, np.inf, -np.inf, 1e308, -1e308, 1e40, 5e-324, 0.0, -0.0, 1e-300]
+            )
+        )
+    elif change == "scale":
+        a = a * 10.0 ** draw(st.integers(-3, 3) if clean else st.integers(-200, 200))
+    elif change == "shift":
+        a = a + draw(st.floats(-1e12, 1e12, allow_nan=False))
+    elif change == "repeat" and len(a) > 1:
+        a[draw(st.integers(1, len(a) - 1))] = a[0]
+    elif change == "collinear":
+        a[:, -1] = a[:, 0] * draw(st.floats(-3, 3, allow_nan=False))
+    elif change == "shape":
+        shape = draw(st.sampled_from([(len(a),), (len(a), 1), (len(a), 4), (2, len(a), 2), (3,)]))
+        a = np.resize(a, shape)
+    elif change == "empty":
+        a = a[: draw(st.integers(0, 3))]
+    dtype = draw(st.sampled_from(DTYPES[:2] if clean else DTYPES))
+    if a.ndim == 2:
+        return layout(cast(a, dtype), draw(st.sampled_from(LAYOUTS)))
+    return cast(a, dtype)
+
+
+FLOAT_OPTION = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(2**70), 2**70),
+    st.sampled_from([None, "1e-6", True, 1j, 10**400, np.float32(1e-3), np.array([1.0])]),
+)
+
+
+def option(clean: bool, valid: st.SearchStrategy[Any]) -> st.SearchStrategy[Any]:
+    return valid if clean else st.one_of(valid, FLOAT_OPTION)
+
+
+@st.composite
+def tolerance_options(draw: st.DrawFn, clean: bool) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    if draw(st.booleans()):
+        out["degeneracy_tol"] = draw(option(clean, st.floats(0, 1e-3)))
+    if draw(st.booleans()):
+        out["planarity_tol"] = draw(option(clean, st.floats(1e-6, 1)))
+    return out
+
+
+@st.composite
+def pixel_pairs(draw: st.DrawFn, pp: tuple[float, float], clean: bool) -> Any:
+    valid = st.sampled_from([pp, list(pp), np.array(pp, dtype=np.float64)])
+    if clean:
+        return draw(valid)
+    return draw(
+        st.one_of(
+            valid,
+            st.just(list(pp)),
+            st.just(np.array(pp, dtype=np.float32)),
+            st.tuples(st.floats(), st.floats()),
+            st.sampled_from([(1, 2, 3), "ab", None, (1j, 0), (10**400, 0), np.zeros((2, 1))]),
+        )
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# The harness.
+
+
+@SETTINGS
+@given(data=st.data(), scene=scenes(), clean=st.booleans())
+def test_fuzz_solve_p4p_and_homography(data: st.DataObject, scene: Any, clean: bool) -> None:
+    obj = data.draw(hostile(scene.obj, clean))
+    img = data.draw(hostile(scene.img, clean))
+    pp = data.draw(pixel_pairs(scene.pp, clean))
+    opts = data.draw(tolerance_options(clean))
+    r = call("solve_p4p", lambda: pc.solve_p4p(obj, img, principal_point=pp, **opts))
+    if r is not None:
+        check_camera(r, np.asarray(obj, dtype=float))
+        assert 0 <= r.conditioning <= 1 and np.all(np.isfinite(r.H))
+    h = call("homography", lambda: pc.homography(obj, img))
+    if h is not None:
+        assert h.shape == (3, 3) and np.all(np.isfinite(h))
+        assert np.linalg.norm(h) == pytest.approx(1.0)
+
+
+@SETTINGS
+@given(data=st.data(), scene=scenes(), clean=st.booleans())
+def test_fuzz_estimate(data: st.DataObject, scene: Any, clean: bool) -> None:
+    noise = data.draw(st.sampled_from([0.0, 0.1, 1.0]))
+    rng = np.random.default_rng(data.draw(st.integers(0, 1000)))
+    img = scene.img + rng.normal(0, noise, scene.img.shape)
+    # Object coordinates far from their origin with a fixed alpha are issue 9 item 1 (the
+    # refinement's frame), being fixed with the new refinement: until then fix_alpha runs on
+    # centred targets only.
+    fixes = [None, None, scene.alpha, 1.0] + ([] if clean else [1e300, -1.0, 0.0])
+    fix = data.draw(st.sampled_from(fixes))
+    obj = scene.obj if fix is not None else data.draw(hostile(scene.obj, clean))
+    img = data.draw(hostile(img, clean))
+    opts: dict[str, Any] = data.draw(tolerance_options(clean))
+    if fix is not None:
+        opts["fix_alpha"] = fix
+    if data.draw(st.booleans()):
+        opts["sigma"] = data.draw(option(clean, st.floats(0.01, 5)))
+    if data.draw(st.booleans()):
+        bad_iterations = st.sampled_from([-1, 10**12, 2.5, True])
+        opts["max_iterations"] = data.draw(
+            st.integers(0, 300) if clean else st.one_of(st.integers(0, 300), bad_iterations)
+        )
+    if data.draw(st.booleans()):
+        flags = [True, False, np.bool_(True)] + ([] if clean else [1, None])
+        opts["refine"] = data.draw(st.sampled_from(flags))
+    e = call("estimate", lambda: pc.estimate(obj, img, principal_point=scene.pp, **opts))
+    if e is not None:
+        check_camera(e, np.asarray(obj, dtype=float))
+        assert np.asarray(e.covariance).shape == (8, 8)
+        assert e.start in ("linear", "fixed_alpha", "fallback")
+
+
+@SETTINGS
+@given(data=st.data(), scene=scenes(), clean=st.booleans())
+def test_fuzz_estimate_pose(data: st.DataObject, scene: Any, clean: bool) -> None:
+    # Centred targets only, as for fix_alpha above (issue 9 item 1).
+    img = data.draw(hostile(scene.img, clean))
+    K = scene.K.copy()
+    k_changes = ["none", "skew", "negative", "nan", "shape"]
+    k_change = data.draw(st.sampled_from(["none"] if clean else k_changes))
+    if k_change == "skew":
+        K[0, 1] = 1.0
+    elif k_change == "negative":
+        K[1, 1] = -K[1, 1]
+    elif k_change == "nan":
+        K[0, 2] = np.nan
+    elif k_change == "shape":
+        K = K[:2]
+    kwargs: dict[str, Any] = {}
+    if data.draw(st.booleans()):
+        kwargs["refine"] = data.draw(st.sampled_from([True, False] + ([] if clean else [0, "no"])))
+    if data.draw(st.booleans()):
+        iterations = [0, 1, 50] + ([] if clean else [-5, 10**6])
+        kwargs["max_iterations"] = data.draw(st.sampled_from(iterations))
+    e = call("estimate_pose", lambda: pc.estimate_pose(scene.obj, img, K, **kwargs))
+    if e is not None:
+        check_camera(e, scene.obj)
+        assert e.start == "homography"
+
+
+@SETTINGS
+@given(data=st.data(), scene=scenes(max_points=8), b=st.integers(0, 6))
+def test_fuzz_batch(data: st.DataObject, scene: Any, b: int) -> None:
+    img = np.repeat(scene.img[None], b, axis=0)
+    for i in range(b):
+        change = data.draw(st.sampled_from(["none", "nan", "collinear", "huge", "repeat"]))
+        if change == "nan":
+            img[i, 0, 0] = np.nan
+        elif change == "collinear":
+            img[i, :, 1] = img[i, :, 0]
+        elif change == "huge":
+            img[i] *= 1e200
+        elif change == "repeat":
+            img[i, 1] = img[i, 0]
+    dtype = data.draw(st.sampled_from(["float64", "float64", "float32", "complex", "int32"]))
+    images = cast(img, dtype)
+    opts = data.draw(tolerance_options(clean=data.draw(st.booleans())))
+    r = call("solve_p4p_batch", lambda: pc.solve_p4p_batch(scene.obj, images, scene.pp, **opts))
+    if r is None:
+        return
+    assert len(r) == b
+    for i in range(b):
+        if r.ok[i]:
+            R = r.R[i]
+            assert np.allclose(R.T @ R, np.eye(3), atol=1e-9) and r.f[i] > 0
+            X = np.c_[scene.obj, np.zeros(len(scene.obj))]
+            assert np.all((X @ R.T + r.t[i])[:, 2] > 0)
+        else:
+            assert np.isnan(r.f[i]) and r.status[i] in (1, 2, 3)
+
+
+@SETTINGS
+@given(
+    seed=st.one_of(st.integers(0, 2**64 - 1), st.sampled_from([-1, 2**64, 1.5, "0", None])),
+    trial=st.one_of(st.integers(0, 2**64 - 1), st.sampled_from([-1, 2**70, True])),
+    level=st.one_of(st.floats(0, 10), st.floats(0, 10), FLOAT_OPTION),
+    points=st.one_of(st.integers(4, 100), st.sampled_from([None, 0, 101, 2.0, 10**40])),
+    noise=st.sampled_from(["uniform", "gaussian", None, "pink", 3]),
+)
+def test_fuzz_simulate(seed: Any, trial: Any, level: Any, points: Any, noise: Any) -> None:
+    kwargs: dict[str, Any] = {"seed": seed, "trial": trial, "noise_level": level}
+    kwargs["points"] = points
+    if noise is not None:
+        kwargs["noise"] = noise
+    s = call("simulate", lambda: pc.simulate(**kwargs))
+    if s is not None:
+        r = call(
+            "solve_p4p (simulated)",
+            lambda: pc.solve_p4p(s["object_points"], s["image_points"], s["principal_point"]),
+        )
+        if r is not None:
+            check_camera(r, s["object_points"])
+
+
+# ---------------------------------------------------------------------------------------------
+# Invariance properties (noise-free scenes, the linear solver and the 3-D path).
+
+
+def same_camera(a: Any, b: Any, rtol: float = 1e-7) -> None:
+    assert a.f == pytest.approx(b.f, rel=rtol)
+    assert a.alpha == pytest.approx(b.alpha, rel=rtol)
+    assert rotation_angle(a.R, b.R) < 10 * rtol
+
+
+@SETTINGS
+@given(scene=scenes(), k=st.integers(-80, 25))
+def test_object_units_do_not_change_the_camera(scene: Any, k: int) -> None:
+    """Object points in another unit (x 10^k): the same f, alpha and R, t in the new unit."""
+    s = 10.0**k
+    a = pc.solve_p4p(scene.obj, scene.img, scene.pp)
+    b = pc.solve_p4p(scene.obj * s, scene.img, scene.pp)
+    same_camera(a, b)
+    np.testing.assert_allclose(b.t, a.t * s, rtol=1e-6, atol=1e-9 * s * np.linalg.norm(a.t))
+    e = pc.estimate(scene.obj * s, scene.img, scene.pp)
+    same_camera(e, a, rtol=1e-6)
+
+
+@SETTINGS
+@given(scene=scenes(), k=st.integers(-3, 6))
+def test_pixel_units_scale_the_focal_length(scene: Any, k: int) -> None:
+    """Pixels scaled by 10^k about the principal point: f x 10^k, the same alpha, R and t."""
+    s = 10.0**k
+    pp = np.array(scene.pp)
+    a = pc.solve_p4p(scene.obj, scene.img, scene.pp)
+    b = pc.solve_p4p(scene.obj, (scene.img - pp) * s + pp, scene.pp)
+    assert b.f == pytest.approx(a.f * s, rel=1e-6)
+    assert b.alpha == pytest.approx(a.alpha, rel=1e-6)
+    assert rotation_angle(a.R, b.R) < 1e-6
+    np.testing.assert_allclose(b.t, a.t, rtol=1e-6, atol=1e-9)
+
+
+@SETTINGS
+@given(
+    scene=scenes(),
+    shift=st.tuples(st.floats(-100, 100), st.floats(-100, 100)),
+    three_d=st.booleans(),
+)
+def test_the_origin_of_the_object_coordinates_does_not_change_the_camera(
+    scene: Any, shift: tuple[float, float], three_d: bool
+) -> None:
+    """solve_p4p with the object points shifted by d (up to 100 target sizes, 2-D or 3-D): the
+    same f, alpha and R, and t - R d."""
+    a = pc.solve_p4p(scene.obj, scene.img, scene.pp)
+    if three_d:
+        d = np.array([shift[0], shift[1], 0.5 * shift[0]])
+        X = np.c_[scene.obj, np.zeros(len(scene.obj))]
+        b = pc.solve_p4p(X + d, scene.img, scene.pp)
+    else:
+        d = np.array([shift[0], shift[1], 0.0])
+        b = pc.solve_p4p(scene.obj + d[:2], scene.img, scene.pp)
+    # A far origin costs digits to its own rounding (about |d| / target size of them).
+    rtol = 1e-9 * (1 + np.abs(d).max())
+    same_camera(a, b, rtol=rtol)
+    scale = np.linalg.norm(a.t) + np.abs(d).max()
+    np.testing.assert_allclose(b.t, a.t - a.R @ d, atol=rtol * scale)
+
+
+def test_the_harness_saw_every_outcome() -> None:
+    """The fixed-seed run reaches successes and each expected error class (else the strategies
+    have drifted and the harness tests less than it claims)."""
+    if not OUTCOMES:
+        pytest.skip("run with the fuzz tests")
+    classes = {c for (_, c) in OUTCOMES}
+    assert {"ok", "InvalidInputError", "InvalidTypeError", "DegenerateError"} <= classes
