@@ -61,8 +61,8 @@ pub const MAX_ITERATIONS: usize = 10_000;
 /// would lose the precision of f.
 pub const FIX_ALPHA_RANGE: (f64, f64) = (1e-3, 1e3);
 
-/// The largest `sigma` (pixels): its square must stay finite in the covariance.
-pub const MAX_SIGMA: f64 = 1e6;
+/// The range of `sigma` (pixels): its square must stay finite and non-zero in the covariance.
+pub const SIGMA_RANGE: (f64, f64) = (1e-12, 1e6);
 
 impl EstimateOptions {
     fn check(&self) -> Result<()> {
