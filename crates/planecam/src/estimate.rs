@@ -66,7 +66,7 @@ pub const SIGMA_RANGE: (f64, f64) = (1e-12, 1e6);
 
 impl EstimateOptions {
     fn check(&self) -> Result<()> {
-        let (alo, ahi) = FIX_ALPHA_RANGE;
+        let ((alo, ahi), (slo, shi)) = (FIX_ALPHA_RANGE, SIGMA_RANGE);
         for (option, v, lo, hi, what) in [
             (
                 "fix_alpha",
@@ -78,9 +78,9 @@ impl EstimateOptions {
             (
                 "sigma",
                 self.sigma,
-                0.0,
-                MAX_SIGMA,
-                "a positive finite number at most 1e6 (pixels)",
+                slo,
+                shi,
+                "a positive finite number in [1e-12, 1e6] (pixels)",
             ),
         ] {
             if let Some(x) = v {
