@@ -267,7 +267,7 @@ def with_(**changes: object) -> bytes:
         ('{"a": "caf\xe9"}'.encode("latin-1"), ".json", "is not UTF-8 text (byte 0xe9"),
         (json.dumps(VIEW).encode("utf-16"), ".json", "is UTF-16 text; save it as UTF-8"),
         (bytes(range(256)) * 4, ".json", "is a binary file"),
-        (b"[" * 100_000 + b"]" * 100_000, ".json", "nested deeper than 32 levels"),
+        (b"[" * 100_000 + b"]" * 100_000, ".json", "JSON nested too deeply"),
         (with_(image_size="64"), ".json", "'image_size' must be a pair of numbers"),
         (with_(principal_point=[True, 2]), ".json", "'principal_point'[0] must be a number"),
         (with_(object_points="[[0, 0]]"), ".json", "'object_points' must be a list of points"),

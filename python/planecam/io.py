@@ -18,7 +18,7 @@ the command line.
 
 Hostile files are refused with ``InvalidInputError`` and a message saying what is wrong: files
 larger than :data:`MAX_INPUT_BYTES` (read no further), text that is not UTF-8 (a UTF-8
-byte-order mark is accepted), binary files, JSON nested deeper than :data:`MAX_JSON_DEPTH`,
+byte-order mark is accepted), binary files, JSON nested too deeply for Python's parser,
 values of the wrong JSON type (``"image_size": "64"``), numbers beyond the float range.
 """
 
@@ -53,9 +53,6 @@ class Problem:
 
 MAX_INPUT_BYTES = 16 * 1024 * 1024
 """The largest input file read (16 MiB, about 300 000 correspondences of JSON)."""
-
-MAX_JSON_DEPTH = 32
-"""The deepest nesting of JSON arrays and objects accepted (a view needs 4)."""
 
 
 def read_text(path: Path) -> str:
@@ -141,40 +138,18 @@ def _points(value: Any, key: str, source: str, widths: tuple[int, ...]) -> F64:
     return np.array(rows, dtype=np.float64).reshape(len(rows), len(rows[0]) if rows else 2)
 
 
-def _depth(text: str) -> int:
-    """The deepest nesting of brackets outside strings (a linear scan, before parsing)."""
-    depth = deepest = 0
-    in_string = escaped = False
-    for ch in text:
-        if in_string:
-            if escaped:
-                escaped = False
-            elif ch == "\\":
-                escaped = True
-            elif ch == '"':
-                in_string = False
-        elif ch == '"':
-            in_string = True
-        elif ch in "[{":
-            depth += 1
-            deepest = max(deepest, depth)
-        elif ch in "]}":
-            depth -= 1
-    return deepest
-
-
 def read_json(path: Path, view: str | None = None) -> Problem:
     source = str(path)
     text = read_text(path)
-    if _depth(text) > MAX_JSON_DEPTH:
-        raise InvalidInputError(
-            f"{source}: JSON nested deeper than {MAX_JSON_DEPTH} levels; a view needs 4"
-        )
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
         raise InvalidInputError(f"{source}: not valid JSON ({e})") from None
-    except (ValueError, RecursionError) as e:  # e.g. integers beyond Python's digit limit
+    except RecursionError:
+        raise InvalidInputError(
+            f"{source}: JSON nested too deeply to read (a view needs 4 levels)"
+        ) from None
+    except ValueError as e:  # e.g. integers beyond Python's digit limit
         raise InvalidInputError(f"{source}: not usable JSON ({e})") from None
     if not isinstance(data, dict):
         raise InvalidInputError(f"{source}: expected a JSON object at the top level")
