@@ -333,3 +333,36 @@ def test_devices_directories_and_bad_numbers_on_the_command_line(tmp_path):
         assert r.returncode == code and "Traceback" not in r.stderr, (extra, r.stderr)
     r = cli("experiment", "--trials", "1000000000", "--out", str(tmp_path))
     assert r.returncode == 2 and "trials must be at most 10000000" in r.stderr
+
+
+@pytest.mark.parametrize("function", ["solve_p4p", "estimate", "homography"])
+def test_long_calls_release_the_gil(function):
+    # While a call on 200 000 points runs in a thread (50 to 300 ms), this thread keeps running
+    # Python: it could not, inside the call, if the call held the GIL (the margin covers the
+    # interpreter's switch interval around the call).
+    from conftest import random_scene
+
+    sc = random_scene(np.random.default_rng(1), 200_000)
+    img = sc.img + np.random.default_rng(2).normal(0, 0.5, sc.img.shape)
+    fn = getattr(pc, function)
+    args = (sc.obj, img) if function == "homography" else (sc.obj, img, sc.pp)
+    calls: list[tuple[float, float]] = []
+    done = threading.Event()
+
+    def work() -> None:
+        for _ in range(3):
+            start = time.perf_counter()
+            fn(*args)
+            calls.append((start, time.perf_counter()))
+        done.set()
+
+    worker = threading.Thread(target=work)
+    worker.start()
+    ticks: list[float] = []
+    while not done.is_set():
+        ticks.append(time.perf_counter())
+        time.sleep(0.0005)
+    worker.join()
+    margin = 2 * sys.getswitchinterval()
+    inside = [t for t in ticks for a, b in calls if a + margin < t < b - margin]
+    assert inside, (calls, len(ticks))
