@@ -366,3 +366,16 @@ def test_long_calls_release_the_gil(function):
     margin = 2 * sys.getswitchinterval()
     inside = [t for t in ticks for a, b in calls if a + margin < t < b - margin]
     assert inside, (calls, len(ticks))
+
+
+def test_the_new_classes_fit_the_hierarchy_and_pickle():
+    import pickle
+
+    assert issubclass(pc.InvalidTypeError, pc.InvalidInputError)
+    assert issubclass(pc.InvalidTypeError, TypeError)
+    assert issubclass(pc.InternalError, pc.PlanecamError)
+    with pytest.raises(pc.InvalidTypeError) as e:
+        solve(degeneracy_tol=None)
+    again = pickle.loads(pickle.dumps(e.value))
+    assert type(again) is pc.InvalidTypeError and again.argument == "degeneracy_tol"
+    assert str(again) == str(e.value)
