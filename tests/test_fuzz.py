@@ -237,10 +237,22 @@ def test_fuzz_estimate(data: st.DataObject, scene: Any, clean: bool) -> None:
     if data.draw(st.booleans()):
         flags = [True, False, np.bool_(True)] + ([] if clean else [1, None])
         opts["refine"] = data.draw(st.sampled_from(flags))
+    # Beyond the paper's camera: distortion models and a principal point under a prior.
+    if data.draw(st.booleans()):
+        models: list[Any] = ["none", "auto", "k1", "k1k2", [0.01, 0, 0, 0, 0]]
+        bad_models: list[Any] = ["k3", [0.1, 0.2], [np.nan, 0, 0, 0, 0], 3, [1j, 0, 0, 0, 0]]
+        opts["distortion"] = data.draw(st.sampled_from(models + ([] if clean else bad_models)))
+    if data.draw(st.booleans()):
+        opts["principal_point_sigma"] = data.draw(option(clean, st.floats(0, 50)))
+    if data.draw(st.booleans()):
+        opts["distortion_sigma"] = data.draw(
+            st.sampled_from([(0.25, 0.5), (0.1, 0.1)] + ([] if clean else [(0, 1), "ab", None]))
+        )
     e = call("estimate", lambda: pc.estimate(obj, img, principal_point=scene.pp, **opts))
     if e is not None:
         check_camera(e, np.asarray(obj, dtype=float))
-        assert np.asarray(e.covariance).shape == (8, 8)
+        c = np.asarray(e.covariance)
+        assert c.ndim == 2 and c.shape[0] == c.shape[1]
         assert e.start in ("linear", "fixed_alpha", "fallback")
 
 

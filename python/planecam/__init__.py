@@ -18,21 +18,29 @@ from ._errors import (
 )
 from ._planecam import (
     DEFAULT_DEGENERACY_TOL,
+    DEFAULT_DISTORTION,
     DEFAULT_PLANARITY_TOL,
+    DISTORTION_SIGMA,
+    PRINCIPAL_POINT_SIGMA_FRACTION,
     Estimate,
     Solution,
     __version__,
     estimate,
     estimate_pose,
     homography,
+    project_points,
     simulate,
     solve_p4p,
+    undistort_points,
 )
 
 __all__ = [
     "BatchResult",
     "DEFAULT_DEGENERACY_TOL",
+    "DEFAULT_DISTORTION",
     "DEFAULT_PLANARITY_TOL",
+    "DISTORTION_SIGMA",
+    "PRINCIPAL_POINT_SIGMA_FRACTION",
     "DegenerateError",
     "Estimate",
     "InternalError",
@@ -46,7 +54,9 @@ __all__ = [
     "estimate",
     "estimate_pose",
     "homography",
+    "project_points",
     "simulate",
     "solve_p4p",
     "solve_p4p_batch",
+    "undistort_points",
 ]

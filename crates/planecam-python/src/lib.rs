@@ -5,6 +5,7 @@
 #![allow(clippy::too_many_arguments)]
 
 mod batch;
+mod camera;
 mod estimate;
 mod experiment;
 mod options;
@@ -53,6 +54,7 @@ fn error_argument(e: &Error) -> Option<&'static str> {
         Error::Shape { arg, .. }
         | Error::TooFewPoints { arg, .. }
         | Error::NonFinite { arg, .. }
+        | Error::InvalidPoint { arg, .. }
         | Error::InvalidValue { arg, .. }
         | Error::OutOfRange { arg, .. } => Some(arg.name()),
         Error::InvalidOption { option, .. } => Some(option),
@@ -492,6 +494,7 @@ fn homography<'py>(
 #[pymodule]
 fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     estimate::register(m)?;
+    camera::register(m)?;
     m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_p4p, m)?)?;
     m.add_function(wrap_pyfunction!(homography, m)?)?;

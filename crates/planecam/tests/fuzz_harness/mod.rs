@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use planecam::batch::{Outputs, PerProblem, Problems};
 use planecam::camera::Intrinsics;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng};
-use planecam::{EstimateOptions, SolveOptions};
+use planecam::{Camera, Distortion, DistortionModel, EstimateOptions, SolveOptions};
 
 /// Reads the fuzz input; past its end every read gives zeros.
 struct Bytes<'a> {
@@ -147,20 +147,49 @@ fn decode(data: &[u8]) -> Problem {
         degeneracy_tol: option(&mut b, planecam::DEFAULT_DEGENERACY_TOL),
         planarity_tol: option(&mut b, planecam::DEFAULT_PLANARITY_TOL),
     };
+    let fix_alpha = match b.u8() % 6 {
+        0 => Some(b.special()),
+        1 => Some(intrinsics.alpha),
+        _ => None,
+    };
+    let refine = b.u8() % 5 != 0;
+    let sigma = (b.u8() % 4 == 0).then(|| b.special());
+    let max_iterations = match b.u8() % 5 {
+        0 => b.u64() as usize,
+        1 => usize::from(b.u8()),
+        _ => 100,
+    };
+    // Beyond the paper's camera: the principal point under a prior, distortion, a focal prior.
+    let principal_point_sigma = match b.u8() % 6 {
+        0 => b.special(),
+        1 => 20.0,
+        _ => 0.0,
+    };
+    let distortion = match b.u8() % 6 {
+        0 => DistortionModel::Auto,
+        1 => DistortionModel::K1,
+        2 => DistortionModel::K1K2,
+        3 => DistortionModel::Fixed(Distortion {
+            k1: b.special(),
+            k2: 0.0,
+            p1: 0.0,
+            p2: 0.0,
+            k3: 0.0,
+        }),
+        _ => DistortionModel::None,
+    };
+    let image_size = (b.u8() % 3 == 0).then_some((640.0, 480.0));
     let estimate = EstimateOptions {
-        fix_alpha: match b.u8() % 6 {
-            0 => Some(b.special()),
-            1 => Some(intrinsics.alpha),
-            _ => None,
-        },
-        refine: b.u8() % 5 != 0,
-        sigma: (b.u8() % 4 == 0).then(|| b.special()),
-        max_iterations: match b.u8() % 5 {
-            0 => b.u64() as usize,
-            1 => usize::from(b.u8()),
-            _ => 100,
-        },
+        fix_alpha,
+        refine,
+        sigma,
+        max_iterations,
         solve,
+        principal_point_sigma,
+        distortion,
+        image_size,
+        focal_prior: image_size.map(|(w, h)| planecam::estimate::default_focal_prior(w, h)),
+        ..EstimateOptions::default()
     };
     Problem {
         pp: intrinsics.principal_point(),
@@ -279,8 +308,11 @@ pub fn fuzz_one(data: &[u8]) {
     }
     // The intrinsics as a caller gets them from a matrix (planecam.estimate_pose validates K
     // with `Intrinsics::from_k`; the core's estimate_pose takes them as they are).
-    let known = Intrinsics::from_k(&p.intrinsics.k());
-    if let Ok(e) = known.and_then(|k| planecam::estimate_pose(&p.object, &p.image, &k, &p.estimate))
+    let known = Intrinsics::from_k(&p.intrinsics.k()).map(|intrinsics| Camera {
+        intrinsics,
+        distortion: Distortion::ZERO,
+    });
+    if let Ok(e) = known.and_then(|c| planecam::estimate_pose(&p.object, &p.image, &c, &p.estimate))
     {
         if checked(true) {
             let k = &e.intrinsics;
