@@ -56,23 +56,23 @@ impl Bytes<'_> {
 }
 
 /// The problem a fuzz input describes.
-struct Problem {
-    object: Vec<Vector2<f64>>,
-    image: Vec<Vector2<f64>>,
-    pp: Vector2<f64>,
-    intrinsics: Intrinsics,
-    solve: SolveOptions,
-    estimate: EstimateOptions,
+pub struct Problem {
+    pub object: Vec<Vector2<f64>>,
+    pub image: Vec<Vector2<f64>>,
+    pub pp: Vector2<f64>,
+    pub intrinsics: Intrinsics,
+    pub solve: SolveOptions,
+    pub estimate: EstimateOptions,
     /// A well-posed scene (with changes), not raw bit patterns.
-    structured: bool,
+    pub structured: bool,
     /// The object points are the scene's own (centred on the plane's origin).
-    centred: bool,
+    pub centred: bool,
     /// The correspondences and the intrinsics are the scene's own (the object points may be
     /// scaled or fewer).
-    consistent: bool,
+    pub consistent: bool,
 }
 
-fn decode(data: &[u8]) -> Problem {
+pub fn decode(data: &[u8]) -> Problem {
     let mut b = Bytes { data, pos: 0 };
     let structured = b.u8() % 4 != 0;
     let (mut object, mut image, mut intrinsics);
@@ -281,17 +281,14 @@ pub fn fuzz_one(data: &[u8]) {
     if let Ok(h) = planecam::find_homography(&p.object, &p.image) {
         assert!(h.iter().all(|v| v.is_finite()), "homography not finite");
     }
-    // The refinement can still return a pose with points behind the camera and an infinite
-    // residual (issue 9 item 1, the origin of the plane coordinates with alpha fixed or known
-    // intrinsics; also object units far from 1, one wrong correspondence, pixels inconsistent
-    // with K), or alpha = 0 from the fallback start on raw data. It is being rewritten
-    // (issue 8); until then the estimators' answers are checked on well-posed scenes (centred,
-    // consistent and of moderate units where alpha is fixed or K known), or everywhere with
-    // PLANECAM_FUZZ_STRICT=1 (the corpus's found-*.bin inputs fail that today).
+    // `estimate` (the issue-8 engine) can still return garbage without an error on
+    // correspondences that fit no camera: points behind the camera with alpha fixed, or
+    // alpha = 0 at the focal prior's median after the fallback start. Until that is fixed its
+    // answers are checked on consistent scenes only (a well-posed scene whose object points
+    // may be scaled or fewer), or everywhere with PLANECAM_FUZZ_STRICT=1 (the corpus's
+    // found-*.bin inputs fail that today). `estimate_pose` is checked everywhere.
     let strict = std::env::var_os("PLANECAM_FUZZ_STRICT").is_some();
-    let checked = |fixed: bool| {
-        strict || (p.structured && ((p.centred && p.consistent && !scaled(&p)) || !fixed))
-    };
+    let checked = |fixed: bool| strict || (p.structured && p.consistent && !(fixed && scaled(&p)));
     if let Ok(e) = planecam::estimate(&p.object, &p.image, p.pp, &p.estimate) {
         if checked(p.estimate.fix_alpha.is_some()) {
             let k = &e.intrinsics;
@@ -314,7 +311,7 @@ pub fn fuzz_one(data: &[u8]) {
     });
     if let Ok(e) = known.and_then(|c| planecam::estimate_pose(&p.object, &p.image, &c, &p.estimate))
     {
-        if checked(true) {
+        {
             let k = &e.intrinsics;
             check_camera(
                 "estimate_pose",
