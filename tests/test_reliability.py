@@ -43,6 +43,10 @@ def sim(**kw):
     return pc.simulate(**kw)
 
 
+def robust(**kw):
+    return pc.estimate_robust(OBJ, IMG, principal_point=PP, **kw)
+
+
 def exp(**kw):
     return experiment.run(**{"trials": 2, "noise_levels": [0.1], **kw})
 
@@ -84,6 +88,17 @@ BAD_OPTIONS = [
     (sim, {"seed": 2**64}, "seed", False),
     (sim, {"trial": True}, "trial", True),
     (sim, {"points": 10**30}, "points", False),
+    (robust, {"threshold": None}, "threshold", True),
+    (robust, {"confidence": "0.99"}, "confidence", True),
+    (robust, {"max_iterations": 10**12}, "max_iterations", False),
+    (robust, {"max_iterations": 2.5}, "max_iterations", True),
+    (robust, {"local_optimization": 1}, "local_optimization", True),
+    (robust, {"f_range": (1j, 2)}, "f_range", True),
+    (robust, {"alpha_range": "ab"}, "alpha_range", True),
+    (robust, {"refine_iterations": -1}, "refine_iterations", False),
+    (robust, {"min_inliers": 4.0}, "min_inliers", True),
+    (est, {"principal_point_sigma": "1"}, "principal_point_sigma", True),
+    (est, {"distortion_sigma": (1j, 1)}, "distortion_sigma", True),
     (exp, {"method": b"linear"}, "method", True),
     (exp, {"noise": "pink"}, "noise", False),
     (exp, {"noise_levels": [0.1, 1e7]}, "noise_levels", False),
@@ -211,8 +226,8 @@ def test_ctrl_c_stops_the_experiment_promptly():
 def test_ctrl_c_stops_a_batch():
     rng = np.random.default_rng(0)
     obj = rng.uniform(-1, 1, (1000, 2))
-    img = rng.uniform(0, 500, (2000, 1000, 2))  # 2000 DLTs of 1000 points, about 0.7 s
-    timer = interrupt_after(0.05)
+    img = rng.uniform(0, 500, (4000, 1000, 2))  # 4000 DLTs of 1000 points, about 0.1 s
+    timer = interrupt_after(0.01)
     try:
         with pytest.raises(KeyboardInterrupt):
             pc.solve_p4p_batch(obj, img, PP)
@@ -337,9 +352,9 @@ def test_devices_directories_and_bad_numbers_on_the_command_line(tmp_path):
 
 @pytest.mark.parametrize("function", ["solve_p4p", "estimate", "homography"])
 def test_long_calls_release_the_gil(function):
-    # While a call on 200 000 points runs in a thread (50 to 300 ms), this thread keeps running
+    # While a call on 200 000 points runs in a thread (5 to 100 ms), this thread keeps running
     # Python: it could not, inside the call, if the call held the GIL (the margin covers the
-    # interpreter's switch interval around the call).
+    # interpreter's switch interval around the call, shortened to 0.1 ms here).
     from conftest import random_scene
 
     sc = random_scene(np.random.default_rng(1), 200_000)
@@ -356,14 +371,19 @@ def test_long_calls_release_the_gil(function):
             calls.append((start, time.perf_counter()))
         done.set()
 
-    worker = threading.Thread(target=work)
-    worker.start()
-    ticks: list[float] = []
-    while not done.is_set():
-        ticks.append(time.perf_counter())
-        time.sleep(0.0005)
-    worker.join()
-    margin = 2 * sys.getswitchinterval()
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-4)
+    try:
+        worker = threading.Thread(target=work)
+        worker.start()
+        ticks: list[float] = []
+        while not done.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.0002)
+        worker.join()
+    finally:
+        sys.setswitchinterval(interval)
+    margin = 1e-3
     inside = [t for t in ticks for a, b in calls if a + margin < t < b - margin]
     assert inside, (calls, len(ticks))
 

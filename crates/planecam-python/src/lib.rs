@@ -10,6 +10,7 @@ mod estimate;
 mod experiment;
 mod options;
 mod result;
+mod robust;
 
 use result::HasCamera;
 
@@ -60,6 +61,7 @@ fn error_argument(e: &Error) -> Option<&'static str> {
         Error::InvalidOption { option, .. } => Some(option),
         Error::LengthMismatch { .. } => Some(Arg::ImagePoints.name()),
         Error::NotCoplanar { .. } => Some(Arg::ObjectPoints.name()),
+        Error::NoModelFound { .. } => Some(Arg::ImagePoints.name()),
         Error::Degenerate(_) | Error::NoRealSolution { .. } | Error::Interrupted => None,
     }
 }
@@ -500,6 +502,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(homography, m)?)?;
     experiment::register(m)?;
     batch::register(m)?;
+    robust::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;
     m.add("DEFAULT_PLANARITY_TOL", planecam::DEFAULT_PLANARITY_TOL)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

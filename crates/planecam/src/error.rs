@@ -42,6 +42,20 @@ pub enum Arg {
     Rotation,
     /// A world-to-camera translation.
     Translation,
+    /// The inlier threshold of the robust estimator, pixels ([`crate::robust`]).
+    Threshold,
+    /// The success probability of the robust estimator's stopping rule.
+    Confidence,
+    /// The sample limit of the robust estimator.
+    MaxIterations,
+    /// The least number of inliers of a robust model.
+    MinInliers,
+    /// The per-point quality scores (PROSAC ordering).
+    Scores,
+    /// The plausible focal lengths of the robust estimator.
+    FRange,
+    /// The plausible aspect ratios of the robust estimator.
+    AlphaRange,
 }
 
 impl Arg {
@@ -67,6 +81,13 @@ impl Arg {
             Arg::DistortionSigma => "distortion_sigma",
             Arg::Rotation => "R",
             Arg::Translation => "t",
+            Arg::Threshold => "threshold",
+            Arg::Confidence => "confidence",
+            Arg::MaxIterations => "max_iterations",
+            Arg::MinInliers => "min_inliers",
+            Arg::Scores => "scores",
+            Arg::FRange => "f_range",
+            Arg::AlphaRange => "alpha_range",
         }
     }
 }
@@ -282,6 +303,21 @@ pub enum Error {
     /// The computation was stopped by its [`crate::interrupt::Interrupt`] (Ctrl-C in Python).
     #[error("interrupted")]
     Interrupted,
+    /// The robust estimator found no camera supported by enough points ([`crate::robust`]).
+    #[error(
+        "no model found: {iterations} samples of the {points} points gave no camera with at \
+         least {min_inliers} inliers within {threshold} px (best: {best_inliers}); samples \
+         refused or scored: {rejections}; the correspondences may be all outliers: check them, \
+         or raise threshold, max_iterations or the f_range / alpha_range"
+    )]
+    NoModelFound {
+        points: usize,
+        iterations: usize,
+        best_inliers: usize,
+        min_inliers: usize,
+        threshold: f64,
+        rejections: crate::robust::Rejections,
+    },
 }
 
 impl Error {

@@ -134,11 +134,16 @@ impl Camera {
 
     /// The pixel of a point in the camera frame, as `cv::projectPoints`; `None` unless the
     /// point is in front of the camera (z > 0).
+    #[inline]
     pub fn project(&self, x_cam: &Vector3<f64>) -> Option<Vector2<f64>> {
         if !(x_cam.z > 0.0) {
             return None;
         }
-        let n = Vector2::new(x_cam.x / x_cam.z, x_cam.y / x_cam.z);
+        let iz = 1.0 / x_cam.z;
+        let n = Vector2::new(x_cam.x * iz, x_cam.y * iz);
+        if self.distortion.is_zero() {
+            return Some(self.pixel_of_normalized(&n));
+        }
         Some(self.pixel_of_normalized(&self.distortion.apply(&n)))
     }
 
@@ -150,6 +155,7 @@ impl Camera {
 
     /// The pixel of a point in front of the camera, with d pixel / d X_cam (2 x 3) and
     /// d pixel / d (f, alpha, cx, cy, k1, k2, p1, p2, k3) (2 x 9); `None` unless z > 0.
+    #[inline]
     pub fn project_with_jacobians(
         &self,
         x_cam: &Vector3<f64>,
@@ -161,6 +167,20 @@ impl Camera {
         let (f, fy) = (k.f, k.fy());
         let iz = 1.0 / x_cam.z;
         let n = Vector2::new(x_cam.x * iz, x_cam.y * iz);
+        if self.distortion.is_zero() {
+            // The pinhole camera: d(x'', y'') / d(x', y') = I; the distortion columns are
+            // those of the model at k = 0.
+            let uv = Vector2::new(k.cx + f * n.x, k.cy + fy * n.y);
+            let jx = Matrix2x3::new(f * iz, 0.0, -f * n.x * iz, 0.0, fy * iz, -fy * n.y * iz);
+            let r2 = n.x * n.x + n.y * n.y;
+            let xy2 = 2.0 * n.x * n.y;
+            #[rustfmt::skip]
+            let ji = SMatrix::<f64, 2, 9>::from_row_slice(&[
+                n.x, 0.0, 1.0, 0.0, f * n.x * r2, f * n.x * r2 * r2, f * xy2, f * (r2 + 2.0 * n.x * n.x), f * n.x * r2 * r2 * r2,
+                k.alpha * n.y, f * n.y, 0.0, 1.0, fy * n.y * r2, fy * n.y * r2 * r2, fy * (r2 + 2.0 * n.y * n.y), fy * xy2, fy * n.y * r2 * r2 * r2,
+            ]);
+            return Some((uv, jx, ji));
+        }
         let (d, jn, jk) = self.distortion.apply_with_jacobians(&n);
         let uv = Vector2::new(k.cx + f * d.x, k.cy + fy * d.y);
         // d n / d X_cam = [[1/z, 0, -x/z], [0, 1/z, -y/z]].

@@ -1,0 +1,324 @@
+//! Binding of the robust estimator (`planecam::robust`): conversion only.
+
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use planecam::estimate::{default_focal_prior, PARAM_NAMES};
+use planecam::robust::{
+    DEFAULT_ALPHA_RANGE, DEFAULT_CONFIDENCE, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_INLIERS,
+    DEFAULT_THRESHOLD,
+};
+use planecam::{Arg, Error, EstimateOptions, RobustOptions};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyTuple, PyType};
+
+use crate::options::{detached, flag, optional_number, whole, Given};
+use crate::result::{camera_result_class, CameraView, HasCamera};
+use crate::{
+    fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, shape_error,
+    solve_options, to_py_err, ObjectPoints,
+};
+
+/// The most samples `estimate_robust` may draw (`max_iterations`): about 10 s of sampling.
+pub const MAX_SAMPLES: usize = 10_000_000;
+
+static NO_MODEL: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+/// The core error as a Python exception; "no model found" becomes `NoModelError` (a subclass
+/// of `InvalidInputError`) carrying the counts.
+fn robust_err(py: Python<'_>, e: Error) -> PyErr {
+    let Error::NoModelFound {
+        iterations,
+        best_inliers,
+        min_inliers,
+        rejections,
+        ..
+    } = &e
+    else {
+        return to_py_err(py, e);
+    };
+    let build = || -> PyResult<PyErr> {
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("argument", Arg::ImagePoints.name())?;
+        kwargs.set_item("iterations", *iterations)?;
+        kwargs.set_item("best_inliers", *best_inliers)?;
+        kwargs.set_item("min_inliers", *min_inliers)?;
+        kwargs.set_item("rejections", rejections_dict(py, rejections)?)?;
+        let class = NO_MODEL.import(py, "planecam._errors", "NoModelError")?;
+        Ok(PyErr::from_value(
+            class.call((e.to_string(),), Some(&kwargs))?,
+        ))
+    };
+    build().unwrap_or_else(|err| err)
+}
+
+fn rejections_dict<'py>(py: Python<'py>, r: &planecam::Rejections) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, n) in r.named() {
+        d.set_item(name, n)?;
+    }
+    Ok(d)
+}
+
+/// The result of `estimate_robust`: the maximum-likelihood estimate on the inliers, the
+/// inliers, and what the sampling did. Immutable; array attributes are fresh copies.
+#[pyclass(frozen, name = "RobustEstimate", module = "planecam")]
+pub struct PyRobustEstimate {
+    inner: planecam::RobustEstimate,
+}
+
+impl HasCamera for PyRobustEstimate {
+    fn camera(&self) -> CameraView<'_> {
+        let e = &self.inner.estimate;
+        CameraView {
+            intrinsics: &e.intrinsics,
+            rotation: &e.rotation,
+            translation: &e.translation,
+            reprojection_rms: e.reprojection_rms,
+            plane: e.plane.as_ref(),
+        }
+    }
+}
+
+camera_result_class!(PyRobustEstimate, {
+    /// Distortion coefficients (k1, k2, p1, p2, k3) of the final estimate, OpenCV's order.
+    #[getter]
+    fn dist<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from_iter(self.inner.estimate.distortion.to_array()).into_pyarray(py)
+    }
+    /// How each intrinsic was treated in the final estimate (see `Estimate.modes`).
+    #[getter]
+    fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        crate::estimate::modes_dict(py, &self.inner.estimate.modes)
+    }
+    /// The pixel noise behind the covariance (see `Estimate.pixel_sigma`).
+    #[getter]
+    fn pixel_sigma(&self) -> f64 {
+        self.inner.estimate.pixel_sigma
+    }
+    /// Standard deviations by name, as `Estimate.std` (f, alpha, cx, cy, k1, k2, p1, p2, k3,
+    /// rx, ry, rz, tx, ty, tz), from the inliers.
+    #[getter]
+    fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, v) in PARAM_NAMES.iter().zip(self.inner.estimate.std()) {
+            d.set_item(*name, v)?;
+        }
+        Ok(d)
+    }
+    /// Covariance (15, 15) in the order of `std`, from the inliers.
+    #[getter]
+    fn covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let c = &self.inner.estimate.covariance;
+        Array2::from_shape_fn((15, 15), |(i, j)| c[(i, j)]).into_pyarray(py)
+    }
+    /// Per input point: True for the inliers the final estimate used.
+    #[getter]
+    fn inliers<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        Array1::from_vec(self.inner.inliers.clone()).into_pyarray(py)
+    }
+    /// The number of inliers.
+    #[getter]
+    fn n_inliers(&self) -> usize {
+        self.inner.n_inliers
+    }
+    /// Samples drawn.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+    /// Samples refused before scoring, by cause ("collinear", "behind_camera",
+    /// "degenerate", "no_real_solution", "f_range", "alpha_range"), and "scored".
+    #[getter]
+    fn rejections<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        rejections_dict(py, &self.inner.rejections)
+    }
+    /// Local optimizations run (one per so-far-the-best hypothesis).
+    #[getter]
+    fn local_optimizations(&self) -> usize {
+        self.inner.local_optimizations
+    }
+    /// The plausible focal range used by the sample tests, pixels.
+    #[getter]
+    fn f_range(&self) -> (f64, f64) {
+        self.inner.f_range
+    }
+    /// Levenberg-Marquardt steps of the final estimate.
+    #[getter]
+    fn refine_iterations(&self) -> usize {
+        self.inner.estimate.iterations
+    }
+    /// Whether the final refinement met its convergence test.
+    #[getter]
+    fn converged(&self) -> bool {
+        self.inner.estimate.converged
+    }
+    /// How the final refinement started ("linear", "fixed_alpha", "fallback").
+    #[getter]
+    fn start(&self) -> &'static str {
+        self.inner.estimate.start.name()
+    }
+    /// Things the caller should know about the final estimate.
+    #[getter]
+    fn warnings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, &self.inner.estimate.warnings)
+    }
+    fn __repr__(&self) -> String {
+        let r = &self.inner;
+        let e = &r.estimate;
+        let sd = e.std();
+        format!(
+            "RobustEstimate(f={} ± {}, alpha={} ± {}, principal_point=({}, {}), rvec={}, t={}, \
+             reprojection_error={}, n_inliers={} of {}, iterations={})",
+            g(e.intrinsics.f),
+            g(sd[0]),
+            g(e.intrinsics.alpha),
+            g(sd[1]),
+            g(e.intrinsics.cx),
+            g(e.intrinsics.cy),
+            fmt_vec(&e.rvec()),
+            fmt_vec(&e.translation),
+            g(e.reprojection_rms),
+            r.n_inliers,
+            r.inliers.len(),
+            r.iterations,
+        )
+    }
+});
+
+fn read_scores(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let arr = read_array(py, Arg::Scores, obj, "an (N,) array of per-point scores")?;
+    let a = arr.as_array();
+    match a.shape() {
+        [_] => Ok(a.iter().copied().collect()),
+        shape => Err(to_py_err(
+            py,
+            shape_error(Arg::Scores, "an (N,) array of per-point scores", shape),
+        )),
+    }
+}
+
+/// A pair option (lo, hi) as given, or `default`.
+fn range(
+    py: Python<'_>,
+    arg: Arg,
+    obj: Option<&Bound<'_, PyAny>>,
+    default: Option<(f64, f64)>,
+) -> PyResult<Option<(f64, f64)>> {
+    match obj.filter(|o| !o.is_none()) {
+        None => Ok(default),
+        Some(o) => read_pair(py, arg, o, "a pair (lo, hi)").map(|p| Some((p.x, p.y))),
+    }
+}
+
+/// f, alpha, R, t from N >= 4 coplanar correspondences with outliers (see
+/// planecam.estimate_robust).
+#[pyfunction]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, threshold=Given::ABSENT, confidence=Given::ABSENT, max_iterations=None, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=None, min_inliers=None, local_optimization=Given::ABSENT, sigma=None, refine_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, threshold=3.0, confidence=0.9999, max_iterations=100000, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=(0.5, 2.0), min_inliers=8, local_optimization=True, sigma=None, refine_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+)]
+fn estimate_robust(
+    py: Python<'_>,
+    object_points: &Bound<'_, PyAny>,
+    image_points: &Bound<'_, PyAny>,
+    principal_point: Option<&Bound<'_, PyAny>>,
+    image_size: Option<&Bound<'_, PyAny>>,
+    threshold: Given<'_>,
+    confidence: Given<'_>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    scores: Option<&Bound<'_, PyAny>>,
+    fix_alpha: Option<&Bound<'_, PyAny>>,
+    f_range: Option<&Bound<'_, PyAny>>,
+    alpha_range: Option<&Bound<'_, PyAny>>,
+    min_inliers: Option<&Bound<'_, PyAny>>,
+    local_optimization: Given<'_>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    refine_iterations: Option<&Bound<'_, PyAny>>,
+    degeneracy_tol: Given<'_>,
+    planarity_tol: Given<'_>,
+) -> PyResult<PyRobustEstimate> {
+    let threshold = threshold.number(py, "threshold", DEFAULT_THRESHOLD)?;
+    let confidence = confidence.number(py, "confidence", DEFAULT_CONFIDENCE)?;
+    let what = format!("a whole number in [1, {MAX_SAMPLES}]");
+    // 0 is let through to the core, which says "at least 1".
+    let max_iterations = whole(
+        py,
+        "max_iterations",
+        max_iterations,
+        DEFAULT_MAX_ITERATIONS,
+        (0, MAX_SAMPLES as i128),
+        &what,
+    )?;
+    let any = (i128::MIN, i128::MAX);
+    let seed: u64 = whole(py, "seed", seed, 0, any, "an integer from 0 to 2**64 - 1")?;
+    let fix_alpha = optional_number(py, "fix_alpha", fix_alpha)?;
+    let f_range = range(py, Arg::FRange, f_range, None)?;
+    let alpha_range =
+        range(py, Arg::AlphaRange, alpha_range, Some(DEFAULT_ALPHA_RANGE))?.unwrap_or_default();
+    let min_inliers = whole(
+        py,
+        "min_inliers",
+        min_inliers,
+        DEFAULT_MIN_INLIERS,
+        any,
+        "a whole number >= 4",
+    )?;
+    let local_optimization = flag(py, "local_optimization", &local_optimization, true)?;
+    let sigma = optional_number(py, "sigma", sigma)?;
+    let limit = planecam::estimate::MAX_ITERATIONS_LIMIT;
+    let what = format!("a whole number in [0, {limit}]");
+    let refine_iterations = whole(
+        py,
+        "refine_iterations",
+        refine_iterations,
+        100,
+        (0, limit as i128),
+        &what,
+    )?;
+    let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
+    let object = read_object_points(py, object_points)?;
+    let image = read_image_points(py, image_points)?;
+    // The principal point as in `estimate`: known if given, else under a prior at the centre.
+    let (pp, pp_sigma, size) =
+        crate::estimate::principal_point_setup(py, principal_point, image_size, None)?;
+    let scores = scores.map(|s| read_scores(py, s)).transpose()?;
+    let opts = RobustOptions {
+        threshold,
+        confidence,
+        max_iterations,
+        seed,
+        f_range,
+        alpha_range,
+        min_inliers,
+        local_optimization,
+        estimate: EstimateOptions {
+            fix_alpha,
+            refine: true,
+            sigma,
+            max_iterations: refine_iterations,
+            solve,
+            principal_point_sigma: pp_sigma,
+            image_size: size,
+            focal_prior: size.map(|(w, h)| default_focal_prior(w, h)),
+            distortion: planecam::estimate::DEFAULT_DISTORTION_MODEL,
+            ..EstimateOptions::default()
+        },
+    };
+    let scores = scores.as_deref();
+    let result = detached(py, "estimate_robust", || match &object {
+        ObjectPoints::Plane(o) => planecam::estimate_robust(o, &image, pp, scores, &opts),
+        ObjectPoints::Space(o) => planecam::estimate_robust_3d(o, &image, pp, scores, &opts),
+    })?;
+    result
+        .map(|inner| PyRobustEstimate { inner })
+        .map_err(|e| robust_err(py, e))
+}
+
+/// Registers the robust estimator.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyRobustEstimate>()?;
+    m.add_function(wrap_pyfunction!(estimate_robust, m)?)?;
+    Ok(())
+}
