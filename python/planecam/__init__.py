@@ -8,6 +8,15 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 """
 
 from ._batch import BatchResult, Status, solve_p4p_batch
+from ._calibrate import (
+    INTRINSIC_NAMES,
+    MODELS,
+    Calibration,
+    CalibrationStart,
+    calibrate,
+    calibrate_start,
+    write_opencv_yaml,
+)
 from ._errors import (
     DegenerateError,
     InternalError,
@@ -36,9 +45,19 @@ from ._planecam import (
     solve_p4p,
     undistort_points,
 )
+from .crossval import CrossValidation, cross_validate
 
 __all__ = [
     "BatchResult",
+    "Calibration",
+    "CalibrationStart",
+    "CrossValidation",
+    "INTRINSIC_NAMES",
+    "MODELS",
+    "calibrate",
+    "calibrate_start",
+    "cross_validate",
+    "write_opencv_yaml",
     "DEFAULT_DEGENERACY_TOL",
     "DEFAULT_DISTORTION",
     "DEFAULT_PLANARITY_TOL",

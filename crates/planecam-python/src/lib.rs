@@ -5,6 +5,7 @@
 #![allow(clippy::too_many_arguments)]
 
 mod batch;
+mod calibrate;
 mod camera;
 mod estimate;
 mod experiment;
@@ -62,6 +63,7 @@ fn error_argument(e: &Error) -> Option<&'static str> {
         Error::LengthMismatch { .. } => Some(Arg::ImagePoints.name()),
         Error::NotCoplanar { .. } => Some(Arg::ObjectPoints.name()),
         Error::NoModelFound { .. } => Some(Arg::ImagePoints.name()),
+        Error::TooFewViews { .. } | Error::InView { .. } => Some(Arg::Views.name()),
         Error::Degenerate(_) | Error::NoRealSolution { .. } | Error::Interrupted => None,
     }
 }
@@ -70,7 +72,9 @@ pub(crate) fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
     let build = || -> PyResult<PyErr> {
         let message = e.to_string();
         let kwargs = PyDict::new(py);
-        let class = match &e {
+        // An error in one view of a calibration: the message names the view, the class and
+        // data are those of the error inside.
+        let class = match e.innermost() {
             Error::Degenerate(d) => {
                 kwargs.set_item("reason", d.reason())?;
                 let axes: Vec<String> = d.axes().iter().map(|a| a.to_string()).collect();
@@ -91,7 +95,12 @@ pub(crate) fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
                 return Ok(pyo3::exceptions::PyKeyboardInterrupt::new_err(message));
             }
             other => {
-                kwargs.set_item("argument", error_argument(other))?;
+                let arg = if matches!(e, Error::InView { .. }) {
+                    Some(Arg::Views.name())
+                } else {
+                    error_argument(other)
+                };
+                kwargs.set_item("argument", arg)?;
                 error_class(py, &INVALID_INPUT, "InvalidInputError")?
             }
         };
@@ -503,6 +512,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     experiment::register(m)?;
     batch::register(m)?;
     robust::register(m)?;
+    calibrate::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;
     m.add("DEFAULT_PLANARITY_TOL", planecam::DEFAULT_PLANARITY_TOL)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
