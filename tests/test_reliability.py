@@ -47,6 +47,12 @@ def robust(**kw):
     return pc.estimate_robust(OBJ, IMG, principal_point=PP, **kw)
 
 
+def calib(**kw):
+    from planecam import _planecam
+
+    return _planecam._calibrate([OBJ] * 3, [IMG] * 3, (512, 512), **kw)
+
+
 def exp(**kw):
     return experiment.run(**{"trials": 2, "noise_levels": [0.1], **kw})
 
@@ -99,6 +105,11 @@ BAD_OPTIONS = [
     (robust, {"min_inliers": 4.0}, "min_inliers", True),
     (est, {"principal_point_sigma": "1"}, "principal_point_sigma", True),
     (est, {"distortion_sigma": (1j, 1)}, "distortion_sigma", True),
+    (calib, {"model": 3}, "model", True),
+    (calib, {"reject_outliers": "no"}, "reject_outliers", True),
+    (calib, {"outlier_threshold": None}, "outlier_threshold", True),
+    (calib, {"max_iterations": -2}, "max_iterations", False),
+    (calib, {"degeneracy_tol": 3.0}, "degeneracy_tol", False),
     (exp, {"method": b"linear"}, "method", True),
     (exp, {"noise": "pink"}, "noise", False),
     (exp, {"noise_levels": [0.1, 1e7]}, "noise_levels", False),

@@ -8,7 +8,8 @@ use planecam::{Arg, Error};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::{read_image_points, read_object_points, read_pair, to_py_err};
+use crate::options::{choice, flag, guard, optional_number, whole, Given};
+use crate::{read_image_points, read_object_points, read_pair, solve_options, to_py_err};
 
 /// Per view its object points and pixels.
 type Views = (Vec<crate::ObjectPoints>, Vec<Vec<Vector2<f64>>>);
@@ -62,17 +63,45 @@ fn stack3(ms: &[Option<Matrix3<f64>>]) -> Array3<f64> {
 
 /// The closed-form start of a calibration (see `planecam.calibrate_start`).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, image_size, *, principal_point=None, fix_alpha=None, planarity_tol=planecam::DEFAULT_PLANARITY_TOL, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL))]
+#[pyo3(signature = (object_points, image_points, image_size, *, principal_point=None, fix_alpha=None, planarity_tol=Given::ABSENT, degeneracy_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, image_size, *, principal_point=None, fix_alpha=None, planarity_tol=0.0001, degeneracy_tol=1e-06)"
+)]
 fn _calibration_start<'py>(
     py: Python<'py>,
     object_points: &Bound<'py, PyAny>,
     image_points: &Bound<'py, PyAny>,
     image_size: &Bound<'py, PyAny>,
     principal_point: Option<&Bound<'py, PyAny>>,
-    fix_alpha: Option<f64>,
-    planarity_tol: f64,
-    degeneracy_tol: f64,
+    fix_alpha: Option<&Bound<'py, PyAny>>,
+    planarity_tol: Given<'py>,
+    degeneracy_tol: Given<'py>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    guard(py, "calibrate_start", || {
+        let fix_alpha = optional_number(py, "fix_alpha", fix_alpha)?;
+        let tols = solve_options(py, &degeneracy_tol, &planarity_tol)?;
+        start(
+            py,
+            object_points,
+            image_points,
+            image_size,
+            principal_point,
+            fix_alpha,
+            tols,
+        )
+    })
+}
+
+fn start<'py>(
+    py: Python<'py>,
+    object_points: &Bound<'py, PyAny>,
+    image_points: &Bound<'py, PyAny>,
+    image_size: &Bound<'py, PyAny>,
+    principal_point: Option<&Bound<'py, PyAny>>,
+    fix_alpha: Option<f64>,
+    tols: planecam::SolveOptions,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (planarity_tol, degeneracy_tol) = (tols.planarity_tol, tols.degeneracy_tol);
     let (objs, imgs) = read_views(py, object_points, image_points)?;
     let size = read_pair(py, Arg::ImageSize, image_size, "a pair (width, height)")?;
     let pp = principal_point
@@ -150,24 +179,97 @@ fn mat9<'py>(
 
 /// The calibration of one camera from several views (see `planecam.calibrate`).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, image_size, *, model="k1k2p1p2", principal_point=None, fix_alpha=None, uncertainty="larger", reject_outliers=false, outlier_threshold=5.0, view_threshold=2.5, max_iterations=100, planarity_tol=planecam::DEFAULT_PLANARITY_TOL, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL))]
+#[pyo3(signature = (object_points, image_points, image_size, *, model=Given::ABSENT, principal_point=None, fix_alpha=None, uncertainty=Given::ABSENT, reject_outliers=Given::ABSENT, outlier_threshold=Given::ABSENT, view_threshold=Given::ABSENT, max_iterations=None, planarity_tol=Given::ABSENT, degeneracy_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, image_size, *, model='k1k2p1p2', principal_point=None, fix_alpha=None, uncertainty='larger', reject_outliers=False, outlier_threshold=5.0, view_threshold=2.5, max_iterations=100, planarity_tol=0.0001, degeneracy_tol=1e-06)"
+)]
 fn _calibrate<'py>(
     py: Python<'py>,
     object_points: &Bound<'py, PyAny>,
     image_points: &Bound<'py, PyAny>,
     image_size: &Bound<'py, PyAny>,
-    model: &str,
+    model: Given<'py>,
     principal_point: Option<&Bound<'py, PyAny>>,
+    fix_alpha: Option<&Bound<'py, PyAny>>,
+    uncertainty: Given<'py>,
+    reject_outliers: Given<'py>,
+    outlier_threshold: Given<'py>,
+    view_threshold: Given<'py>,
+    max_iterations: Option<&Bound<'py, PyAny>>,
+    planarity_tol: Given<'py>,
+    degeneracy_tol: Given<'py>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guard(py, "calibrate", || {
+        let model = match model.get() {
+            Some(m) => choice(py, "model", m, "a model name such as 'k1k2p1p2'")?.into_owned(),
+            None => "k1k2p1p2".into(),
+        };
+        let uncertainty = match uncertainty.get() {
+            Some(u) => {
+                choice(py, "uncertainty", u, "'larger' or another documented name")?.into_owned()
+            }
+            None => "larger".into(),
+        };
+        let args = CalibrateArgs {
+            fix_alpha: optional_number(py, "fix_alpha", fix_alpha)?,
+            reject_outliers: flag(py, "reject_outliers", &reject_outliers, false)?,
+            outlier_threshold: outlier_threshold.number(py, "outlier_threshold", 5.0)?,
+            view_threshold: view_threshold.number(py, "view_threshold", 2.5)?,
+            max_iterations: whole(
+                py,
+                "max_iterations",
+                max_iterations,
+                100,
+                (0, planecam::estimate::MAX_ITERATIONS_LIMIT as i128),
+                "a whole number in [0, 10000]",
+            )?,
+            tols: solve_options(py, &degeneracy_tol, &planarity_tol)?,
+        };
+        run_calibrate(
+            py,
+            (object_points, image_points, image_size),
+            &model,
+            principal_point,
+            &uncertainty,
+            args,
+        )
+    })
+}
+
+/// `_calibrate`'s options after conversion.
+struct CalibrateArgs {
     fix_alpha: Option<f64>,
-    uncertainty: &str,
     reject_outliers: bool,
     outlier_threshold: f64,
     view_threshold: f64,
     max_iterations: usize,
-    planarity_tol: f64,
-    degeneracy_tol: f64,
+    tols: planecam::SolveOptions,
+}
+
+type Inputs<'a, 'py> = (
+    &'a Bound<'py, PyAny>,
+    &'a Bound<'py, PyAny>,
+    &'a Bound<'py, PyAny>,
+);
+
+fn run_calibrate<'py>(
+    py: Python<'py>,
+    (object_points, image_points, image_size): Inputs<'_, 'py>,
+    model: &str,
+    principal_point: Option<&Bound<'py, PyAny>>,
+    uncertainty: &str,
+    a: CalibrateArgs,
 ) -> PyResult<Bound<'py, PyDict>> {
     use planecam::calibrate::{calibrate, CalibrateOptions, Model, Uncertainty};
+    let CalibrateArgs {
+        fix_alpha,
+        reject_outliers,
+        outlier_threshold,
+        view_threshold,
+        max_iterations,
+        tols,
+    } = a;
+    let (planarity_tol, degeneracy_tol) = (tols.planarity_tol, tols.degeneracy_tol);
     let (objs, imgs) = read_views(py, object_points, image_points)?;
     let size = read_pair(py, Arg::ImageSize, image_size, "a pair (width, height)")?;
     let pp = principal_point

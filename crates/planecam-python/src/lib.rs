@@ -455,7 +455,7 @@ pub(crate) fn solve_options(
     degeneracy_tol: &Given<'_>,
     planarity_tol: &Given<'_>,
 ) -> PyResult<SolveOptions> {
-    Ok(SolveOptions {
+    let opts = SolveOptions {
         degeneracy_tol: degeneracy_tol.number(
             py,
             "degeneracy_tol",
@@ -466,7 +466,10 @@ pub(crate) fn solve_options(
             "planarity_tol",
             planecam::DEFAULT_PLANARITY_TOL,
         )?,
-    })
+    };
+    // Checked here, before any work, for every binding (the calibration does not call it).
+    opts.check().map_err(|e| to_py_err(py, e))?;
+    Ok(opts)
 }
 
 /// The homography H (3, 3) taking plane points (x, y, 1) to pixels: exact for 4 points,

@@ -76,7 +76,9 @@ impl Default for SolveOptions {
 }
 
 impl SolveOptions {
-    pub(crate) fn check(&self) -> Result<()> {
+    /// Checks the tolerances (each in [0, 1]); every solver calls it, and front ends may call
+    /// it before any work.
+    pub fn check(&self) -> Result<()> {
         // kappa lies in [0, 1] (eq. 11), and a distance from the plane beyond the points' own
         // spread means they are not on a plane at all: both tolerances live in [0, 1].
         for (option, v) in [
