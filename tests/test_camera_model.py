@@ -216,7 +216,7 @@ def test_bad_options_are_typed_errors_naming_the_argument(rng):
         ({"principal_point_sigma": float("nan")}, "principal_point_sigma", ">= 0"),
         ({"distortion_sigma": (0.0, 1.0)}, "distortion_sigma", "positive"),
         ({"distortion": [-3.0, 0, 0, 0, 0]}, "distortion", "folds over"),
-        ({"max_iterations": 10**6}, "options", "at most 10000"),
+        ({"max_iterations": 10**6}, "max_iterations", r"in \[0, 10000\]"),
     ]
     for options, argument, text in cases:
         with pytest.raises(pc.InvalidInputError, match=text) as e:

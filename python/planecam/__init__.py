@@ -19,7 +19,9 @@ from ._calibrate import (
 )
 from ._errors import (
     DegenerateError,
+    InternalError,
     InvalidInputError,
+    InvalidTypeError,
     NoModelError,
     NoRealSolutionError,
     PlanecamError,
@@ -63,7 +65,9 @@ __all__ = [
     "PRINCIPAL_POINT_SIGMA_FRACTION",
     "DegenerateError",
     "Estimate",
+    "InternalError",
     "InvalidInputError",
+    "InvalidTypeError",
     "NoModelError",
     "NoRealSolutionError",
     "PlanecamError",

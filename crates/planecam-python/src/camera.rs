@@ -8,6 +8,7 @@ use planecam::Arg;
 use pyo3::prelude::*;
 
 use crate::estimate::read_distortion;
+use crate::options::guard;
 use crate::{
     read_array, read_image_points, read_object_points, shape_error, to_py_err, ObjectPoints,
 };
@@ -19,7 +20,7 @@ fn read_mat3(
     obj: &Bound<'_, PyAny>,
     expected: &'static str,
 ) -> PyResult<Matrix3<f64>> {
-    let arr = read_array(py, arg, obj)?;
+    let arr = read_array(py, arg, obj, expected)?;
     let a = arr.as_array();
     if a.shape() != [3, 3] {
         return Err(to_py_err(py, shape_error(arg, expected, a.shape())));
@@ -61,9 +62,23 @@ fn project_points<'py>(
     R: &Bound<'py, PyAny>,
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    guard(py, "project_points", || {
+        project(py, object_points, K, dist, R, t)
+    })
+}
+
+#[allow(non_snake_case)]
+fn project<'py>(
+    py: Python<'py>,
+    object_points: &Bound<'py, PyAny>,
+    K: &Bound<'py, PyAny>,
+    dist: Option<&Bound<'py, PyAny>>,
+    R: &Bound<'py, PyAny>,
+    t: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let camera = read_camera(py, K, dist)?;
     let rotation = read_mat3(py, Arg::Rotation, R, "a (3, 3) rotation matrix")?;
-    let tarr = read_array(py, Arg::Translation, t)?;
+    let tarr = read_array(py, Arg::Translation, t, "three numbers (tx, ty, tz)")?;
     let ta = tarr.as_array();
     if ta.len() != 3 {
         return Err(to_py_err(
@@ -93,12 +108,14 @@ fn undistort_points<'py>(
     K: &Bound<'py, PyAny>,
     dist: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let camera = read_camera(py, K, dist)?;
-    let image = read_image_points(py, image_points)?;
-    let out = py
-        .detach(|| planecam::camera::undistort_points(&camera, &image))
-        .map_err(|e| to_py_err(py, e))?;
-    Ok(pixels(py, &out))
+    guard(py, "undistort_points", || {
+        let camera = read_camera(py, K, dist)?;
+        let image = read_image_points(py, image_points)?;
+        let out = py
+            .detach(|| planecam::camera::undistort_points(&camera, &image))
+            .map_err(|e| to_py_err(py, e))?;
+        Ok(pixels(py, &out))
+    })
 }
 
 /// Registers the camera-model functions.

@@ -6,14 +6,15 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use planecam::camera::{Distortion, INTRINSIC_NAMES};
 use planecam::estimate::{principal_point_prior_sigma, PARAM_NAMES};
 use planecam::refine::{Mode, Modes};
-use planecam::{Arg, DistortionModel, Error, EstimateOptions, SolveOptions};
+use planecam::{Arg, DistortionModel, Error, EstimateOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
+use crate::options::{detached, flag, optional_number, whole, Given};
 use crate::result::{camera_result_class, CameraView, HasCamera};
 use crate::{
-    fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, to_py_err,
-    ObjectPoints, DETACH_MIN_POINTS,
+    fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, solve_options,
+    to_py_err, ObjectPoints,
 };
 
 /// The modes of the intrinsics by name, as the Python results show them.
@@ -130,12 +131,29 @@ camera_result_class!(PyEstimate, {
     }
 });
 
-fn run<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Send) -> T {
-    if n >= DETACH_MIN_POINTS {
-        py.detach(f)
-    } else {
-        f()
-    }
+/// The refinement takes microseconds even for 4 points: always without the GIL, and a panic
+/// becomes `planecam.InternalError`.
+fn run<T: Send>(py: Python<'_>, _n: usize, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    detached(py, "estimate", f)
+}
+
+/// `max_iterations` as given (its upper bound: the core's `MAX_ITERATIONS_LIMIT`).
+fn iterations(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+    let max = planecam::estimate::MAX_ITERATIONS_LIMIT;
+    let what = format!("a whole number in [0, {max}]");
+    whole(py, "max_iterations", obj, 100, (0, max as i128), &what)
+}
+
+/// `distortion_sigma` as given: two real numbers (their range: the core's check).
+fn read_distortion_sigma(
+    py: Python<'_>,
+    obj: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<[f64; 2]>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let pair = read_pair(py, Arg::DistortionSigma, obj, "a pair (sigma_k1, sigma_k2)")?;
+    Ok(Some([pair.x, pair.y]))
 }
 
 /// Five distortion coefficients (k1, k2, p1, p2, k3) from an array-like.
@@ -144,7 +162,7 @@ pub(crate) fn read_distortion(
     arg: Arg,
     obj: &Bound<'_, PyAny>,
 ) -> PyResult<Distortion> {
-    let arr = read_array(py, arg, obj)?;
+    let arr = read_array(py, arg, obj, "five numbers (k1, k2, p1, p2, k3)")?;
     let a = arr.as_array();
     let values: Vec<f64> = a.iter().copied().collect();
     match <[f64; 5]>::try_from(values.as_slice()) {
@@ -224,23 +242,34 @@ pub(crate) fn principal_point_setup(
 /// f, alpha, R, t and, under priors, the principal point and distortion from N >= 4 coplanar
 /// points (see planecam.estimate).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=true, sigma=None, max_iterations=100, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=Given::ABSENT, sigma=None, max_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=True, sigma=None, max_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+)]
 fn estimate(
     py: Python<'_>,
     object_points: &Bound<'_, PyAny>,
     image_points: &Bound<'_, PyAny>,
     principal_point: Option<&Bound<'_, PyAny>>,
     image_size: Option<&Bound<'_, PyAny>>,
-    principal_point_sigma: Option<f64>,
+    principal_point_sigma: Option<&Bound<'_, PyAny>>,
     distortion: Option<&Bound<'_, PyAny>>,
-    distortion_sigma: Option<(f64, f64)>,
-    fix_alpha: Option<f64>,
-    refine: bool,
-    sigma: Option<f64>,
-    max_iterations: usize,
-    degeneracy_tol: f64,
-    planarity_tol: f64,
+    distortion_sigma: Option<&Bound<'_, PyAny>>,
+    fix_alpha: Option<&Bound<'_, PyAny>>,
+    refine: Given<'_>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
+    degeneracy_tol: Given<'_>,
+    planarity_tol: Given<'_>,
 ) -> PyResult<PyEstimate> {
+    let principal_point_sigma =
+        optional_number(py, "principal_point_sigma", principal_point_sigma)?;
+    let distortion_sigma = read_distortion_sigma(py, distortion_sigma)?;
+    let fix_alpha = optional_number(py, "fix_alpha", fix_alpha)?;
+    let refine = flag(py, "refine", &refine, true)?;
+    let sigma = optional_number(py, "sigma", sigma)?;
+    let max_iterations = iterations(py, max_iterations)?;
+    let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
     let object = read_object_points(py, object_points)?;
     let image = read_image_points(py, image_points)?;
     let (pp, pp_sigma, size) =
@@ -254,22 +283,17 @@ fn estimate(
         refine,
         sigma,
         max_iterations,
-        solve: SolveOptions {
-            degeneracy_tol,
-            planarity_tol,
-        },
+        solve,
         principal_point_sigma: pp_sigma,
         distortion,
-        distortion_sigma: distortion_sigma
-            .map(|(a, b)| [a, b])
-            .unwrap_or(planecam::estimate::DEFAULT_DISTORTION_SIGMA),
+        distortion_sigma: distortion_sigma.unwrap_or(planecam::estimate::DEFAULT_DISTORTION_SIGMA),
         image_size: size,
         focal_prior: size.map(|(w, h)| planecam::estimate::default_focal_prior(w, h)),
     };
     let result = run(py, image.len(), || match &object {
         ObjectPoints::Plane(o) => planecam::estimate(o, &image, pp, &opts),
         ObjectPoints::Space(o) => planecam::estimate_3d(o, &image, pp, &opts),
-    });
+    })?;
     result
         .map(|inner| PyEstimate { inner })
         .map_err(|e| to_py_err(py, e))
@@ -278,7 +302,10 @@ fn estimate(
 /// Pose of a calibrated camera (K and distortion known) from N >= 4 coplanar points (see
 /// planecam.estimate_pose).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, K, dist=None, *, refine=true, sigma=None, max_iterations=100, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[pyo3(signature = (object_points, image_points, K, dist=None, *, refine=Given::ABSENT, sigma=None, max_iterations=None, planarity_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, K, dist=None, *, refine=True, sigma=None, max_iterations=100, planarity_tol=0.0001)"
+)]
 #[allow(non_snake_case)]
 fn estimate_pose(
     py: Python<'_>,
@@ -286,18 +313,18 @@ fn estimate_pose(
     image_points: &Bound<'_, PyAny>,
     K: &Bound<'_, PyAny>,
     dist: Option<&Bound<'_, PyAny>>,
-    refine: bool,
-    sigma: Option<f64>,
-    max_iterations: usize,
-    planarity_tol: f64,
+    refine: Given<'_>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
+    planarity_tol: Given<'_>,
 ) -> PyResult<PyEstimate> {
+    let refine = flag(py, "refine", &refine, true)?;
+    let sigma = optional_number(py, "sigma", sigma)?;
+    let max_iterations = iterations(py, max_iterations)?;
+    let solve = solve_options(py, &Given::ABSENT, &planarity_tol)?;
     let object = read_object_points(py, object_points)?;
     let image = read_image_points(py, image_points)?;
     let camera = crate::camera::read_camera(py, K, dist)?;
-    let solve = SolveOptions {
-        planarity_tol,
-        ..SolveOptions::default()
-    };
     let opts = EstimateOptions {
         refine,
         sigma,
@@ -308,7 +335,7 @@ fn estimate_pose(
     let result = run(py, image.len(), || match &object {
         ObjectPoints::Plane(o) => planecam::estimate_pose(o, &image, &camera, &opts),
         ObjectPoints::Space(o) => planecam::estimate_pose_3d(o, &image, &camera, &opts),
-    });
+    })?;
     result
         .map(|inner| PyEstimate { inner })
         .map_err(|e| to_py_err(py, e))

@@ -7,16 +7,20 @@ use planecam::robust::{
     DEFAULT_ALPHA_RANGE, DEFAULT_CONFIDENCE, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_INLIERS,
     DEFAULT_THRESHOLD,
 };
-use planecam::{Arg, Error, EstimateOptions, RobustOptions, SolveOptions};
+use planecam::{Arg, Error, EstimateOptions, RobustOptions};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
+use crate::options::{detached, flag, optional_number, whole, Given};
 use crate::result::{camera_result_class, CameraView, HasCamera};
 use crate::{
-    fmt_vec, g, read_array, read_image_points, read_object_points, shape_error, to_py_err,
-    ObjectPoints,
+    fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, shape_error,
+    solve_options, to_py_err, ObjectPoints,
 };
+
+/// The most samples `estimate_robust` may draw (`max_iterations`): about 10 s of sampling.
+pub const MAX_SAMPLES: usize = 10_000_000;
 
 static NO_MODEL: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
@@ -183,7 +187,7 @@ camera_result_class!(PyRobustEstimate, {
 });
 
 fn read_scores(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let arr = read_array(py, Arg::Scores, obj)?;
+    let arr = read_array(py, Arg::Scores, obj, "an (N,) array of per-point scores")?;
     let a = arr.as_array();
     match a.shape() {
         [_] => Ok(a.iter().copied().collect()),
@@ -194,53 +198,92 @@ fn read_scores(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     }
 }
 
-fn read_seed(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<u64> {
-    obj.extract::<u64>().map_err(|_| {
-        to_py_err(
-            py,
-            Error::InvalidValue {
-                arg: Arg::Seed,
-                problem: format!(
-                    "must be an integer from 0 to 2**64 - 1; got {}",
-                    obj.repr().map_or_else(|_| "?".into(), |r| r.to_string())
-                ),
-            },
-        )
-    })
+/// A pair option (lo, hi) as given, or `default`.
+fn range(
+    py: Python<'_>,
+    arg: Arg,
+    obj: Option<&Bound<'_, PyAny>>,
+    default: Option<(f64, f64)>,
+) -> PyResult<Option<(f64, f64)>> {
+    match obj.filter(|o| !o.is_none()) {
+        None => Ok(default),
+        Some(o) => read_pair(py, arg, o, "a pair (lo, hi)").map(|p| Some((p.x, p.y))),
+    }
 }
 
 /// f, alpha, R, t from N >= 4 coplanar correspondences with outliers (see
 /// planecam.estimate_robust).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, threshold=DEFAULT_THRESHOLD, confidence=DEFAULT_CONFIDENCE, max_iterations=DEFAULT_MAX_ITERATIONS, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=DEFAULT_ALPHA_RANGE, min_inliers=DEFAULT_MIN_INLIERS, local_optimization=true, sigma=None, refine_iterations=100, degeneracy_tol=planecam::DEFAULT_DEGENERACY_TOL, planarity_tol=planecam::DEFAULT_PLANARITY_TOL))]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, threshold=Given::ABSENT, confidence=Given::ABSENT, max_iterations=None, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=None, min_inliers=None, local_optimization=Given::ABSENT, sigma=None, refine_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(
+    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, threshold=3.0, confidence=0.9999, max_iterations=100000, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=(0.5, 2.0), min_inliers=8, local_optimization=True, sigma=None, refine_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+)]
 fn estimate_robust(
     py: Python<'_>,
     object_points: &Bound<'_, PyAny>,
     image_points: &Bound<'_, PyAny>,
     principal_point: Option<&Bound<'_, PyAny>>,
     image_size: Option<&Bound<'_, PyAny>>,
-    threshold: f64,
-    confidence: f64,
-    max_iterations: usize,
+    threshold: Given<'_>,
+    confidence: Given<'_>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
     seed: Option<&Bound<'_, PyAny>>,
     scores: Option<&Bound<'_, PyAny>>,
-    fix_alpha: Option<f64>,
-    f_range: Option<(f64, f64)>,
-    alpha_range: (f64, f64),
-    min_inliers: usize,
-    local_optimization: bool,
-    sigma: Option<f64>,
-    refine_iterations: usize,
-    degeneracy_tol: f64,
-    planarity_tol: f64,
+    fix_alpha: Option<&Bound<'_, PyAny>>,
+    f_range: Option<&Bound<'_, PyAny>>,
+    alpha_range: Option<&Bound<'_, PyAny>>,
+    min_inliers: Option<&Bound<'_, PyAny>>,
+    local_optimization: Given<'_>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    refine_iterations: Option<&Bound<'_, PyAny>>,
+    degeneracy_tol: Given<'_>,
+    planarity_tol: Given<'_>,
 ) -> PyResult<PyRobustEstimate> {
+    let threshold = threshold.number(py, "threshold", DEFAULT_THRESHOLD)?;
+    let confidence = confidence.number(py, "confidence", DEFAULT_CONFIDENCE)?;
+    let what = format!("a whole number in [1, {MAX_SAMPLES}]");
+    // 0 is let through to the core, which says "at least 1".
+    let max_iterations = whole(
+        py,
+        "max_iterations",
+        max_iterations,
+        DEFAULT_MAX_ITERATIONS,
+        (0, MAX_SAMPLES as i128),
+        &what,
+    )?;
+    let any = (i128::MIN, i128::MAX);
+    let seed: u64 = whole(py, "seed", seed, 0, any, "an integer from 0 to 2**64 - 1")?;
+    let fix_alpha = optional_number(py, "fix_alpha", fix_alpha)?;
+    let f_range = range(py, Arg::FRange, f_range, None)?;
+    let alpha_range =
+        range(py, Arg::AlphaRange, alpha_range, Some(DEFAULT_ALPHA_RANGE))?.unwrap_or_default();
+    let min_inliers = whole(
+        py,
+        "min_inliers",
+        min_inliers,
+        DEFAULT_MIN_INLIERS,
+        any,
+        "a whole number >= 4",
+    )?;
+    let local_optimization = flag(py, "local_optimization", &local_optimization, true)?;
+    let sigma = optional_number(py, "sigma", sigma)?;
+    let limit = planecam::estimate::MAX_ITERATIONS_LIMIT;
+    let what = format!("a whole number in [0, {limit}]");
+    let refine_iterations = whole(
+        py,
+        "refine_iterations",
+        refine_iterations,
+        100,
+        (0, limit as i128),
+        &what,
+    )?;
+    let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
     let object = read_object_points(py, object_points)?;
     let image = read_image_points(py, image_points)?;
     // The principal point as in `estimate`: known if given, else under a prior at the centre.
     let (pp, pp_sigma, size) =
         crate::estimate::principal_point_setup(py, principal_point, image_size, None)?;
     let scores = scores.map(|s| read_scores(py, s)).transpose()?;
-    let seed = seed.map(|s| read_seed(py, s)).transpose()?.unwrap_or(0);
     let opts = RobustOptions {
         threshold,
         confidence,
@@ -255,10 +298,7 @@ fn estimate_robust(
             refine: true,
             sigma,
             max_iterations: refine_iterations,
-            solve: SolveOptions {
-                degeneracy_tol,
-                planarity_tol,
-            },
+            solve,
             principal_point_sigma: pp_sigma,
             image_size: size,
             focal_prior: size.map(|(w, h)| default_focal_prior(w, h)),
@@ -267,10 +307,10 @@ fn estimate_robust(
         },
     };
     let scores = scores.as_deref();
-    let result = py.detach(|| match &object {
+    let result = detached(py, "estimate_robust", || match &object {
         ObjectPoints::Plane(o) => planecam::estimate_robust(o, &image, pp, scores, &opts),
         ObjectPoints::Space(o) => planecam::estimate_robust_3d(o, &image, pp, scores, &opts),
-    });
+    })?;
     result
         .map(|inner| PyRobustEstimate { inner })
         .map_err(|e| robust_err(py, e))

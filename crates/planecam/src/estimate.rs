@@ -180,25 +180,49 @@ fn invalid(arg: Arg, problem: String) -> Error {
     Error::InvalidValue { arg, problem }
 }
 
+/// The range of `fix_alpha` (alpha = fy / fx): beyond it no real camera, and fy = alpha f
+/// would lose the precision of f.
+pub const FIX_ALPHA_RANGE: (f64, f64) = (1e-3, 1e3);
+
+/// The range of `sigma` (pixels): its square must stay finite and non-zero in the covariance.
+pub const SIGMA_RANGE: (f64, f64) = (1e-12, 1e6);
+
 impl EstimateOptions {
     fn check(&self) -> Result<()> {
-        let positive = |name: &str, v: Option<f64>| match v {
-            Some(x) if !(x.is_finite() && x > 0.0) => Err(invalid(
-                Arg::Options,
-                format!("{name} must be a positive finite number; got {x}"),
-            )),
-            _ => Ok(()),
-        };
-        positive("fix_alpha", self.fix_alpha)?;
-        positive("sigma", self.sigma)?;
+        let ((alo, ahi), (slo, shi)) = (FIX_ALPHA_RANGE, SIGMA_RANGE);
+        for (option, v, lo, hi, what) in [
+            (
+                "fix_alpha",
+                self.fix_alpha,
+                alo,
+                ahi,
+                "a positive number in [0.001, 1000]",
+            ),
+            (
+                "sigma",
+                self.sigma,
+                slo,
+                shi,
+                "a positive finite number in [1e-12, 1e6] (pixels)",
+            ),
+        ] {
+            if let Some(x) = v {
+                if !(x > 0.0 && x >= lo && x <= hi) {
+                    return Err(Error::InvalidOption {
+                        option,
+                        problem: format!("must be {what}; got {}", crate::fmt_num(x)),
+                    });
+                }
+            }
+        }
         if self.max_iterations > MAX_ITERATIONS_LIMIT {
-            return Err(invalid(
-                Arg::Options,
-                format!(
-                    "max_iterations must be at most {MAX_ITERATIONS_LIMIT} (the refinement converges in tens of steps); got {}",
+            return Err(Error::InvalidOption {
+                option: "max_iterations",
+                problem: format!(
+                    "must be at most {MAX_ITERATIONS_LIMIT} (the refinement converges in tens of steps); got {}",
                     self.max_iterations
                 ),
-            ));
+            });
         }
         let s = self.principal_point_sigma;
         if !(s.is_finite() && s >= 0.0) {
