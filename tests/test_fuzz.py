@@ -36,11 +36,6 @@ SETTINGS = settings(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 TIME_LIMIT = 10.0  # seconds per call: a hang detector, not a benchmark
-# `estimate` (the issue-8 engine) can still return alpha = 0 after the fallback start, or
-# points behind the camera with alpha fixed, on correspondences that fit no camera (the
-# Rust fuzzer's tests/fuzz-corpus/found-*.bin). Until that is fixed its answers are checked on
-# clean examples only, or on all with PLANECAM_FUZZ_STRICT=1.
-STRICT = bool(os.environ.get("PLANECAM_FUZZ_STRICT"))
 
 # Outcomes by (function, class name); printed by the conftest's terminal summary.
 OUTCOMES: Counter[tuple[str, str]] = Counter()
@@ -251,7 +246,7 @@ def test_fuzz_estimate(data: st.DataObject, scene: Any, clean: bool) -> None:
             st.sampled_from([(0.25, 0.5), (0.1, 0.1)] + ([] if clean else [(0, 1), "ab", None]))
         )
     e = call("estimate", lambda: pc.estimate(obj, img, principal_point=scene.pp, **opts))
-    if e is not None and (clean or STRICT):
+    if e is not None:
         check_camera(e, np.asarray(obj, dtype=float))
     if e is not None:
         c = np.asarray(e.covariance)

@@ -47,8 +47,8 @@ class DegenerateError(PlanecamError):
 
     ``reason`` is one of ``"repeated_points"``, ``"collinear_points"``,
     ``"plane_through_centre"``, ``"parallel_to_x_axis"``, ``"parallel_to_y_axis"``,
-    ``"parallel_to_z_axis"``, ``"fronto_parallel"``, ``"points_behind_camera"``, and for a
-    calibration from several views ``"dependent_views"``.
+    ``"parallel_to_z_axis"``, ``"fronto_parallel"``, ``"points_behind_camera"``,
+    ``"no_consistent_camera"``, and for a calibration from several views ``"dependent_views"``.
     ``axes`` lists the camera axes the plane is parallel to (``("x", "y")`` when
     fronto-parallel), and ``conditioning`` is the paper's eq. (11) measure when that is the
     cause.

@@ -144,6 +144,9 @@ pub enum Degeneracy {
     /// With the sign that makes most points lie in front of the camera, some do not: the
     /// correspondences cannot come from one pinhole camera.
     PointsBehindCamera { count: usize },
+    /// No camera with positive, finite f and alpha puts every point in front and fits the
+    /// correspondences: the refinement ran out of valid cameras.
+    NoConsistentCamera,
     /// Several views together do not fix the intrinsics (all planes seen with the same
     /// orientation, or tilted about one camera axis only): the stacked linear system of
     /// [`crate::calibrate`] is singular to `conditioning`.
@@ -163,6 +166,7 @@ impl Degeneracy {
             Degeneracy::ParallelToAxis { axis: Axis::Z, .. } => "parallel_to_z_axis",
             Degeneracy::FrontoParallel { .. } => "fronto_parallel",
             Degeneracy::PointsBehindCamera { .. } => "points_behind_camera",
+            Degeneracy::NoConsistentCamera => "no_consistent_camera",
             Degeneracy::DependentViews { .. } => "dependent_views",
         }
     }
@@ -223,6 +227,12 @@ impl fmt::Display for Degeneracy {
                 "{count} point(s) would lie behind the camera whichever sign is chosen: the \
                  correspondences are inconsistent (check that object_points and image_points \
                  are in the same order)"
+            ),
+            Degeneracy::NoConsistentCamera => write!(
+                f,
+                "the correspondences fit no camera: no positive, finite f and alpha put every \
+                 point in front of the camera (check that object_points and image_points \
+                 correspond, are in the same order and use consistent units)"
             ),
             Degeneracy::DependentViews { conditioning } => write!(
                 f,

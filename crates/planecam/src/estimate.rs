@@ -625,8 +625,9 @@ fn finish(
     image: &[Vector2<f64>],
     opts: &EstimateOptions,
     mut warnings: Vec<String>,
-) -> Estimate {
+) -> Result<Estimate> {
     let views = [ViewData { object, image }];
+    let initial = (camera, pose);
     let n = object.len();
     let has_prior = modes.0.iter().any(Mode::has_prior);
     let mut camera = camera;
@@ -692,6 +693,32 @@ fn finish(
                 break;
             }
         }
+    }
+    // Either a valid camera or a typed error, never garbage: on correspondences that fit no
+    // camera the refinement can run to alpha or f at 0 or infinity, or lose points behind the
+    // camera. Then the start is returned if it is valid, else the error.
+    let valid = |camera: &Camera, pose: &Pose, cost: f64| {
+        let k = &camera.intrinsics;
+        cost.is_finite()
+            && k.f.is_normal()
+            && k.f > 0.0
+            && k.alpha.is_normal()
+            && (1e-6..=1e6).contains(&k.alpha)
+            && pose.translation.iter().all(|v| v.is_finite())
+            && camera.params().iter().all(|v| v.is_finite())
+    };
+    if !valid(&camera, &pose, cost) {
+        let (c0, p0) = initial;
+        let cost0 = Problem::new(&views, modes, 1.0)
+            .pixel_cost(&c0, &[p0])
+            .unwrap_or(f64::INFINITY);
+        if !valid(&c0, &p0, cost0) {
+            return Err(Error::Degenerate(Degeneracy::NoConsistentCamera));
+        }
+        warnings.push(
+            "the refinement ran out of valid cameras (f or alpha at 0 or infinity, or points behind the camera): the start is returned, unrefined; the correspondences may not come from one camera".into(),
+        );
+        (camera, pose, cost) = (c0, p0, cost0);
     }
     if opts.refine && !converged {
         warnings.push(format!(
@@ -759,7 +786,7 @@ fn finish(
             }
         }
     }
-    Estimate {
+    Ok(Estimate {
         intrinsics: camera.intrinsics,
         distortion: camera.distortion,
         rotation: pose.rotation,
@@ -773,7 +800,7 @@ fn finish(
         start,
         warnings,
         plane: None,
-    }
+    })
 }
 
 /// The centroid of plane points and the points relative to it.
@@ -840,14 +867,14 @@ fn estimate_centred(
         intrinsics,
         distortion,
     };
-    Ok(finish(
+    finish(
         (camera, pose, start),
         (modes, covariance_modes),
         object,
         image,
         opts,
         warnings,
-    ))
+    )
 }
 
 /// f, alpha (or f alone), R, t, and where asked the principal point and distortion, from N >= 4
@@ -911,14 +938,11 @@ pub fn estimate_pose(
                     Vec::new(),
                 )
             })
-            .min_by(|a, b| a.reprojection_rms.total_cmp(&b.reprojection_rms))
-            .expect("at least one candidate");
-        if !best.reprojection_rms.is_finite() {
-            return Err(Error::Degenerate(Degeneracy::PointsBehindCamera {
-                count: object.len(),
-            }));
-        }
-        Ok(best)
+            .filter_map(Result::ok)
+            .min_by(|a, b| a.reprojection_rms.total_cmp(&b.reprojection_rms));
+        best.ok_or(Error::Degenerate(Degeneracy::PointsBehindCamera {
+            count: object.len(),
+        }))
     })
 }
 

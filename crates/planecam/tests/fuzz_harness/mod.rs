@@ -281,27 +281,20 @@ pub fn fuzz_one(data: &[u8]) {
     if let Ok(h) = planecam::find_homography(&p.object, &p.image) {
         assert!(h.iter().all(|v| v.is_finite()), "homography not finite");
     }
-    // `estimate` (the issue-8 engine) can still return garbage without an error on
-    // correspondences that fit no camera: points behind the camera with alpha fixed, or
-    // alpha = 0 at the focal prior's median after the fallback start. Until that is fixed its
-    // answers are checked on consistent scenes only (a well-posed scene whose object points
-    // may be scaled or fewer), or everywhere with PLANECAM_FUZZ_STRICT=1 (the corpus's
-    // found-*.bin inputs fail that today). `estimate_pose` is checked everywhere.
-    let strict = std::env::var_os("PLANECAM_FUZZ_STRICT").is_some();
-    let checked = |fixed: bool| strict || (p.structured && p.consistent && !(fixed && scaled(&p)));
+    // `estimate` answers with a valid camera or a typed error everywhere, on correspondences
+    // that fit no camera too (the corpus's found-*.bin inputs once returned alpha = 0, or
+    // points behind the camera with alpha fixed).
     if let Ok(e) = planecam::estimate(&p.object, &p.image, p.pp, &p.estimate) {
-        if checked(p.estimate.fix_alpha.is_some()) {
-            let k = &e.intrinsics;
-            check_camera(
-                "estimate",
-                k,
-                &e.rotation,
-                &e.translation,
-                e.reprojection_rms,
-                &p.object,
-                true,
-            );
-        }
+        let k = &e.intrinsics;
+        check_camera(
+            "estimate",
+            k,
+            &e.rotation,
+            &e.translation,
+            e.reprojection_rms,
+            &p.object,
+            true,
+        );
     }
     // The intrinsics as a caller gets them from a matrix (planecam.estimate_pose validates K
     // with `Intrinsics::from_k`; the core's estimate_pose takes them as they are).
