@@ -410,3 +410,19 @@ def test_the_new_classes_fit_the_hierarchy_and_pickle():
     again = pickle.loads(pickle.dumps(e.value))
     assert type(again) is pc.InvalidTypeError and again.argument == "degeneracy_tol"
     assert str(again) == str(e.value)
+
+
+def test_ctrl_c_stops_a_refinement_of_very_many_points():
+    # 10^6 noisy points: each refinement step is a pass over all of them, the whole estimate
+    # about a second or more; Ctrl-C is honoured between steps.
+    rng = np.random.default_rng(1)
+    obj = rng.uniform(-1, 1, (1_000_000, 2))
+    R = np.array([[1, 0, 0], [0, np.cos(0.6), -np.sin(0.6)], [0, np.sin(0.6), np.cos(0.6)]])
+    xc = np.c_[obj, np.zeros(len(obj))] @ R.T + [0.1, 0.2, 4.0]
+    img = 800 * xc[:, :2] / xc[:, 2:] + PP + rng.normal(0, 0.5, (len(obj), 2))
+    timer = interrupt_after(0.05)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            pc.estimate(obj, img, image_size=(2 * PP[0] + 1, 2 * PP[1] + 1))
+    finally:
+        timer.cancel()

@@ -10,7 +10,7 @@ use planecam::{Arg, DistortionModel, Error, EstimateOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
-use crate::options::{detached, flag, optional_number, whole, Given};
+use crate::options::{detached, finish, flag, optional_number, whole, Given, Signals};
 use crate::result::{camera_result_class, CameraView, HasCamera};
 use crate::{
     fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, solve_options,
@@ -290,13 +290,17 @@ fn estimate(
         image_size: size,
         focal_prior: size.map(|(w, h)| planecam::estimate::default_focal_prior(w, h)),
     };
+    // Ctrl-C is honoured between refinement steps (planecam::interrupt).
+    let signals = Signals::default();
     let result = run(py, image.len(), || match &object {
-        ObjectPoints::Plane(o) => planecam::estimate(o, &image, pp, &opts),
-        ObjectPoints::Space(o) => planecam::estimate_3d(o, &image, pp, &opts),
+        ObjectPoints::Plane(o) => {
+            planecam::estimate::estimate_interruptible(o, &image, pp, &opts, &signals)
+        }
+        ObjectPoints::Space(o) => {
+            planecam::estimate::estimate_3d_interruptible(o, &image, pp, &opts, &signals)
+        }
     })?;
-    result
-        .map(|inner| PyEstimate { inner })
-        .map_err(|e| to_py_err(py, e))
+    finish(py, &signals, result).map(|inner| PyEstimate { inner })
 }
 
 /// Pose of a calibrated camera (K and distortion known) from N >= 4 coplanar points (see

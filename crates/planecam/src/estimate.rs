@@ -29,9 +29,10 @@ use crate::camera::{Camera, Distortion, Intrinsics};
 use crate::degeneracy::{classify, eq10_system};
 use crate::error::{Arg, Degeneracy, Error, Result};
 use crate::homography::homography_about;
+use crate::interrupt::{Interrupt, Never};
 use crate::plane::PlaneFrame;
 use crate::pose::{flipped_pose, in_front, pose_from_homography};
-use crate::refine::{covariance, refine, Mode, Modes, Pose, Problem, ViewData};
+use crate::refine::{covariance, refine_interruptible, Mode, Modes, Pose, Problem, ViewData};
 use crate::solvers::solve_from_homography;
 use crate::{check_inputs, SolveOptions};
 
@@ -625,6 +626,7 @@ fn finish(
     image: &[Vector2<f64>],
     opts: &EstimateOptions,
     mut warnings: Vec<String>,
+    interrupt: &dyn Interrupt,
 ) -> Result<Estimate> {
     let views = [ViewData { object, image }];
     let initial = (camera, pose);
@@ -634,20 +636,21 @@ fn finish(
     let mut pose = pose;
     let (mut iterations, mut converged) = (0, true);
     // Refines (unless told not to) and returns the pixel cost at the result.
-    let mut run = |problem: &Problem<'_>, camera: &mut Camera, pose: &mut Pose| -> f64 {
+    let mut run = |problem: &Problem<'_>, camera: &mut Camera, pose: &mut Pose| -> Result<f64> {
         if opts.refine {
-            let r = refine(problem, camera, &[*pose], opts.max_iterations);
+            let r =
+                refine_interruptible(problem, camera, &[*pose], opts.max_iterations, interrupt)?;
             iterations += r.iterations;
             converged = r.converged;
             if r.pixel_cost.is_finite() {
                 *camera = r.camera;
                 *pose = r.poses[0];
-                return r.pixel_cost;
+                return Ok(r.pixel_cost);
             }
         }
-        problem
+        Ok(problem
             .pixel_cost(camera, &[*pose])
-            .unwrap_or(f64::INFINITY)
+            .unwrap_or(f64::INFINITY))
     };
     // Pass 1: the parameters under a prior held at their means (the paper's camera when the
     // principal point is known and there is no distortion to estimate).
@@ -657,7 +660,7 @@ fn finish(
         other => other,
     }));
     let first = Problem::new(&views, held, 1.0);
-    let mut cost = run(&first, &mut camera, &mut pose);
+    let mut cost = run(&first, &mut camera, &mut pose)?;
     fn noise(
         problem: &Problem<'_>,
         camera: &Camera,
@@ -677,7 +680,7 @@ fn finish(
             // pixel noise (1e-3 px) leaves the priors only what the points do not fix.
             let weight = sigma.unwrap_or(1e-3).max(floor);
             let problem = Problem::new(&views, modes, weight);
-            cost = run(&problem, &mut camera, &mut pose);
+            cost = run(&problem, &mut camera, &mut pose)?;
             if opts.sigma.is_some() {
                 break;
             }
@@ -826,6 +829,7 @@ fn estimate_centred(
     image: &[Vector2<f64>],
     pp: Vector2<f64>,
     opts: &EstimateOptions,
+    interrupt: &dyn Interrupt,
 ) -> Result<Estimate> {
     let mut warnings = Vec::new();
     let (mut intrinsics, pose, start) = match opts.distortion {
@@ -874,6 +878,7 @@ fn estimate_centred(
         image,
         opts,
         warnings,
+        interrupt,
     )
 }
 
@@ -885,9 +890,23 @@ pub fn estimate(
     pp: Vector2<f64>,
     opts: &EstimateOptions,
 ) -> Result<Estimate> {
+    estimate_interruptible(object, image, pp, opts, &Never)
+}
+
+/// [`estimate`], asking `interrupt` between refinement steps (`Err(Error::Interrupted)` when
+/// it says stop): for very many points, where one call can take seconds.
+pub fn estimate_interruptible(
+    object: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+    pp: Vector2<f64>,
+    opts: &EstimateOptions,
+    interrupt: &dyn Interrupt,
+) -> Result<Estimate> {
     check_inputs(object, image, &pp, &opts.solve)?;
     opts.check()?;
-    with_centred_origin(object, |local| estimate_centred(local, image, pp, opts))
+    with_centred_origin(object, |local| {
+        estimate_centred(local, image, pp, opts, interrupt)
+    })
 }
 
 /// Pose of a calibrated camera (intrinsics and distortion known) from N >= 4 plane points:
@@ -936,6 +955,7 @@ pub fn estimate_pose(
                     image,
                     opts,
                     Vec::new(),
+                    &Never,
                 )
             })
             .filter_map(Result::ok)
@@ -971,8 +991,19 @@ pub fn estimate_3d(
     pp: Vector2<f64>,
     opts: &EstimateOptions,
 ) -> Result<Estimate> {
+    estimate_3d_interruptible(object, image, pp, opts, &Never)
+}
+
+/// [`estimate_3d`], asking `interrupt` between refinement steps.
+pub fn estimate_3d_interruptible(
+    object: &[Vector3<f64>],
+    image: &[Vector2<f64>],
+    pp: Vector2<f64>,
+    opts: &EstimateOptions,
+    interrupt: &dyn Interrupt,
+) -> Result<Estimate> {
     lift_3d(object, image, &pp, opts, |plane| {
-        estimate(plane, image, pp, opts)
+        estimate_interruptible(plane, image, pp, opts, interrupt)
     })
 }
 

@@ -23,6 +23,8 @@ use nalgebra::{Matrix3, Matrix6, SMatrix, Vector2, Vector3, Vector6};
 
 use crate::camera::Camera;
 pub use crate::camera::INTRINSIC_NAMES;
+use crate::error::Result;
+use crate::interrupt::{Interrupt, Never, Throttle};
 use crate::rotation::rvec_to_rotation;
 use system::{prior_terms, view_cost, view_system, Mat9, Mat96, Vec9};
 
@@ -311,6 +313,19 @@ pub fn refine(
     poses: &[Pose],
     max_iterations: usize,
 ) -> Refined {
+    refine_interruptible(problem, camera, poses, max_iterations, &Never).expect("never interrupted")
+}
+
+/// [`refine`], asking `interrupt` (through a [`Throttle`], at most every 50 ms) between
+/// iterations: `Err(Error::Interrupted)` when it says stop.
+pub fn refine_interruptible(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    poses: &[Pose],
+    max_iterations: usize,
+    interrupt: &dyn Interrupt,
+) -> Result<Refined> {
+    let mut throttle = Throttle::new(interrupt);
     assert_eq!(poses.len(), problem.views.len(), "one pose per view");
     let nc = problem.free.len();
     let mut camera = *camera;
@@ -323,7 +338,7 @@ pub fn refine(
         converged: false,
     };
     let Some(mut system) = assemble(problem, &camera, &poses) else {
-        return fail(camera, poses);
+        return Ok(fail(camera, poses));
     };
     // The starts (the linear solution, or the previous pass) are close: begin almost as
     // Gauss-Newton, since damping slows the steps along the long valleys of strongly
@@ -332,6 +347,7 @@ pub fn refine(
     let mut iterations = 0;
     let mut converged = false;
     while iterations < max_iterations {
+        throttle.check()?;
         let current = system.cost;
         let grad = (0..nc)
             .map(|k| system.g_c[k].abs())
@@ -370,13 +386,13 @@ pub fn refine(
                         // Not reachable in exact arithmetic (the cost was finite); stop safely.
                         let pixel_cost =
                             problem.pixel_cost(&camera, &poses).unwrap_or(f64::INFINITY);
-                        return Refined {
+                        return Ok(Refined {
                             camera,
                             poses,
                             pixel_cost,
                             iterations,
                             converged: false,
-                        };
+                        });
                     }
                 }
                 // Converged when the step is negligible; a decrease at the rounding level of
@@ -411,13 +427,13 @@ pub fn refine(
         }
     }
     let pixel_cost = system.views.iter().map(|v| v.pixel_cost).sum();
-    Refined {
+    Ok(Refined {
         camera,
         poses,
         pixel_cost,
         iterations,
         converged,
-    }
+    })
 }
 
 /// The intrinsics with each view left out in turn, by one Gauss-Newton step from the solution
