@@ -4,14 +4,14 @@ use nalgebra::Vector2;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use planecam::camera::{Distortion, INTRINSIC_NAMES};
-use planecam::estimate::{principal_point_prior_sigma, PARAM_NAMES};
+use planecam::estimate::principal_point_prior_sigma;
 use planecam::refine::{Mode, Modes};
 use planecam::{Arg, DistortionModel, Error, EstimateOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
 use crate::options::{detached, finish, flag, optional_number, whole, Given, Signals};
-use crate::result::{camera_result_class, CameraView, HasCamera};
+use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
 use crate::{
     fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, solve_options,
     to_py_err, ObjectPoints,
@@ -38,73 +38,23 @@ pub struct PyEstimate {
     inner: planecam::Estimate,
 }
 
-impl HasCamera for PyEstimate {
-    fn camera(&self) -> CameraView<'_> {
-        let e = &self.inner;
-        CameraView {
-            intrinsics: &e.intrinsics,
-            rotation: &e.rotation,
-            translation: &e.translation,
-            reprojection_rms: e.reprojection_rms,
-            plane: e.plane.as_ref(),
-        }
+impl HasEstimate for PyEstimate {
+    fn estimate(&self) -> &planecam::Estimate {
+        &self.inner
     }
 }
 
-camera_result_class!(PyEstimate, {
-    /// Distortion coefficients (k1, k2, p1, p2, k3), OpenCV's order (zeros without distortion).
-    #[getter]
-    fn dist<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        Array1::from_iter(self.inner.distortion.to_array()).into_pyarray(py)
+impl HasCamera for PyEstimate {
+    fn camera(&self) -> CameraView<'_> {
+        estimate_view(&self.inner)
     }
-    /// How each intrinsic was treated: {"f": "free", "cx": "prior", "k3": "fixed", ...}.
-    #[getter]
-    fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        modes_dict(py, &self.inner.modes)
-    }
-    /// The pixel noise (px per coordinate) behind the covariance: the given sigma, or the
-    /// estimate from the residuals; NaN when it could not be estimated.
-    #[getter]
-    fn pixel_sigma(&self) -> f64 {
-        self.inner.pixel_sigma
-    }
-    /// Standard deviations by name: f, alpha (px, ratio), cx, cy (px), k1, k2, p1, p2, k3,
-    /// rx, ry, rz (rad, about the camera axes), tx, ty, tz (object units). 0 for fixed
-    /// parameters, NaN where undetermined.
-    #[getter]
-    fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for (name, v) in PARAM_NAMES.iter().zip(self.inner.std()) {
-            d.set_item(*name, v)?;
-        }
-        Ok(d)
-    }
-    /// Covariance (15, 15) of (f, alpha, cx, cy, k1, k2, p1, p2, k3, rx, ry, rz, tx, ty, tz),
-    /// the order of `std`.
-    #[getter]
-    fn covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let c = &self.inner.covariance;
-        Array2::from_shape_fn((15, 15), |(i, j)| c[(i, j)]).into_pyarray(py)
-    }
+}
+
+estimate_result_class!(PyEstimate, {
     /// Accepted refinement steps.
     #[getter]
     fn iterations(&self) -> usize {
         self.inner.iterations
-    }
-    /// Whether the refinement met its convergence test.
-    #[getter]
-    fn converged(&self) -> bool {
-        self.inner.converged
-    }
-    /// How the refinement started: "linear", "fixed_alpha", "fallback" or "homography".
-    #[getter]
-    fn start(&self) -> &'static str {
-        self.inner.start.name()
-    }
-    /// Things the caller should know (fallback start used, no noise estimate, ...).
-    #[getter]
-    fn warnings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        PyTuple::new(py, &self.inner.warnings)
     }
     fn __repr__(&self) -> String {
         let e = &self.inner;

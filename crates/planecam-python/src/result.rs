@@ -94,3 +94,83 @@ macro_rules! camera_result_class {
 }
 
 pub(crate) use camera_result_class;
+
+/// Implemented by the result classes built on an estimate (`Estimate`, `RobustEstimate`);
+/// [`estimate_result_class`] builds their shared getters on it.
+pub(crate) trait HasEstimate {
+    fn estimate(&self) -> &planecam::Estimate;
+}
+
+/// The camera view of an estimate.
+pub(crate) fn estimate_view(e: &planecam::Estimate) -> CameraView<'_> {
+    CameraView {
+        intrinsics: &e.intrinsics,
+        rotation: &e.rotation,
+        translation: &e.translation,
+        reprojection_rms: e.reprojection_rms,
+        plane: e.plane.as_ref(),
+    }
+}
+
+/// `#[pymethods]` for a result class built on an estimate: the camera getters, then dist,
+/// modes, pixel_sigma, std, covariance, converged, start and warnings, then the class's own.
+macro_rules! estimate_result_class {
+    ($ty:ident, { $($extra:tt)* }) => {
+        $crate::result::camera_result_class!($ty, {
+            /// Distortion coefficients (k1, k2, p1, p2, k3), OpenCV's order (zeros without
+            /// distortion).
+            #[getter]
+            fn dist<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+                Array1::from_iter(self.estimate().distortion.to_array()).into_pyarray(py)
+            }
+            /// How each intrinsic was treated: {"f": "free", "cx": "prior", "k3": "fixed", ...}.
+            #[getter]
+            fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+                $crate::estimate::modes_dict(py, &self.estimate().modes)
+            }
+            /// The pixel noise (px per coordinate) behind the covariance: the given sigma, or
+            /// the estimate from the residuals; NaN when it could not be estimated.
+            #[getter]
+            fn pixel_sigma(&self) -> f64 {
+                self.estimate().pixel_sigma
+            }
+            /// Standard deviations by name: f, alpha (px, ratio), cx, cy (px), k1, k2, p1, p2,
+            /// k3, rx, ry, rz (rad, about the camera axes), tx, ty, tz (object units). 0 for
+            /// fixed parameters, NaN where undetermined.
+            #[getter]
+            fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+                let d = PyDict::new(py);
+                for (name, v) in planecam::estimate::PARAM_NAMES.iter().zip(self.estimate().std()) {
+                    d.set_item(*name, v)?;
+                }
+                Ok(d)
+            }
+            /// Covariance (15, 15) of (f, alpha, cx, cy, k1, k2, p1, p2, k3, rx, ry, rz, tx, ty,
+            /// tz), the order of `std`.
+            #[getter]
+            fn covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+                let c = &self.estimate().covariance;
+                Array2::from_shape_fn((15, 15), |(i, j)| c[(i, j)]).into_pyarray(py)
+            }
+            /// Whether the refinement met its convergence test.
+            #[getter]
+            fn converged(&self) -> bool {
+                self.estimate().converged
+            }
+            /// How the refinement started: "linear", "fixed_alpha", "fallback" or "homography".
+            #[getter]
+            fn start(&self) -> &'static str {
+                self.estimate().start.name()
+            }
+            /// Things the caller should know (fallback start used, no noise estimate, ...).
+            #[getter]
+            fn warnings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+                PyTuple::new(py, &self.estimate().warnings)
+            }
+
+            $($extra)*
+        });
+    };
+}
+
+pub(crate) use estimate_result_class;

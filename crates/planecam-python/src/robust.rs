@@ -2,7 +2,7 @@
 
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use planecam::estimate::{default_focal_prior, PARAM_NAMES};
+use planecam::estimate::default_focal_prior;
 use planecam::robust::{
     DEFAULT_ALPHA_RANGE, DEFAULT_CONFIDENCE, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_INLIERS,
     DEFAULT_THRESHOLD,
@@ -13,7 +13,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
 use crate::options::{detached, flag, optional_number, whole, Given};
-use crate::result::{camera_result_class, CameraView, HasCamera};
+use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
 use crate::{
     fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, shape_error,
     solve_options, to_py_err, ObjectPoints,
@@ -67,51 +67,19 @@ pub struct PyRobustEstimate {
     inner: planecam::RobustEstimate,
 }
 
-impl HasCamera for PyRobustEstimate {
-    fn camera(&self) -> CameraView<'_> {
-        let e = &self.inner.estimate;
-        CameraView {
-            intrinsics: &e.intrinsics,
-            rotation: &e.rotation,
-            translation: &e.translation,
-            reprojection_rms: e.reprojection_rms,
-            plane: e.plane.as_ref(),
-        }
+impl HasEstimate for PyRobustEstimate {
+    fn estimate(&self) -> &planecam::Estimate {
+        &self.inner.estimate
     }
 }
 
-camera_result_class!(PyRobustEstimate, {
-    /// Distortion coefficients (k1, k2, p1, p2, k3) of the final estimate, OpenCV's order.
-    #[getter]
-    fn dist<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        Array1::from_iter(self.inner.estimate.distortion.to_array()).into_pyarray(py)
+impl HasCamera for PyRobustEstimate {
+    fn camera(&self) -> CameraView<'_> {
+        estimate_view(&self.inner.estimate)
     }
-    /// How each intrinsic was treated in the final estimate (see `Estimate.modes`).
-    #[getter]
-    fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        crate::estimate::modes_dict(py, &self.inner.estimate.modes)
-    }
-    /// The pixel noise behind the covariance (see `Estimate.pixel_sigma`).
-    #[getter]
-    fn pixel_sigma(&self) -> f64 {
-        self.inner.estimate.pixel_sigma
-    }
-    /// Standard deviations by name, as `Estimate.std` (f, alpha, cx, cy, k1, k2, p1, p2, k3,
-    /// rx, ry, rz, tx, ty, tz), from the inliers.
-    #[getter]
-    fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for (name, v) in PARAM_NAMES.iter().zip(self.inner.estimate.std()) {
-            d.set_item(*name, v)?;
-        }
-        Ok(d)
-    }
-    /// Covariance (15, 15) in the order of `std`, from the inliers.
-    #[getter]
-    fn covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let c = &self.inner.estimate.covariance;
-        Array2::from_shape_fn((15, 15), |(i, j)| c[(i, j)]).into_pyarray(py)
-    }
+}
+
+estimate_result_class!(PyRobustEstimate, {
     /// Per input point: True for the inliers the final estimate used.
     #[getter]
     fn inliers<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
@@ -147,21 +115,6 @@ camera_result_class!(PyRobustEstimate, {
     #[getter]
     fn refine_iterations(&self) -> usize {
         self.inner.estimate.iterations
-    }
-    /// Whether the final refinement met its convergence test.
-    #[getter]
-    fn converged(&self) -> bool {
-        self.inner.estimate.converged
-    }
-    /// How the final refinement started ("linear", "fixed_alpha", "fallback").
-    #[getter]
-    fn start(&self) -> &'static str {
-        self.inner.estimate.start.name()
-    }
-    /// Things the caller should know about the final estimate.
-    #[getter]
-    fn warnings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        PyTuple::new(py, &self.inner.estimate.warnings)
     }
     fn __repr__(&self) -> String {
         let r = &self.inner;
