@@ -635,6 +635,9 @@ fn finish(
     let mut camera = camera;
     let mut pose = pose;
     let (mut iterations, mut converged) = (0, true);
+    // The last refinement, whose normal equations give the covariance when nothing is under
+    // a prior.
+    let mut last: Option<crate::refine::Refined> = None;
     // Refines (unless told not to) and returns the pixel cost at the result.
     let mut run = |problem: &Problem<'_>, camera: &mut Camera, pose: &mut Pose| -> Result<f64> {
         if opts.refine {
@@ -645,7 +648,9 @@ fn finish(
             if r.pixel_cost.is_finite() {
                 *camera = r.camera;
                 *pose = r.poses[0];
-                return Ok(r.pixel_cost);
+                let cost = r.pixel_cost;
+                last = Some(r);
+                return Ok(cost);
             }
         }
         Ok(problem
@@ -739,11 +744,19 @@ fn finish(
         m
     };
     let covariance_matrix = match sigma {
-        Some(s) => match covariance(
-            &Problem::new(&views, covariance_modes, s.max(floor)),
-            &camera,
-            &[pose],
-        ) {
+        Some(s) => match last
+            .as_ref()
+            .filter(|r| {
+                !has_prior && covariance_modes == modes && r.camera == camera && r.poses[0] == pose
+            })
+            .map(|r| r.covariance(&first).map(|c| c.scaled(s.max(floor).powi(2))))
+            .unwrap_or_else(|| {
+                covariance(
+                    &Problem::new(&views, covariance_modes, s.max(floor)),
+                    &camera,
+                    &[pose],
+                )
+            }) {
             Some(c) => full(&c),
             None => {
                 warnings.push("J^T J is singular at the solution: the parameters are not all determined; std is NaN".into());

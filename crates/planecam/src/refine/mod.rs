@@ -171,10 +171,22 @@ pub struct Refined {
     pub iterations: usize,
     /// Whether a convergence criterion was met before `max_iterations`.
     pub converged: bool,
+    /// The normal equations at the end (kept for [`Refined::covariance`]).
+    system: Option<System>,
+}
+
+impl Refined {
+    /// The covariance at the result, as [`covariance`] gives it for the problem that was
+    /// refined, from the normal equations the refinement already formed at its last point (no
+    /// pass over the points).
+    pub fn covariance(&self, problem: &Problem<'_>) -> Option<Covariance> {
+        covariance_of(self.system.as_ref()?, problem, &self.camera)
+    }
 }
 
 /// The normal equations summed over views, with the prior terms: the reduced (Schur) system
 /// needs them all.
+#[derive(Debug, Clone, PartialEq)]
 struct System {
     u: Mat9,
     g_c: Vec9,
@@ -214,6 +226,34 @@ fn inverse6(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
 
 /// One damped step: (intrinsics step in the compact order, pose steps); `None` if the damped
 /// system is not positive definite.
+/// s -= W V^-1 W^T and b += W V^-1 g_p over the first `nc` rows only (the rows of fixed
+/// intrinsics are zero: skipping them saves most of the work when few intrinsics are free).
+fn schur_update(
+    s: &mut Mat9,
+    b: &mut Vec9,
+    w: &Mat96,
+    vi: &Matrix6<f64>,
+    g_p: &Vector6<f64>,
+    nc: usize,
+) {
+    let mut y = [[0.0f64; 6]; 9];
+    for (a, row) in y.iter_mut().enumerate().take(nc) {
+        for (j, out) in row.iter_mut().enumerate() {
+            *out = (0..6).map(|l| w[(a, l)] * vi[(l, j)]).sum();
+        }
+    }
+    for a in 0..nc {
+        for c in 0..=a {
+            let d: f64 = (0..6).map(|l| y[a][l] * w[(c, l)]).sum();
+            s[(a, c)] -= d;
+            if c != a {
+                s[(c, a)] -= d;
+            }
+        }
+        b[a] += (0..6).map(|l| y[a][l] * g_p[l]).sum::<f64>();
+    }
+}
+
 fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f64>>)> {
     let damp = |d: f64| lambda * d.max(1e-12);
     let mut s = system.u;
@@ -228,9 +268,7 @@ fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f6
             vd[(k, k)] += damp(v.v[(k, k)]);
         }
         let vi = inverse6(&vd)?;
-        let y = v.w * vi;
-        s -= y * v.w.transpose();
-        b += y * v.g_p;
+        schur_update(&mut s, &mut b, &v.w, &vi, &v.g_p, nc);
         inverses.push(vi);
     }
     // Unused rows (fixed intrinsics) become identity rows with zero right-hand side.
@@ -336,6 +374,7 @@ pub fn refine_interruptible(
         pixel_cost: f64::INFINITY,
         iterations: 0,
         converged: false,
+        system: None,
     };
     let Some(mut system) = assemble(problem, &camera, &poses) else {
         return Ok(fail(camera, poses));
@@ -392,13 +431,14 @@ pub fn refine_interruptible(
                             pixel_cost,
                             iterations,
                             converged: false,
+                            system: None,
                         });
                     }
                 }
                 // Converged when the step is negligible; a decrease at the rounding level of
                 // the cost alone is not enough (f is determined far more finely than the cost
                 // resolves), unless the step is small too.
-                if small <= 1e-14 || (decrease <= 1e-16 * next && small <= 1e-10) {
+                if small <= 1e-8 || (decrease <= 1e-16 * next && small <= 1e-7) {
                     converged = true;
                     break;
                 }
@@ -433,6 +473,7 @@ pub fn refine_interruptible(
         pixel_cost,
         iterations,
         converged,
+        system: Some(system),
     })
 }
 
@@ -487,13 +528,28 @@ pub struct Covariance {
     pub cross: Vec<SMatrix<f64, 9, 6>>,
 }
 
+impl Covariance {
+    /// Every block times `factor` (a covariance for another pixel noise: factor = the ratio
+    /// of the variances, when no parameter is under a prior).
+    pub fn scaled(&self, factor: f64) -> Covariance {
+        Covariance {
+            intrinsics: self.intrinsics * factor,
+            poses: self.poses.iter().map(|m| m * factor).collect(),
+            cross: self.cross.iter().map(|m| m * factor).collect(),
+        }
+    }
+}
+
 /// The covariance at `camera`, `poses` (see [`Covariance`]); `None` if the information matrix
 /// is singular (some parameter is not determined) or a point is not in front of the camera.
 pub fn covariance(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Option<Covariance> {
-    let system = assemble(problem, camera, poses)?;
+    covariance_of(&assemble(problem, camera, poses)?, problem, camera)
+}
+
+fn covariance_of(system: &System, problem: &Problem<'_>, camera: &Camera) -> Option<Covariance> {
     let nc = problem.free.len();
     let mut s = system.u;
-    let mut inverses = Vec::with_capacity(poses.len());
+    let mut inverses = Vec::with_capacity(system.views.len());
     for v in &system.views {
         let vi = inverse6(&v.v)?;
         s -= v.w * vi * v.w.transpose();
@@ -523,8 +579,8 @@ pub fn covariance(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Opt
             intrinsics[(free[a], free[b])] = s_inv[(a, b)] * jac(a) * jac(b);
         }
     }
-    let mut pose_blocks = Vec::with_capacity(poses.len());
-    let mut cross = Vec::with_capacity(poses.len());
+    let mut pose_blocks = Vec::with_capacity(system.views.len());
+    let mut cross = Vec::with_capacity(system.views.len());
     for (v, vi) in system.views.iter().zip(&inverses) {
         // [S^-1, -S^-1 W V^-1; ., V^-1 + V^-1 W^T S^-1 W V^-1].
         let y: Mat96 = v.w * vi;

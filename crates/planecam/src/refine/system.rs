@@ -13,6 +13,7 @@ pub(crate) type Mat96 = SMatrix<f64, 9, 6>;
 
 /// One view's share of the normal equations, in the compact order (free intrinsics, then the
 /// pose): the upper triangle of J^T J and J^T r, weighted by 1 / pixel_sigma^2.
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct ViewSystem {
     /// Intrinsics-intrinsics block (only the first `free.len()` rows and columns are used).
     pub u: Mat9,
