@@ -549,10 +549,11 @@ pub fn covariance(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Opt
 fn covariance_of(system: &System, problem: &Problem<'_>, camera: &Camera) -> Option<Covariance> {
     let nc = problem.free.len();
     let mut s = system.u;
+    let mut unused = Vec9::zeros();
     let mut inverses = Vec::with_capacity(system.views.len());
     for v in &system.views {
         let vi = inverse6(&v.v)?;
-        s -= v.w * vi * v.w.transpose();
+        schur_update(&mut s, &mut unused, &v.w, &vi, &v.g_p, nc);
         inverses.push(vi);
     }
     for k in nc..9 {
@@ -582,13 +583,28 @@ fn covariance_of(system: &System, problem: &Problem<'_>, camera: &Camera) -> Opt
     let mut pose_blocks = Vec::with_capacity(system.views.len());
     let mut cross = Vec::with_capacity(system.views.len());
     for (v, vi) in system.views.iter().zip(&inverses) {
-        // [S^-1, -S^-1 W V^-1; ., V^-1 + V^-1 W^T S^-1 W V^-1].
-        let y: Mat96 = v.w * vi;
-        let c = -(s_inv * y);
-        pose_blocks.push(vi + y.transpose() * s_inv * y);
+        // [S^-1, -S^-1 W V^-1; ., V^-1 + V^-1 W^T S^-1 W V^-1], over the free rows only:
+        // y = W V^-1 and t = S^-1 y are nc x 6.
+        let mut y = [[0.0f64; 6]; 9];
+        for (a, row) in y.iter_mut().enumerate().take(nc) {
+            for (j, out) in row.iter_mut().enumerate() {
+                *out = (0..6).map(|l| v.w[(a, l)] * vi[(l, j)]).sum();
+            }
+        }
+        let mut t = [[0.0f64; 6]; 9];
+        for (a, row) in t.iter_mut().enumerate().take(nc) {
+            for (j, out) in row.iter_mut().enumerate() {
+                *out = (0..nc).map(|b| s_inv[(a, b)] * y[b][j]).sum();
+            }
+        }
+        pose_blocks.push(Matrix6::from_fn(|i, j| {
+            vi[(i, j)] + (0..nc).map(|a| y[a][i] * t[a][j]).sum::<f64>()
+        }));
         let mut full = SMatrix::<f64, 9, 6>::zeros();
         for (a, &index) in free.iter().enumerate() {
-            full.set_row(index, &(c.row(a) * jac(a)));
+            for j in 0..6 {
+                full[(index, j)] = -t[a][j] * jac(a);
+            }
         }
         cross.push(full);
     }
