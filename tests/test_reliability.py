@@ -426,3 +426,16 @@ def test_ctrl_c_stops_a_refinement_of_very_many_points():
             pc.estimate(obj, img, image_size=(2 * PP[0] + 1, 2 * PP[1] + 1))
     finally:
         timer.cancel()
+
+
+def test_ctrl_c_stops_the_robust_sampling():
+    # Pure outliers and a sample limit of 10^7: seconds of sampling without Ctrl-C.
+    rng = np.random.default_rng(2)
+    obj = rng.uniform(-1, 1, (2000, 2))
+    img = rng.uniform(0, 511, (2000, 2))
+    timer = interrupt_after(0.05)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            pc.estimate_robust(obj, img, principal_point=PP, max_iterations=10_000_000)
+    finally:
+        timer.cancel()

@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
-use crate::options::{detached, flag, optional_number, whole, Given};
+use crate::options::{detached, finish, flag, optional_number, whole, Given, Signals};
 use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
 use crate::{
     fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, shape_error,
@@ -260,13 +260,24 @@ fn estimate_robust(
         },
     };
     let scores = scores.as_deref();
+    // Ctrl-C is honoured during the sampling and the final refinement (planecam::interrupt).
+    let signals = Signals::default();
     let result = detached(py, "estimate_robust", || match &object {
-        ObjectPoints::Plane(o) => planecam::estimate_robust(o, &image, pp, scores, &opts),
-        ObjectPoints::Space(o) => planecam::estimate_robust_3d(o, &image, pp, scores, &opts),
+        ObjectPoints::Plane(o) => {
+            planecam::robust::estimate_robust_interruptible(o, &image, pp, scores, &opts, &signals)
+        }
+        ObjectPoints::Space(o) => planecam::robust::estimate_robust_3d_interruptible(
+            o, &image, pp, scores, &opts, &signals,
+        ),
     })?;
-    result
-        .map(|inner| PyRobustEstimate { inner })
-        .map_err(|e| robust_err(py, e))
+    match result {
+        Err(Error::Interrupted) => {
+            finish(py, &signals, result).map(|inner| PyRobustEstimate { inner })
+        }
+        other => other
+            .map(|inner| PyRobustEstimate { inner })
+            .map_err(|e| robust_err(py, e)),
+    }
 }
 
 /// Registers the robust estimator.

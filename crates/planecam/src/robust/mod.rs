@@ -37,7 +37,10 @@ use nalgebra::{Vector2, Vector3};
 
 use crate::check_inputs;
 use crate::error::{Arg, Error, Result};
-use crate::estimate::{estimate, estimate_3d, Estimate, EstimateOptions};
+use crate::estimate::{
+    estimate_3d_interruptible, estimate_interruptible, Estimate, EstimateOptions,
+};
+use crate::interrupt::{Interrupt, Never, Throttle};
 use crate::plane::PlaneFrame;
 
 use model::{Plausible, Rejection};
@@ -299,7 +302,9 @@ fn search(
     pp: Vector2<f64>,
     scores: Option<&[f64]>,
     opts: &RobustOptions,
+    interrupt: &dyn Interrupt,
 ) -> Result<Search> {
+    let mut throttle = Throttle::new(interrupt);
     let n = object.len();
     let f_range = opts.f_range.unwrap_or_else(|| default_f_range(image, &pp));
     let plausible = Plausible {
@@ -324,6 +329,10 @@ fn search(
     let mut ranked_inliers: Vec<bool> = Vec::new();
     let (mut counted, mut inliers_in_set) = (0usize, 0usize);
     while iterations < limit {
+        // Ctrl-C: asked every 256 samples (a clock read per sample would cost a few percent).
+        if iterations % 256 == 0 {
+            throttle.check()?;
+        }
         if let (Some((_, set)), false) = (sampler.drawing_set(), ranked_inliers.is_empty()) {
             while counted < set {
                 inliers_in_set += usize::from(ranked_inliers[counted]);
@@ -438,9 +447,21 @@ pub fn estimate_robust(
     scores: Option<&[f64]>,
     opts: &RobustOptions,
 ) -> Result<RobustEstimate> {
+    estimate_robust_interruptible(object, image, pp, scores, opts, &Never)
+}
+
+/// [`estimate_robust`], asking `interrupt` during the sampling and the final refinement.
+pub fn estimate_robust_interruptible(
+    object: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+    pp: Vector2<f64>,
+    scores: Option<&[f64]>,
+    opts: &RobustOptions,
+    interrupt: &dyn Interrupt,
+) -> Result<RobustEstimate> {
     check_inputs(object, image, &pp, &opts.estimate.solve)?;
     opts.check(object.len(), scores)?;
-    let found = search(object, image, pp, scores, opts)?;
+    let found = search(object, image, pp, scores, opts, interrupt)?;
     let t2 = opts.threshold * opts.threshold;
     let (mut so, mut si) = (Vec::new(), Vec::new());
     finish(
@@ -453,10 +474,14 @@ pub fn estimate_robust(
             si.clear();
             so.extend(sel.iter().map(|&i| object[i]));
             si.extend(sel.iter().map(|&i| image[i]));
-            estimate(&so, &si, pp, &opts.estimate)
+            estimate_interruptible(&so, &si, pp, &opts.estimate, interrupt)
         },
+        // The final estimate's own camera (with its distortion) re-selects the inliers.
         |e, i| {
-            Hypothesis::new(e.intrinsics, e.rotation, e.translation).error2(&object[i], &image[i])
+            let p = Vector3::new(object[i].x, object[i].y, 0.0);
+            e.camera()
+                .project(&(e.rotation * p + e.translation))
+                .map_or(f64::INFINITY, |uv| (uv - image[i]).norm_squared())
         },
     )
 }
@@ -471,11 +496,23 @@ pub fn estimate_robust_3d(
     scores: Option<&[f64]>,
     opts: &RobustOptions,
 ) -> Result<RobustEstimate> {
+    estimate_robust_3d_interruptible(object, image, pp, scores, opts, &Never)
+}
+
+/// [`estimate_robust_3d`], asking `interrupt` during the sampling and the final refinement.
+pub fn estimate_robust_3d_interruptible(
+    object: &[Vector3<f64>],
+    image: &[Vector2<f64>],
+    pp: Vector2<f64>,
+    scores: Option<&[f64]>,
+    opts: &RobustOptions,
+    interrupt: &dyn Interrupt,
+) -> Result<RobustEstimate> {
     check_inputs(object, image, &pp, &opts.estimate.solve)?;
     opts.check(object.len(), scores)?;
     let frame = PlaneFrame::fit(object, opts.estimate.solve.planarity_tol)?;
     let plane: Vec<Vector2<f64>> = object.iter().map(|p| frame.to_plane(p)).collect();
-    let found = search(&plane, image, pp, scores, opts)?;
+    let found = search(&plane, image, pp, scores, opts, interrupt)?;
     let t2 = opts.threshold * opts.threshold;
     let (mut so, mut si) = (Vec::new(), Vec::new());
     finish(
@@ -488,12 +525,11 @@ pub fn estimate_robust_3d(
             si.clear();
             so.extend(sel.iter().map(|&i| object[i]));
             si.extend(sel.iter().map(|&i| image[i]));
-            estimate_3d(&so, &si, pp, &opts.estimate)
+            estimate_3d_interruptible(&so, &si, pp, &opts.estimate, interrupt)
         },
         |e, i| {
-            e.intrinsics
+            e.camera()
                 .project(&(e.rotation * object[i] + e.translation))
-                .filter(|_| (e.rotation * object[i] + e.translation).z > 0.0)
                 .map_or(f64::INFINITY, |uv| (uv - image[i]).norm_squared())
         },
     )
