@@ -342,10 +342,16 @@ impl Estimate {
         // (about the camera axes) moves t by (R o) x d.
         let r = self.rotation * axes.transpose();
         let t = self.translation - r * offset;
+        // C <- A C A^T with A the identity plus S = [R o]x in the (t, r) block: rows of t gain
+        // S times the rows of r, then columns likewise (no 15 x 15 products).
         let s = (r * offset).cross_matrix();
-        let mut a = Mat15::identity();
-        a.fixed_view_mut::<3, 3>(12, 9).copy_from(&s);
-        self.covariance = a * self.covariance * a.transpose();
+        let c = &mut self.covariance;
+        let rows: SMatrix<f64, 3, 15> = s * c.fixed_rows::<3>(9);
+        let mut t_rows = c.fixed_rows_mut::<3>(12);
+        t_rows += rows;
+        let cols: SMatrix<f64, 15, 3> = c.fixed_columns::<3>(9) * s.transpose();
+        let mut t_cols = c.fixed_columns_mut::<3>(12);
+        t_cols += cols;
         self.rotation = r;
         self.translation = t;
     }
