@@ -42,7 +42,8 @@ fn point_rows<const N: usize>(
     // Plane points have z = 0: R X = x r1 + y r2.
     let xr = r.column(0) * p.x + r.column(1) * p.y;
     let xc = xr + pose.translation;
-    let (uv, jx, ji) = camera.project_with_jacobians(&xc)?;
+    let distortion_columns = free.iter().any(|&i| i >= 4);
+    let (uv, jx, ji) = camera.project_with_jacobians_of(&xc, distortion_columns)?;
     let nc = N - 6;
     let mut a = [0.0; N];
     let mut b = [0.0; N];
