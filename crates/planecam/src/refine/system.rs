@@ -34,6 +34,7 @@ fn point_rows<const N: usize>(
     camera: &Camera,
     free: &[usize],
     log_scale: &[f64; 9],
+    distortion_columns: bool,
     pose: &Pose,
     p: &Vector2<f64>,
     q: &Vector2<f64>,
@@ -42,7 +43,6 @@ fn point_rows<const N: usize>(
     // Plane points have z = 0: R X = x r1 + y r2.
     let xr = r.column(0) * p.x + r.column(1) * p.y;
     let xc = xr + pose.translation;
-    let distortion_columns = free.iter().any(|&i| i >= 4);
     let (uv, jx, ji) = camera.project_with_jacobians_of(&xc, distortion_columns)?;
     let nc = N - 6;
     let mut a = [0.0; N];
@@ -94,13 +94,15 @@ fn accumulate<const N: usize>(
     let free = problem.free.indices();
     let params = camera.params();
     let log_scale: [f64; 9] = std::array::from_fn(|i| if i < 2 { params[i] } else { 1.0 });
+    let distortion_columns = free.iter().any(|&i| i >= 4);
     let data = &problem.views[view];
     // The upper triangle of J^T J, by rows; J^T r.
     let mut h = [[0.0f64; N]; N];
     let mut g = [0.0f64; N];
     let mut pixel_cost = 0.0;
     for (p, q) in data.object.iter().zip(data.image) {
-        let (a, b, res) = point_rows::<N>(camera, free, &log_scale, pose, p, q)?;
+        let (a, b, res) =
+            point_rows::<N>(camera, free, &log_scale, distortion_columns, pose, p, q)?;
         pixel_cost += res.x * res.x + res.y * res.y;
         for i in 0..N {
             let (ai, bi) = (a[i], b[i]);
