@@ -237,9 +237,9 @@ fn estimate(
         principal_point_sigma: pp_sigma,
         distortion,
         distortion_sigma: distortion_sigma.unwrap_or(planecam::estimate::DEFAULT_DISTORTION_SIGMA),
-        image_size: size,
-        focal_prior: size.map(|(w, h)| planecam::estimate::default_focal_prior(w, h)),
-    };
+        ..EstimateOptions::default()
+    }
+    .with_image_size(size);
     // Ctrl-C is honoured between refinement steps (planecam::interrupt).
     let signals = Signals::default();
     let result = run(py, image.len(), || match &object {

@@ -2,7 +2,6 @@
 
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use planecam::estimate::default_focal_prior;
 use planecam::robust::{
     DEFAULT_ALPHA_RANGE, DEFAULT_CONFIDENCE, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_INLIERS,
     DEFAULT_THRESHOLD,
@@ -253,11 +252,10 @@ fn estimate_robust(
             max_iterations: refine_iterations,
             solve,
             principal_point_sigma: pp_sigma,
-            image_size: size,
-            focal_prior: size.map(|(w, h)| default_focal_prior(w, h)),
             distortion: planecam::estimate::DEFAULT_DISTORTION_MODEL,
             ..EstimateOptions::default()
-        },
+        }
+        .with_image_size(size),
     };
     let scores = scores.as_deref();
     // Ctrl-C is honoured during the sampling and the final refinement (planecam::interrupt).

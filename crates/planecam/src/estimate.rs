@@ -189,6 +189,16 @@ pub const FIX_ALPHA_RANGE: (f64, f64) = (1e-3, 1e3);
 pub const SIGMA_RANGE: (f64, f64) = (1e-12, 1e6);
 
 impl EstimateOptions {
+    /// The options for a photo of `width` x `height` pixels (or no image size): the size for
+    /// the distortion and fold tests, and the default prior on f ([`default_focal_prior`]).
+    pub fn with_image_size(self, size: Option<(f64, f64)>) -> Self {
+        EstimateOptions {
+            image_size: size,
+            focal_prior: size.map(|(w, h)| default_focal_prior(w, h)),
+            ..self
+        }
+    }
+
     fn check(&self) -> Result<()> {
         let ((alo, ahi), (slo, shi)) = (FIX_ALPHA_RANGE, SIGMA_RANGE);
         for (option, v, lo, hi, what) in [

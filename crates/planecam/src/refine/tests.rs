@@ -60,6 +60,18 @@ fn views(count: usize, points: usize, sigma: f64) -> (Points, Points, Vec<Pose>)
     (object, image, poses)
 }
 
+/// The views of `views()` as the engine takes them.
+fn view_data<'a>(object: &'a Points, image: &'a Points) -> Vec<ViewData<'a>> {
+    object
+        .iter()
+        .zip(image)
+        .map(|(o, i)| ViewData {
+            object: o,
+            image: i,
+        })
+        .collect()
+}
+
 fn all_free() -> Modes {
     Modes([Mode::Free; 9])
 }
@@ -82,14 +94,7 @@ fn moved(
 #[test]
 fn analytic_normal_equations_match_finite_differences() {
     let (object, image, poses) = views(2, 9, 0.5);
-    let data: Vec<ViewData<'_>> = object
-        .iter()
-        .zip(&image)
-        .map(|(o, i)| ViewData {
-            object: o,
-            image: i,
-        })
-        .collect();
+    let data = view_data(&object, &image);
     let problem = Problem::new(&data, all_free(), 1.0);
     let cam = camera();
     // The gradient J^T r of each block against central differences of half the cost.
@@ -129,14 +134,7 @@ fn analytic_normal_equations_match_finite_differences() {
 #[test]
 fn schur_covariance_equals_the_dense_inverse() {
     let (object, image, poses) = views(3, 12, 0.5);
-    let data: Vec<ViewData<'_>> = object
-        .iter()
-        .zip(&image)
-        .map(|(o, i)| ViewData {
-            object: o,
-            image: i,
-        })
-        .collect();
+    let data = view_data(&object, &image);
     let mut modes = Modes([Mode::Free; 9]);
     modes.0[8] = Mode::Fixed; // k3
     modes.0[2] = Mode::Prior {
@@ -207,14 +205,7 @@ fn schur_covariance_equals_the_dense_inverse() {
 #[test]
 fn refinement_recovers_an_exact_camera_from_a_perturbed_start() {
     let (object, image, poses) = views(4, 20, 0.0);
-    let data: Vec<ViewData<'_>> = object
-        .iter()
-        .zip(&image)
-        .map(|(o, i)| ViewData {
-            object: o,
-            image: i,
-        })
-        .collect();
+    let data = view_data(&object, &image);
     let mut modes = all_free();
     modes.0[8] = Mode::Fixed;
     let problem = Problem::new(&data, modes, 1.0);

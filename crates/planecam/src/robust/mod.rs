@@ -461,28 +461,17 @@ pub fn estimate_robust_interruptible(
 ) -> Result<RobustEstimate> {
     check_inputs(object, image, &pp, &opts.estimate.solve)?;
     opts.check(object.len(), scores)?;
-    let found = search(object, image, pp, scores, opts, interrupt)?;
-    let t2 = opts.threshold * opts.threshold;
-    let (mut so, mut si) = (Vec::new(), Vec::new());
-    finish(
-        found,
+    let world = |p: &Vector2<f64>| Vector3::new(p.x, p.y, 0.0);
+    sample_and_finish(
+        object,
         object,
         image,
-        t2,
-        |sel| {
-            so.clear();
-            si.clear();
-            so.extend(sel.iter().map(|&i| object[i]));
-            si.extend(sel.iter().map(|&i| image[i]));
-            estimate_interruptible(&so, &si, pp, &opts.estimate, interrupt)
-        },
-        // The final estimate's own camera (with its distortion) re-selects the inliers.
-        |e, i| {
-            let p = Vector3::new(object[i].x, object[i].y, 0.0);
-            e.camera()
-                .project(&(e.rotation * p + e.translation))
-                .map_or(f64::INFINITY, |uv| (uv - image[i]).norm_squared())
-        },
+        pp,
+        scores,
+        opts,
+        interrupt,
+        world,
+        estimate_interruptible,
     )
 }
 
@@ -512,12 +501,47 @@ pub fn estimate_robust_3d_interruptible(
     opts.check(object.len(), scores)?;
     let frame = PlaneFrame::fit(object, opts.estimate.solve.planarity_tol)?;
     let plane: Vec<Vector2<f64>> = object.iter().map(|p| frame.to_plane(p)).collect();
-    let found = search(&plane, image, pp, scores, opts, interrupt)?;
+    let world = |p: &Vector3<f64>| *p;
+    sample_and_finish(
+        &plane,
+        object,
+        image,
+        pp,
+        scores,
+        opts,
+        interrupt,
+        world,
+        estimate_3d_interruptible,
+    )
+}
+
+/// The sampling on plane coordinates `plane`, then the final estimate on the inliers of the
+/// points as given (`object`, through `final_estimate`), re-selecting the inliers with the
+/// final camera (distortion included) at the points' world positions (`world`).
+#[allow(clippy::too_many_arguments)]
+fn sample_and_finish<P: Copy>(
+    plane: &[Vector2<f64>],
+    object: &[P],
+    image: &[Vector2<f64>],
+    pp: Vector2<f64>,
+    scores: Option<&[f64]>,
+    opts: &RobustOptions,
+    interrupt: &dyn Interrupt,
+    world: impl Fn(&P) -> Vector3<f64>,
+    final_estimate: impl Fn(
+        &[P],
+        &[Vector2<f64>],
+        Vector2<f64>,
+        &EstimateOptions,
+        &dyn Interrupt,
+    ) -> Result<Estimate>,
+) -> Result<RobustEstimate> {
+    let found = search(plane, image, pp, scores, opts, interrupt)?;
     let t2 = opts.threshold * opts.threshold;
     let (mut so, mut si) = (Vec::new(), Vec::new());
     finish(
         found,
-        &plane,
+        plane,
         image,
         t2,
         |sel| {
@@ -525,11 +549,11 @@ pub fn estimate_robust_3d_interruptible(
             si.clear();
             so.extend(sel.iter().map(|&i| object[i]));
             si.extend(sel.iter().map(|&i| image[i]));
-            estimate_3d_interruptible(&so, &si, pp, &opts.estimate, interrupt)
+            final_estimate(&so, &si, pp, &opts.estimate, interrupt)
         },
         |e, i| {
             e.camera()
-                .project(&(e.rotation * object[i] + e.translation))
+                .project(&(e.rotation * world(&object[i]) + e.translation))
                 .map_or(f64::INFINITY, |uv| (uv - image[i]).norm_squared())
         },
     )
