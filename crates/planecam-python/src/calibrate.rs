@@ -11,6 +11,22 @@ use pyo3::types::{PyDict, PyList};
 use crate::options::{choice, flag, guard, optional_number, whole, Given};
 use crate::{read_image_points, read_object_points, read_pair, solve_options, to_py_err};
 
+/// The core's views, borrowing the points read from Python.
+fn borrow_views<'a>(
+    objs: &'a [crate::ObjectPoints],
+    imgs: &'a [Vec<nalgebra::Vector2<f64>>],
+) -> Vec<View<'a>> {
+    objs.iter()
+        .zip(imgs)
+        .map(|(o, q)| View {
+            object: match o {
+                crate::ObjectPoints::Plane(p) => ObjectPoints::Plane(p),
+                crate::ObjectPoints::Space(p) => ObjectPoints::Space(p),
+            },
+            image: q,
+        })
+        .collect()
+}
 /// Per view its object points and pixels.
 type Views = (Vec<crate::ObjectPoints>, Vec<Vec<Vector2<f64>>>);
 
@@ -107,17 +123,7 @@ fn start<'py>(
     let pp = principal_point
         .map(|p| read_pair(py, Arg::PrincipalPoint, p, "a pair (cx, cy)"))
         .transpose()?;
-    let views: Vec<View<'_>> = objs
-        .iter()
-        .zip(&imgs)
-        .map(|(o, q)| View {
-            object: match o {
-                crate::ObjectPoints::Plane(p) => ObjectPoints::Plane(p),
-                crate::ObjectPoints::Space(p) => ObjectPoints::Space(p),
-            },
-            image: q,
-        })
-        .collect();
+    let views = borrow_views(&objs, &imgs);
     let opts = StartOptions {
         principal_point: pp,
         fix_alpha,
@@ -287,17 +293,7 @@ fn run_calibrate<'py>(
         degeneracy_tol,
         planarity_tol,
     };
-    let views: Vec<View<'_>> = objs
-        .iter()
-        .zip(&imgs)
-        .map(|(o, q)| View {
-            object: match o {
-                crate::ObjectPoints::Plane(p) => ObjectPoints::Plane(p),
-                crate::ObjectPoints::Space(p) => ObjectPoints::Space(p),
-            },
-            image: q,
-        })
-        .collect();
+    let views = borrow_views(&objs, &imgs);
     let c = py
         .detach(|| calibrate(&views, size, &opts))
         .map_err(|e| to_py_err(py, e))?;
