@@ -17,6 +17,7 @@
 //! complement on the pose blocks (Triggs et al. 2000, section 6.1), so the work per iteration is
 //! linear in the number of views.
 
+mod dense;
 mod system;
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector2, Vector3, Vector6};
@@ -26,6 +27,7 @@ pub use crate::camera::INTRINSIC_NAMES;
 use crate::error::Result;
 use crate::interrupt::{Interrupt, Never, Throttle};
 use crate::rotation::rvec_to_rotation;
+use dense::Cholesky;
 use system::{prior_terms, view_cost, view_system, Mat9, Mat96, Vec9};
 
 /// Names of a pose block's parameters, in covariance order.
@@ -156,7 +158,13 @@ impl<'a> Problem<'a> {
 
     /// The weighted cost: pixel cost / pixel_sigma^2 plus the priors' cost.
     pub fn cost(&self, camera: &Camera, poses: &[Pose]) -> Option<f64> {
-        Some(self.pixel_cost(camera, poses)? * self.weight() + prior_terms(self, camera).2)
+        self.costs(camera, poses).map(|(_, cost)| cost)
+    }
+
+    /// (pixel cost, weighted cost).
+    fn costs(&self, camera: &Camera, poses: &[Pose]) -> Option<(f64, f64)> {
+        let pixel = self.pixel_cost(camera, poses)?;
+        Some((pixel, pixel * self.weight() + prior_terms(self, camera).2))
     }
 }
 
@@ -221,7 +229,7 @@ fn assemble(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Option<Sy
 
 /// The inverse of a symmetric positive definite 6 x 6 matrix (Cholesky), `None` if it is not.
 fn inverse6(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
-    m.cholesky().map(|c| c.inverse())
+    Cholesky::<6>::new(m, 6).map(|c| c.inverse())
 }
 
 /// One damped step: (intrinsics step in the compact order, pose steps); `None` if the damped
@@ -261,27 +269,38 @@ fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f6
         s[(k, k)] += damp(system.u[(k, k)]);
     }
     let mut b = -system.g_c;
-    let mut inverses = Vec::with_capacity(system.views.len());
+    // Per view, with V its damped pose block: y = V^-1 W^T (one column per free intrinsic)
+    // and z = V^-1 g_p; then S -= W y, b += W z, and the pose step is -(z + y dc).
+    let mut parts = Vec::with_capacity(system.views.len());
     for v in &system.views {
         let mut vd = v.v;
         for k in 0..6 {
             vd[(k, k)] += damp(v.v[(k, k)]);
         }
-        let vi = inverse6(&vd)?;
-        schur_update(&mut s, &mut b, &v.w, &vi, &v.g_p, nc);
-        inverses.push(vi);
+        let c = Cholesky::<6>::new(&vd, 6)?;
+        let z = c.solve(&v.g_p);
+        let w_row = |a: usize| Vector6::from_fn(|l, _| v.w[(a, l)]);
+        let mut y = [Vector6::zeros(); 9];
+        for (a, ya) in y.iter_mut().enumerate().take(nc) {
+            *ya = c.solve(&w_row(a));
+        }
+        for a in 0..nc {
+            let wa = w_row(a);
+            for cc in 0..=a {
+                let d = wa.dot(&y[cc]);
+                s[(a, cc)] -= d;
+                if cc != a {
+                    s[(cc, a)] -= d;
+                }
+            }
+            b[a] += wa.dot(&z);
+        }
+        parts.push((y, z));
     }
-    // Unused rows (fixed intrinsics) become identity rows with zero right-hand side.
-    for k in nc..9 {
-        s[(k, k)] = 1.0;
-        b[k] = 0.0;
-    }
-    let dc = s.cholesky()?.solve(&b);
-    let dp = system
-        .views
+    let dc = Cholesky::<9>::new(&s, nc)?.solve(&b);
+    let dp = parts
         .iter()
-        .zip(&inverses)
-        .map(|(v, vi)| vi * (-v.g_p - v.w.transpose() * dc))
+        .map(|(y, z)| -(z + (0..nc).fold(Vector6::zeros(), |acc, a| acc + y[a] * dc[a])))
         .collect();
     Some((dc, dp))
 }
@@ -410,15 +429,31 @@ pub fn refine_interruptible(
             continue;
         };
         let (cand_camera, cand_poses) = apply(problem, &camera, &poses, &dc, &dp);
-        let next = problem.cost(&cand_camera, &cand_poses);
-        match next {
-            Some(next) if next.is_finite() && next <= current => {
+        let costs = problem.costs(&cand_camera, &cand_poses);
+        let next = costs.map(|(_, cost)| cost);
+        match costs {
+            Some((next_pixel, next)) if next.is_finite() && next <= current => {
                 let small = step_size(problem, &camera, &poses, &dc, &dp);
                 let decrease = current - next;
                 camera = cand_camera;
                 poses = cand_poses;
                 iterations += 1;
                 lambda = (lambda / 10.0).max(1e-15);
+                // Converged when the step is negligible; a decrease at the rounding level of
+                // the cost alone is not enough (f is determined far more finely than the cost
+                // resolves), unless the step is small too. The normal equations are then kept
+                // from the point before this step (closer than 1e-7 relative: their covariance
+                // differs by as little), which saves one pass over the points.
+                if small <= 1e-8 || (decrease <= 1e-16 * next && small <= 1e-7) {
+                    return Ok(Refined {
+                        camera,
+                        poses,
+                        pixel_cost: next_pixel,
+                        iterations,
+                        converged: true,
+                        system: Some(system),
+                    });
+                }
                 match assemble(problem, &camera, &poses) {
                     Some(s) => system = s,
                     None => {
@@ -434,13 +469,6 @@ pub fn refine_interruptible(
                             system: None,
                         });
                     }
-                }
-                // Converged when the step is negligible; a decrease at the rounding level of
-                // the cost alone is not enough (f is determined far more finely than the cost
-                // resolves), unless the step is small too.
-                if small <= 1e-8 || (decrease <= 1e-16 * next && small <= 1e-7) {
-                    converged = true;
-                    break;
                 }
             }
             _ => {
@@ -503,13 +531,7 @@ pub fn leave_one_out(
     shares
         .iter()
         .map(|(share, reduced)| {
-            let mut m = s - share;
-            let mut b = *reduced;
-            for k in nc..9 {
-                m[(k, k)] = 1.0;
-                b[k] = 0.0;
-            }
-            let dc = m.cholesky()?.solve(&b);
+            let dc = Cholesky::<9>::new(&(s - share), nc)?.solve(reduced);
             Some(apply(problem, camera, poses, &dc, &zero_poses).0.params())
         })
         .collect()
@@ -556,13 +578,10 @@ fn covariance_of(system: &System, problem: &Problem<'_>, camera: &Camera) -> Opt
         schur_update(&mut s, &mut unused, &v.w, &vi, &v.g_p, nc);
         inverses.push(vi);
     }
-    for k in nc..9 {
-        s[(k, k)] = 1.0;
-    }
-    // Scale to unit diagonal for a well-conditioned inversion.
+    // Scale to unit diagonal for a well-conditioned inversion (of the free rows only).
     let d = Vec9::from_fn(|i, _| 1.0 / s[(i, i)].max(1e-300).sqrt());
     let scaled = Mat9::from_fn(|i, j| s[(i, j)] * d[i] * d[j]);
-    let inv = scaled.cholesky()?.inverse();
+    let inv = Cholesky::<9>::new(&scaled, nc)?.inverse();
     let s_inv = Mat9::from_fn(|i, j| {
         if i < nc && j < nc {
             inv[(i, j)] * d[i] * d[j]

@@ -5,7 +5,7 @@
 use nalgebra::{Matrix6, SMatrix, SVector, Vector2, Vector3, Vector6};
 
 use super::{Pose, Problem};
-use crate::camera::Camera;
+use crate::camera::{Camera, Intrinsics};
 
 pub(crate) type Mat9 = SMatrix<f64, 9, 9>;
 pub(crate) type Vec9 = SVector<f64, 9>;
@@ -52,17 +52,75 @@ fn point_rows<const N: usize>(
         a[k] = ji[(0, index)] * log_scale[index];
         b[k] = ji[(1, index)] * log_scale[index];
     }
-    // d X_cam / d rotation increment = -[xr]x, so each row is xr x (its d / d X_cam).
-    let (ju, jv) = (
-        Vector3::new(jx[(0, 0)], jx[(0, 1)], jx[(0, 2)]),
-        Vector3::new(jx[(1, 0)], jx[(1, 1)], jx[(1, 2)]),
+    pose_columns(
+        &mut a,
+        &mut b,
+        &xr,
+        [jx[(0, 0)], jx[(0, 1)], jx[(0, 2)]],
+        [jx[(1, 0)], jx[(1, 1)], jx[(1, 2)]],
     );
+    Some((a, b, uv - q))
+}
+
+/// The last six entries of both rows: d X_cam / d rotation increment = -[xr]x, so each
+/// rotation part is xr x (the row's d / d X_cam); the translation part is d / d X_cam itself.
+#[inline(always)]
+fn pose_columns<const N: usize>(
+    a: &mut [f64; N],
+    b: &mut [f64; N],
+    xr: &Vector3<f64>,
+    ju: [f64; 3],
+    jv: [f64; 3],
+) {
+    let nc = N - 6;
+    let (ju, jv) = (Vector3::from(ju), Vector3::from(jv));
     let (ru, rv) = (xr.cross(&ju), xr.cross(&jv));
     a[nc..nc + 3].copy_from_slice(ru.as_slice());
     a[nc + 3..].copy_from_slice(ju.as_slice());
     b[nc..nc + 3].copy_from_slice(rv.as_slice());
     b[nc + 3..].copy_from_slice(jv.as_slice());
-    Some((a, b, uv - q))
+}
+
+/// [`point_rows`] for a camera without distortion and with no distortion coefficient
+/// estimated (the pinhole of eq. (1)): the same rows, written out, with the estimated
+/// intrinsics among f, alpha, cx, cy picked by `pick` (their index in f, alpha, cx, cy).
+#[inline(always)]
+fn pinhole_rows<const N: usize>(
+    k: &Intrinsics,
+    pick: &[usize; 9],
+    pose: &Pose,
+    p: &Vector2<f64>,
+    q: &Vector2<f64>,
+) -> Option<([f64; N], [f64; N], Vector2<f64>)> {
+    let r = &pose.rotation;
+    let xr = r.column(0) * p.x + r.column(1) * p.y;
+    let xc = xr + pose.translation;
+    if !(xc.z > 0.0) {
+        return None;
+    }
+    let (f, fy) = (k.f, k.fy());
+    let iz = 1.0 / xc.z;
+    let (nx, ny) = (xc.x * iz, xc.y * iz);
+    let res = Vector2::new(k.cx + f * nx - q.x, k.cy + fy * ny - q.y);
+    // d / d (log f, log alpha, cx, cy) of u and of v.
+    let du = [f * nx, 0.0, 1.0, 0.0];
+    let dv = [fy * ny, fy * ny, 0.0, 1.0];
+    let nc = N - 6;
+    let mut a = [0.0; N];
+    let mut b = [0.0; N];
+    for k in 0..nc {
+        a[k] = du[pick[k]];
+        b[k] = dv[pick[k]];
+    }
+    let (fz, fyz) = (f * iz, fy * iz);
+    pose_columns(
+        &mut a,
+        &mut b,
+        &xr,
+        [fz, 0.0, -fz * nx],
+        [0.0, fyz, -fyz * ny],
+    );
+    Some((a, b, res))
 }
 
 /// The normal equations of one view; `None` if a point is not in front of the camera.
@@ -85,7 +143,103 @@ pub(crate) fn view_system(
     dispatch!(6 7 8 9 10 11 12 13 14 15)
 }
 
+/// Points are accumulated [`LANES`] at a time, each in its own lane of every sum, so that the
+/// rank-one updates of the triangle are vector operations (the lanes are added at the end).
+const LANES: usize = 4;
+
+/// The upper triangle of J^T J (by rows), J^T r and the pixel cost, by lanes.
+struct Lanes<const N: usize> {
+    h: [[[f64; LANES]; N]; N],
+    g: [[f64; LANES]; N],
+    cost: [f64; LANES],
+}
+
+impl<const N: usize> Lanes<N> {
+    fn new() -> Self {
+        Lanes {
+            h: [[[0.0; LANES]; N]; N],
+            g: [[0.0; LANES]; N],
+            cost: [0.0; LANES],
+        }
+    }
+
+    /// Adds up to [`LANES`] points, their rows given by `rows`; `None` if `rows` gives none.
+    #[inline(always)]
+    fn add(
+        &mut self,
+        ps: &[Vector2<f64>],
+        qs: &[Vector2<f64>],
+        rows: impl Fn(&Vector2<f64>, &Vector2<f64>) -> Option<([f64; N], [f64; N], Vector2<f64>)>,
+    ) -> Option<()> {
+        // Unused lanes (a short last chunk) are zero rows and add nothing.
+        let mut lanes = [([0.0; N], [0.0; N], Vector2::zeros()); LANES];
+        for (lane, (p, q)) in lanes.iter_mut().zip(ps.iter().zip(qs)) {
+            *lane = rows(p, q)?;
+        }
+        let a: [[f64; LANES]; N] = std::array::from_fn(|i| lanes.map(|r| r.0[i]));
+        let b: [[f64; LANES]; N] = std::array::from_fn(|i| lanes.map(|r| r.1[i]));
+        let rx = lanes.map(|r| r.2.x);
+        let ry = lanes.map(|r| r.2.y);
+        for l in 0..LANES {
+            self.cost[l] += rx[l] * rx[l] + ry[l] * ry[l];
+        }
+        for i in 0..N {
+            let (ai, bi) = (a[i], b[i]);
+            for l in 0..LANES {
+                self.g[i][l] += ai[l] * rx[l] + bi[l] * ry[l];
+            }
+            for j in i..N {
+                let (aj, bj) = (a[j], b[j]);
+                let hij = &mut self.h[i][j];
+                for l in 0..LANES {
+                    hij[l] += ai[l] * aj[l] + bi[l] * bj[l];
+                }
+            }
+        }
+        Some(())
+    }
+
+    /// The lanes summed: (the triangle of J^T J, J^T r, pixel cost).
+    fn sum(&self) -> ([[f64; N]; N], [f64; N], f64) {
+        let total = |x: &[f64; LANES]| (x[0] + x[1]) + (x[2] + x[3]);
+        // The lower triangle is never read: summing it too keeps this a plain map.
+        let h = self.h.each_ref().map(|row| row.each_ref().map(total));
+        (h, self.g.each_ref().map(total), total(&self.cost))
+    }
+}
+
+/// [`accumulate_with`], compiled for AVX2 and FMA too and run that way where the processor has
+/// them (twice the lanes per instruction, and fused multiply-adds, in the rank-one updates; the
+/// sums then differ from the baseline build at rounding level only).
 fn accumulate<const N: usize>(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    pose: &Pose,
+    view: usize,
+) -> Option<ViewSystem> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn wide<const N: usize>(
+            problem: &Problem<'_>,
+            camera: &Camera,
+            pose: &Pose,
+            view: usize,
+        ) -> Option<ViewSystem> {
+            accumulate_with::<N>(problem, camera, pose, view)
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the processor has the features `wide` is compiled for (checked just
+            // above); `wide` itself is safe code.
+            return unsafe { wide::<N>(problem, camera, pose, view) };
+        }
+    }
+    accumulate_with::<N>(problem, camera, pose, view)
+}
+
+#[inline(always)]
+fn accumulate_with<const N: usize>(
     problem: &Problem<'_>,
     camera: &Camera,
     pose: &Pose,
@@ -96,22 +250,23 @@ fn accumulate<const N: usize>(
     let log_scale: [f64; 9] = std::array::from_fn(|i| if i < 2 { params[i] } else { 1.0 });
     let distortion_columns = free.iter().any(|&i| i >= 4);
     let data = &problem.views[view];
-    // The upper triangle of J^T J, by rows; J^T r.
-    let mut h = [[0.0f64; N]; N];
-    let mut g = [0.0f64; N];
-    let mut pixel_cost = 0.0;
-    for (p, q) in data.object.iter().zip(data.image) {
-        let (a, b, res) =
-            point_rows::<N>(camera, free, &log_scale, distortion_columns, pose, p, q)?;
-        pixel_cost += res.x * res.x + res.y * res.y;
-        for i in 0..N {
-            let (ai, bi) = (a[i], b[i]);
-            g[i] += ai * res.x + bi * res.y;
-            for j in i..N {
-                h[i][j] += ai * a[j] + bi * b[j];
-            }
+    let mut acc = Lanes::<N>::new();
+    if !distortion_columns && camera.distortion.is_zero() {
+        let mut pick = [0; 9];
+        pick[..free.len()].copy_from_slice(free);
+        for (ps, qs) in data.object.chunks(LANES).zip(data.image.chunks(LANES)) {
+            acc.add(ps, qs, |p, q| {
+                pinhole_rows::<N>(&camera.intrinsics, &pick, pose, p, q)
+            })?;
+        }
+    } else {
+        for (ps, qs) in data.object.chunks(LANES).zip(data.image.chunks(LANES)) {
+            acc.add(ps, qs, |p, q| {
+                point_rows::<N>(camera, free, &log_scale, distortion_columns, pose, p, q)
+            })?;
         }
     }
+    let (h, g, pixel_cost) = acc.sum();
     let wt = problem.weight();
     let nc = N - 6;
     let at = |i: usize, j: usize| if i <= j { h[i][j] } else { h[j][i] } * wt;
@@ -135,6 +290,20 @@ pub(crate) fn view_cost(
     let r = &pose.rotation;
     let (r1, r2) = (r.column(0), r.column(1));
     let mut cost = 0.0;
+    if camera.distortion.is_zero() {
+        // The pinhole, without a branch per point.
+        let k = &camera.intrinsics;
+        let (f, fy) = (k.f, k.fy());
+        let mut in_front = true;
+        for (p, q) in object.iter().zip(image) {
+            let xc = r1 * p.x + r2 * p.y + pose.translation;
+            in_front &= xc.z > 0.0;
+            let iz = 1.0 / xc.z;
+            let (du, dv) = (k.cx + f * (xc.x * iz) - q.x, k.cy + fy * (xc.y * iz) - q.y);
+            cost += du * du + dv * dv;
+        }
+        return in_front.then_some(cost);
+    }
     for (p, q) in object.iter().zip(image) {
         let xc = r1 * p.x + r2 * p.y + pose.translation;
         cost += (camera.project(&xc)? - q).norm_squared();
