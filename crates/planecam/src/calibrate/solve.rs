@@ -342,6 +342,13 @@ fn flag(
     (views, points)
 }
 
+/// The refinement stops once a step moves the answer by less than this fraction of its
+/// standard deviation ([`Problem::with_std_tolerance`]). On the shipped webcam photos
+/// (k1k2p1p2) that takes 9 to 10 steps instead of 15 to 25, and the answer differs from the
+/// one converged to rounding by at most 4.4e-4 of its std (f by 4e-5 px; the RMS by 1e-10
+/// relative).
+const STD_TOLERANCE: f64 = 1e-3;
+
 /// One refinement over the active views from `camera` and their poses.
 fn solve(
     active: &Active,
@@ -351,7 +358,7 @@ fn solve(
     max_iterations: usize,
 ) -> crate::refine::Refined {
     let data = active.data();
-    let problem = Problem::new(&data, modes, 1.0);
+    let problem = Problem::new(&data, modes, 1.0).with_std_tolerance(STD_TOLERANCE);
     refine(&problem, camera, poses, max_iterations)
 }
 

@@ -81,6 +81,7 @@ impl Distortion {
     }
 
     /// The distorted point, d(x'', y'') / d(x', y') and d(x'', y'') / d(k1, k2, p1, p2, k3).
+    #[inline(always)]
     pub fn apply_with_jacobians(
         &self,
         p: &Vector2<f64>,

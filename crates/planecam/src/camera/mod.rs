@@ -160,18 +160,6 @@ impl Camera {
         &self,
         x_cam: &Vector3<f64>,
     ) -> Option<(Vector2<f64>, Matrix2x3<f64>, SMatrix<f64, 2, 9>)> {
-        self.project_with_jacobians_of(x_cam, true)
-    }
-
-    /// [`Camera::project_with_jacobians`]; without `distortion_columns` the columns of the
-    /// distortion coefficients are left zero when the camera has none (the refinement asks
-    /// for them only when a coefficient is estimated).
-    #[inline]
-    pub(crate) fn project_with_jacobians_of(
-        &self,
-        x_cam: &Vector3<f64>,
-        distortion_columns: bool,
-    ) -> Option<(Vector2<f64>, Matrix2x3<f64>, SMatrix<f64, 2, 9>)> {
         if !(x_cam.z > 0.0) {
             return None;
         }
@@ -184,14 +172,6 @@ impl Camera {
             // those of the model at k = 0.
             let uv = Vector2::new(k.cx + f * n.x, k.cy + fy * n.y);
             let jx = Matrix2x3::new(f * iz, 0.0, -f * n.x * iz, 0.0, fy * iz, -fy * n.y * iz);
-            if !distortion_columns {
-                #[rustfmt::skip]
-                let ji = SMatrix::<f64, 2, 9>::from_row_slice(&[
-                    n.x, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                    k.alpha * n.y, f * n.y, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                ]);
-                return Some((uv, jx, ji));
-            }
             let r2 = n.x * n.x + n.y * n.y;
             let xy2 = 2.0 * n.x * n.y;
             #[rustfmt::skip]

@@ -47,7 +47,33 @@ impl<const M: usize> Cholesky<M> {
     /// The solution x of A x = b over the leading block (entries beyond it are zero).
     #[inline]
     pub(crate) fn solve(&self, b: &SVector<f64, M>) -> SVector<f64, M> {
-        let (l, n) = (&self.l, self.n);
+        self.backward(&self.forward(b))
+    }
+
+    /// L^-1 b over the leading block (entries beyond it are zero).
+    #[inline(always)]
+    pub(crate) fn forward(&self, b: &SVector<f64, M>) -> SVector<f64, M> {
+        // The full size as a constant, so that the loops unroll.
+        if self.n == M {
+            self.forward_upto(b, M)
+        } else {
+            self.forward_upto(b, self.n)
+        }
+    }
+
+    /// L^-T y over the leading block (entries beyond it are zero).
+    #[inline(always)]
+    pub(crate) fn backward(&self, y: &SVector<f64, M>) -> SVector<f64, M> {
+        if self.n == M {
+            self.backward_upto(y, M)
+        } else {
+            self.backward_upto(y, self.n)
+        }
+    }
+
+    #[inline(always)]
+    fn forward_upto(&self, b: &SVector<f64, M>, n: usize) -> SVector<f64, M> {
+        let l = &self.l;
         let mut x = SVector::<f64, M>::zeros();
         for i in 0..n {
             let mut v = b[i];
@@ -56,8 +82,15 @@ impl<const M: usize> Cholesky<M> {
             }
             x[i] = v * self.inv_diag[i];
         }
+        x
+    }
+
+    #[inline(always)]
+    fn backward_upto(&self, y: &SVector<f64, M>, n: usize) -> SVector<f64, M> {
+        let l = &self.l;
+        let mut x = SVector::<f64, M>::zeros();
         for i in (0..n).rev() {
-            let mut v = x[i];
+            let mut v = y[i];
             for k in i + 1..n {
                 v -= l[k][i] * x[k];
             }

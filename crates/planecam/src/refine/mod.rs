@@ -120,6 +120,9 @@ pub struct Problem<'a> {
     /// Standard deviation of the pixel noise per coordinate (weights the priors; scales the
     /// covariance).
     pub pixel_sigma: f64,
+    /// Converged also when a step moves the parameters by less than this fraction of their
+    /// standard deviation (0: off; see [`Problem::with_std_tolerance`]).
+    std_tolerance: f64,
     free: Free,
 }
 
@@ -129,8 +132,21 @@ impl<'a> Problem<'a> {
             views,
             modes,
             pixel_sigma,
+            std_tolerance: 0.0,
             free: Free::of(&modes),
         }
+    }
+
+    /// Stop also when a step moves the parameters by less than `fraction` of their standard
+    /// deviation: when its Mahalanobis length under the Gauss-Newton covariance, with the pixel
+    /// noise estimated from the residuals (sum of squares / degrees of freedom), is below
+    /// `fraction`. Gauss-Newton converges only linearly where the residuals are not small
+    /// against the curvature (weakly determined distortion terms: 25 steps on a webcam's 18
+    /// views), and the last steps move the answer by a negligible part of its uncertainty. On
+    /// exact data the noise estimate falls with the cost, so this never stops early there.
+    pub fn with_std_tolerance(mut self, fraction: f64) -> Self {
+        self.std_tolerance = fraction;
+        self
     }
 
     fn weight(&self) -> f64 {
@@ -269,8 +285,9 @@ fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f6
         s[(k, k)] += damp(system.u[(k, k)]);
     }
     let mut b = -system.g_c;
-    // Per view, with V its damped pose block: y = V^-1 W^T (one column per free intrinsic)
-    // and z = V^-1 g_p; then S -= W y, b += W z, and the pose step is -(z + y dc).
+    // Per view, with V = L L^T its damped pose block: y = L^-1 W^T (one column per free
+    // intrinsic) and z = L^-1 g_p; then S -= y^T y, b += y^T z, and the pose step is
+    // -L^-T (z + y dc).
     let mut parts = Vec::with_capacity(system.views.len());
     for v in &system.views {
         let mut vd = v.v;
@@ -278,29 +295,27 @@ fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f6
             vd[(k, k)] += damp(v.v[(k, k)]);
         }
         let c = Cholesky::<6>::new(&vd, 6)?;
-        let z = c.solve(&v.g_p);
-        let w_row = |a: usize| Vector6::from_fn(|l, _| v.w[(a, l)]);
+        let z = c.forward(&v.g_p);
         let mut y = [Vector6::zeros(); 9];
         for (a, ya) in y.iter_mut().enumerate().take(nc) {
-            *ya = c.solve(&w_row(a));
+            *ya = c.forward(&Vector6::from_fn(|l, _| v.w[(a, l)]));
         }
         for a in 0..nc {
-            let wa = w_row(a);
             for cc in 0..=a {
-                let d = wa.dot(&y[cc]);
+                let d = y[a].dot(&y[cc]);
                 s[(a, cc)] -= d;
                 if cc != a {
                     s[(cc, a)] -= d;
                 }
             }
-            b[a] += wa.dot(&z);
+            b[a] += y[a].dot(&z);
         }
-        parts.push((y, z));
+        parts.push((c, y, z));
     }
     let dc = Cholesky::<9>::new(&s, nc)?.solve(&b);
     let dp = parts
         .iter()
-        .map(|(y, z)| -(z + (0..nc).fold(Vector6::zeros(), |acc, a| acc + y[a] * dc[a])))
+        .map(|(c, y, z)| -c.backward(&(0..nc).fold(*z, |acc, a| acc + y[a] * dc[a])))
         .collect();
     Some((dc, dp))
 }
@@ -435,16 +450,33 @@ pub fn refine_interruptible(
             Some((next_pixel, next)) if next.is_finite() && next <= current => {
                 let small = step_size(problem, &camera, &poses, &dc, &dp);
                 let decrease = current - next;
+                let negligible = problem.std_tolerance > 0.0 && {
+                    // -g . dx = dx^T (H + lambda D) dx: the step's squared Mahalanobis
+                    // length (times the noise variance in the cost's units).
+                    let length2 = -(0..nc).map(|k| system.g_c[k] * dc[k]).sum::<f64>()
+                        - system
+                            .views
+                            .iter()
+                            .zip(&dp)
+                            .map(|(v, d)| v.g_p.dot(d))
+                            .sum::<f64>();
+                    let dof = problem.residuals() as f64 - (nc + 6 * poses.len()) as f64;
+                    let variance = next_pixel * problem.weight() / dof;
+                    dof > 0.0
+                        && length2 >= 0.0
+                        && length2 <= problem.std_tolerance.powi(2) * variance
+                };
                 camera = cand_camera;
                 poses = cand_poses;
                 iterations += 1;
                 lambda = (lambda / 10.0).max(1e-15);
                 // Converged when the step is negligible; a decrease at the rounding level of
                 // the cost alone is not enough (f is determined far more finely than the cost
-                // resolves), unless the step is small too. The normal equations are then kept
-                // from the point before this step (closer than 1e-7 relative: their covariance
-                // differs by as little), which saves one pass over the points.
-                if small <= 1e-8 || (decrease <= 1e-16 * next && small <= 1e-7) {
+                // resolves), unless the step is small too; or when the step is a negligible part of
+                // the uncertainty ([`Problem::with_std_tolerance`]). The normal equations are
+                // then kept from the point before this step (so close that their covariance
+                // differs at that level only), which saves one pass over the points.
+                if small <= 1e-8 || (decrease <= 1e-16 * next && small <= 1e-7) || negligible {
                     return Ok(Refined {
                         camera,
                         poses,

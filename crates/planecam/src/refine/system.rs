@@ -28,38 +28,62 @@ pub(crate) struct ViewSystem {
 }
 
 /// The residual of one point and its two Jacobian rows in the compact order (the estimated
-/// intrinsics, then rx, ry, rz, tx, ty, tz); `None` if the point is not in front of the camera.
+/// intrinsics, then rx, ry, rz, tx, ty, tz), for the camera with OpenCV's distortion
+/// ([`Camera::project_with_jacobians`], written out here): `pick` holds the estimated
+/// intrinsics' indices in f, alpha, cx, cy, k1, k2, p1, p2, k3. `None` if the point is not in
+/// front of the camera.
 #[inline(always)]
 fn point_rows<const N: usize>(
     camera: &Camera,
-    free: &[usize],
-    log_scale: &[f64; 9],
-    distortion_columns: bool,
+    pick: &[usize; 9],
     pose: &Pose,
     p: &Vector2<f64>,
     q: &Vector2<f64>,
-) -> Option<([f64; N], [f64; N], Vector2<f64>)> {
+) -> Option<Row<N>> {
     let r = &pose.rotation;
     // Plane points have z = 0: R X = x r1 + y r2.
     let xr = r.column(0) * p.x + r.column(1) * p.y;
     let xc = xr + pose.translation;
-    let (uv, jx, ji) = camera.project_with_jacobians_of(&xc, distortion_columns)?;
+    if !(xc.z > 0.0) {
+        return None;
+    }
+    let k = &camera.intrinsics;
+    let (f, fy) = (k.f, k.fy());
+    let iz = 1.0 / xc.z;
+    let n = Vector2::new(xc.x * iz, xc.y * iz);
+    let (d, jn, jk) = camera.distortion.apply_with_jacobians(&n);
+    let res = Vector2::new(k.cx + f * d.x - q.x, k.cy + fy * d.y - q.y);
+    // d / d (log f, log alpha, cx, cy, k1, k2, p1, p2, k3) of u and of v (f and alpha are
+    // optimised in the log: d / d log x = x d / dx).
+    #[rustfmt::skip]
+    let du = [
+        f * d.x, 0.0, 1.0, 0.0,
+        f * jk[(0, 0)], f * jk[(0, 1)], f * jk[(0, 2)], f * jk[(0, 3)], f * jk[(0, 4)],
+    ];
+    #[rustfmt::skip]
+    let dv = [
+        fy * d.y, fy * d.y, 0.0, 1.0,
+        fy * jk[(1, 0)], fy * jk[(1, 1)], fy * jk[(1, 2)], fy * jk[(1, 3)], fy * jk[(1, 4)],
+    ];
     let nc = N - 6;
     let mut a = [0.0; N];
     let mut b = [0.0; N];
-    for (k, &index) in free.iter().enumerate().take(nc) {
-        // f and alpha are optimised in the log: d / d log x = x d / dx.
-        a[k] = ji[(0, index)] * log_scale[index];
-        b[k] = ji[(1, index)] * log_scale[index];
+    for k in 0..nc {
+        a[k] = du[pick[k]];
+        b[k] = dv[pick[k]];
     }
+    // d pixel / d X_cam = diag(f, fy) (d distorted / d n) (d n / d X_cam), with
+    // d n / d X_cam = [[1/z, 0, -x/z], [0, 1/z, -y/z]].
+    let row =
+        |s: f64, j0: f64, j1: f64| [s * j0 * iz, s * j1 * iz, -s * (j0 * n.x + j1 * n.y) * iz];
     pose_columns(
         &mut a,
         &mut b,
         &xr,
-        [jx[(0, 0)], jx[(0, 1)], jx[(0, 2)]],
-        [jx[(1, 0)], jx[(1, 1)], jx[(1, 2)]],
+        row(f, jn[(0, 0)], jn[(0, 1)]),
+        row(fy, jn[(1, 0)], jn[(1, 1)]),
     );
-    Some((a, b, uv - q))
+    Some((a, b, res))
 }
 
 /// The last six entries of both rows: d X_cam / d rotation increment = -[xr]x, so each
@@ -82,8 +106,7 @@ fn pose_columns<const N: usize>(
 }
 
 /// [`point_rows`] for a camera without distortion and with no distortion coefficient
-/// estimated (the pinhole of eq. (1)): the same rows, written out, with the estimated
-/// intrinsics among f, alpha, cx, cy picked by `pick` (their index in f, alpha, cx, cy).
+/// estimated (the pinhole of eq. (1)): the same rows with the distortion terms left out.
 #[inline(always)]
 fn pinhole_rows<const N: usize>(
     k: &Intrinsics,
@@ -91,7 +114,7 @@ fn pinhole_rows<const N: usize>(
     pose: &Pose,
     p: &Vector2<f64>,
     q: &Vector2<f64>,
-) -> Option<([f64; N], [f64; N], Vector2<f64>)> {
+) -> Option<Row<N>> {
     let r = &pose.rotation;
     let xr = r.column(0) * p.x + r.column(1) * p.y;
     let xc = xr + pose.translation;
@@ -163,23 +186,13 @@ impl<const N: usize> Lanes<N> {
         }
     }
 
-    /// Adds up to [`LANES`] points, their rows given by `rows`; `None` if `rows` gives none.
+    /// Adds the rows of [`LANES`] points (zero rows add nothing).
     #[inline(always)]
-    fn add(
-        &mut self,
-        ps: &[Vector2<f64>],
-        qs: &[Vector2<f64>],
-        rows: impl Fn(&Vector2<f64>, &Vector2<f64>) -> Option<([f64; N], [f64; N], Vector2<f64>)>,
-    ) -> Option<()> {
-        // Unused lanes (a short last chunk) are zero rows and add nothing.
-        let mut lanes = [([0.0; N], [0.0; N], Vector2::zeros()); LANES];
-        for (lane, (p, q)) in lanes.iter_mut().zip(ps.iter().zip(qs)) {
-            *lane = rows(p, q)?;
-        }
-        let a: [[f64; LANES]; N] = std::array::from_fn(|i| lanes.map(|r| r.0[i]));
-        let b: [[f64; LANES]; N] = std::array::from_fn(|i| lanes.map(|r| r.1[i]));
-        let rx = lanes.map(|r| r.2.x);
-        let ry = lanes.map(|r| r.2.y);
+    fn add(&mut self, lanes: &[Row<N>; LANES]) {
+        let a: [[f64; LANES]; N] = std::array::from_fn(|i| std::array::from_fn(|l| lanes[l].0[i]));
+        let b: [[f64; LANES]; N] = std::array::from_fn(|i| std::array::from_fn(|l| lanes[l].1[i]));
+        let rx: [f64; LANES] = std::array::from_fn(|l| lanes[l].2.x);
+        let ry: [f64; LANES] = std::array::from_fn(|l| lanes[l].2.y);
         for l in 0..LANES {
             self.cost[l] += rx[l] * rx[l] + ry[l] * ry[l];
         }
@@ -196,7 +209,6 @@ impl<const N: usize> Lanes<N> {
                 }
             }
         }
-        Some(())
     }
 
     /// The lanes summed: (the triangle of J^T J, J^T r, pixel cost).
@@ -206,6 +218,69 @@ impl<const N: usize> Lanes<N> {
         let h = self.h.each_ref().map(|row| row.each_ref().map(total));
         (h, self.g.each_ref().map(total), total(&self.cost))
     }
+}
+
+/// The residual of one point and its two Jacobian rows (see [`point_rows`]).
+type Row<const N: usize> = ([f64; N], [f64; N], Vector2<f64>);
+
+/// How the rows of a point are computed: [`pinhole_rows`] or [`point_rows`].
+trait Rows<const N: usize> {
+    fn rows(&self, p: &Vector2<f64>, q: &Vector2<f64>) -> Option<Row<N>>;
+}
+
+struct Pinhole<'a> {
+    intrinsics: &'a Intrinsics,
+    pick: [usize; 9],
+    pose: &'a Pose,
+}
+
+impl<const N: usize> Rows<N> for Pinhole<'_> {
+    #[inline(always)]
+    fn rows(&self, p: &Vector2<f64>, q: &Vector2<f64>) -> Option<Row<N>> {
+        pinhole_rows::<N>(self.intrinsics, &self.pick, self.pose, p, q)
+    }
+}
+
+struct Distorted<'a> {
+    camera: &'a Camera,
+    pick: [usize; 9],
+    pose: &'a Pose,
+}
+
+impl<const N: usize> Rows<N> for Distorted<'_> {
+    #[inline(always)]
+    fn rows(&self, p: &Vector2<f64>, q: &Vector2<f64>) -> Option<Row<N>> {
+        point_rows::<N>(self.camera, &self.pick, self.pose, p, q)
+    }
+}
+
+/// Adds every point of a view, [`LANES`] at a time; `None` if a point is not in front.
+#[inline(always)]
+fn add_points<const N: usize, R: Rows<N>>(
+    acc: &mut Lanes<N>,
+    rows: &R,
+    object: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+) -> Option<()> {
+    let (mut ps, mut qs) = (object.chunks_exact(LANES), image.chunks_exact(LANES));
+    for (p, q) in (&mut ps).zip(&mut qs) {
+        acc.add(&[
+            rows.rows(&p[0], &q[0])?,
+            rows.rows(&p[1], &q[1])?,
+            rows.rows(&p[2], &q[2])?,
+            rows.rows(&p[3], &q[3])?,
+        ]);
+    }
+    let (p, q) = (ps.remainder(), qs.remainder());
+    if !p.is_empty() {
+        // The last lanes are zero rows.
+        let mut last = [([0.0; N], [0.0; N], Vector2::zeros()); LANES];
+        for (lane, (p, q)) in last.iter_mut().zip(p.iter().zip(q)) {
+            *lane = rows.rows(p, q)?;
+        }
+        acc.add(&last);
+    }
+    Some(())
 }
 
 /// [`accumulate_with`], compiled for AVX2 and FMA too and run that way where the processor has
@@ -246,25 +321,20 @@ fn accumulate_with<const N: usize>(
     view: usize,
 ) -> Option<ViewSystem> {
     let free = problem.free.indices();
-    let params = camera.params();
-    let log_scale: [f64; 9] = std::array::from_fn(|i| if i < 2 { params[i] } else { 1.0 });
-    let distortion_columns = free.iter().any(|&i| i >= 4);
     let data = &problem.views[view];
+    let mut pick = [0; 9];
+    pick[..free.len()].copy_from_slice(free);
     let mut acc = Lanes::<N>::new();
-    if !distortion_columns && camera.distortion.is_zero() {
-        let mut pick = [0; 9];
-        pick[..free.len()].copy_from_slice(free);
-        for (ps, qs) in data.object.chunks(LANES).zip(data.image.chunks(LANES)) {
-            acc.add(ps, qs, |p, q| {
-                pinhole_rows::<N>(&camera.intrinsics, &pick, pose, p, q)
-            })?;
-        }
+    if free.iter().all(|&i| i < 4) && camera.distortion.is_zero() {
+        let rows = Pinhole {
+            intrinsics: &camera.intrinsics,
+            pick,
+            pose,
+        };
+        add_points(&mut acc, &rows, data.object, data.image)?;
     } else {
-        for (ps, qs) in data.object.chunks(LANES).zip(data.image.chunks(LANES)) {
-            acc.add(ps, qs, |p, q| {
-                point_rows::<N>(camera, free, &log_scale, distortion_columns, pose, p, q)
-            })?;
-        }
+        let rows = Distorted { camera, pick, pose };
+        add_points(&mut acc, &rows, data.object, data.image)?;
     }
     let (h, g, pixel_cost) = acc.sum();
     let wt = problem.weight();

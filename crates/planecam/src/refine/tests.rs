@@ -131,6 +131,90 @@ fn analytic_normal_equations_match_finite_differences() {
     }
 }
 
+/// The residuals (projected minus observed, x then y per point) of every view.
+fn residual_vector(data: &[ViewData<'_>], cam: &Camera, poses: &[Pose]) -> DVector<f64> {
+    let mut r = Vec::new();
+    for (v, pose) in data.iter().zip(poses) {
+        for (p, q) in v.object.iter().zip(v.image) {
+            let xc = pose.rotation * nalgebra::Vector3::new(p.x, p.y, 0.0) + pose.translation;
+            let e = cam.project(&xc).unwrap() - q;
+            r.extend([e.x, e.y]);
+        }
+    }
+    DVector::from_vec(r)
+}
+
+#[test]
+fn each_view_block_is_that_of_the_finite_difference_jacobian() {
+    // Every path of the accumulation (the pinhole rows, the rows with distortion, any subset
+    // of estimated intrinsics, a point count that is not a multiple of the lanes) against
+    // J^T J and J^T r from a central-difference Jacobian of the residuals.
+    let (object, image, poses) = views(1, 11, 0.5);
+    let data = view_data(&object, &image);
+    let pinhole = Camera::pinhole(camera().intrinsics);
+    let free = |indices: &[usize]| {
+        let mut m = [Mode::Fixed; 9];
+        for &i in indices {
+            m[i] = Mode::Free;
+        }
+        Modes(m)
+    };
+    let cases: [(&Camera, Modes); 7] = [
+        (&pinhole, Modes::FIXED),
+        (&pinhole, free(&[0, 1])),
+        (&pinhole, free(&[0, 2, 3])),
+        (&pinhole, free(&[1, 4, 6])),
+        (&camera(), free(&[0, 1])),
+        (&camera(), free(&[3, 5, 8])),
+        (&camera(), all_free()),
+    ];
+    for (cam, modes) in cases {
+        let problem = Problem::new(&data, modes, 0.7);
+        let nc = problem.free.len();
+        let n = nc + 6;
+        let m = 2 * data[0].object.len();
+        let mut jac = DMatrix::zeros(m, n);
+        for k in 0..n {
+            let h = 1e-6;
+            let mut e = DVector::zeros(n);
+            e[k] = h;
+            let (c1, p1) = moved(&problem, cam, &poses, &e);
+            let (c0, p0) = moved(&problem, cam, &poses, &(-&e));
+            let col =
+                (residual_vector(&data, &c1, &p1) - residual_vector(&data, &c0, &p0)) / (2.0 * h);
+            jac.set_column(k, &col);
+        }
+        let r = residual_vector(&data, cam, &poses);
+        let w = 1.0 / (0.7 * 0.7);
+        let jtj = jac.transpose() * &jac * w;
+        let jtr = jac.transpose() * &r * w;
+        let s = view_system(&problem, cam, &poses[0], 0).unwrap();
+        let analytic = |i: usize, j: usize| match (i < nc, j < nc) {
+            (true, true) => s.u[(i, j)],
+            (true, false) => s.w[(i, j - nc)],
+            (false, true) => s.w[(j, i - nc)],
+            (false, false) => s.v[(i - nc, j - nc)],
+        };
+        let scale = jtj.abs().max();
+        for i in 0..n {
+            for j in 0..n {
+                let (a, b) = (analytic(i, j), jtj[(i, j)]);
+                assert!(
+                    (a - b).abs() < 1e-6 * scale,
+                    "{modes:?}: J^T J ({i}, {j}): {a} vs {b}"
+                );
+            }
+            let g = if i < nc { s.g_c[i] } else { s.g_p[i - nc] };
+            assert!(
+                (g - jtr[i]).abs() < 1e-6 * (1.0 + jtr.abs().max()),
+                "{modes:?}: J^T r {i}: {g} vs {}",
+                jtr[i]
+            );
+        }
+        assert!((s.pixel_cost - r.norm_squared()).abs() < 1e-9 * r.norm_squared());
+    }
+}
+
 #[test]
 fn schur_covariance_equals_the_dense_inverse() {
     let (object, image, poses) = views(3, 12, 0.5);
@@ -238,4 +322,50 @@ fn refinement_recovers_an_exact_camera_from_a_perturbed_start() {
     let pose_only = Problem::new(&data, Modes::FIXED, 1.0);
     let out = refine(&pose_only, &start, &start_poses, 50);
     assert_eq!(out.camera, start);
+}
+
+#[test]
+fn the_std_tolerance_stops_within_that_part_of_the_std_and_keeps_exact_data_exact() {
+    let mut modes = all_free();
+    modes.0[8] = Mode::Fixed;
+    let truth = camera();
+    let mut start = truth;
+    start.intrinsics.f *= 1.05;
+    start.intrinsics.cx += 8.0;
+    start.distortion = Distortion::ZERO;
+    for sigma in [0.0, 0.5] {
+        let (object, image, poses) = views(6, 30, sigma);
+        let data = view_data(&object, &image);
+        let exact = Problem::new(&data, modes, 1.0);
+        let tolerant = Problem::new(&data, modes, 1.0).with_std_tolerance(1e-3);
+        let full = refine(&exact, &start, &poses, 200);
+        let early = refine(&tolerant, &start, &poses, 200);
+        assert!(full.converged && early.converged);
+        assert!(early.iterations <= full.iterations);
+        let (a, b) = (early.camera.params(), full.camera.params());
+        if sigma == 0.0 {
+            for k in 0..8 {
+                assert!(
+                    (a[k] - b[k]).abs() < 1e-7 * b[k].abs().max(1.0),
+                    "param {k}"
+                );
+            }
+            assert!(early.pixel_cost < 1e-16, "{}", early.pixel_cost);
+        } else {
+            // Within the tolerance of the std (the noise estimated from the residuals).
+            let dof = exact.residuals() as f64 - (8 + 6 * poses.len()) as f64;
+            let cov = covariance(&exact, &full.camera, &full.poses)
+                .unwrap()
+                .scaled(full.pixel_cost / dof);
+            for k in 0..8 {
+                let std = cov.intrinsics[(k, k)].sqrt();
+                assert!(
+                    (a[k] - b[k]).abs() <= 1e-3 * std,
+                    "param {k}: {} vs {} (std {std})",
+                    a[k],
+                    b[k]
+                );
+            }
+        }
+    }
 }
