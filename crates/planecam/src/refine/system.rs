@@ -292,7 +292,7 @@ fn accumulate<const N: usize>(
     pose: &Pose,
     view: usize,
 ) -> Option<ViewSystem> {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", not(feature = "baseline")))]
     {
         #[target_feature(enable = "avx2,fma")]
         unsafe fn wide<const N: usize>(
