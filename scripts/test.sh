@@ -15,6 +15,9 @@ cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 step "cargo test (core crate; no Python needed)"
 cargo test --quiet
+# The refinement's inner loop also has an AVX2 + FMA build chosen at run time; test the
+# baseline build too (on a machine with AVX2 the line above tests the other).
+cargo test --quiet -p planecam --features baseline --lib refine
 
 step "python lint, types, stubs"
 python3 -m ruff check python tests benchmarks

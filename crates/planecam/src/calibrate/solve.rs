@@ -676,7 +676,7 @@ fn jackknife(
             let keep = |k: &usize| *k != leave;
             let sub: Vec<ViewData<'_>> = (0..v).filter(keep).map(|k| data[k]).collect();
             let sub_poses: Vec<Pose> = (0..v).filter(keep).map(|k| poses[k]).collect();
-            let problem = Problem::new(&sub, modes, 1.0);
+            let problem = Problem::new(&sub, modes, 1.0).with_std_tolerance(STD_TOLERANCE);
             let r = refine(&problem, camera, &sub_poses, max_iterations);
             r.pixel_cost.is_finite().then(|| r.camera.params())
         };
