@@ -428,6 +428,29 @@ def test_ctrl_c_stops_a_refinement_of_very_many_points():
         timer.cancel()
 
 
+def test_ctrl_c_stops_a_calibration_of_very_many_views():
+    # 5000 views of a 10 x 10 board: each refinement step is a pass over half a million
+    # points; Ctrl-C is honoured between steps.
+    rng = np.random.default_rng(3)
+    g = np.stack(np.meshgrid(np.arange(10.0), np.arange(10.0)), -1).reshape(-1, 2) * 0.1
+    views = []
+    for _ in range(5000):
+        a, b = rng.uniform(-0.5, 0.5, 2)
+        ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+        R = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]]) @ np.array(
+            [[1, 0, 0], [0, ca, -sa], [0, sa, ca]]
+        )
+        xc = np.c_[g - 0.45, np.zeros(len(g))] @ R.T + [0, 0, rng.uniform(2, 4)]
+        img = 800 * xc[:, :2] / xc[:, 2:] + PP + rng.normal(0, 0.3, (len(g), 2))
+        views.append((g, img))
+    timer = interrupt_after(0.05)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            pc.calibrate(views, (2 * PP[0] + 1, 2 * PP[1] + 1))
+    finally:
+        timer.cancel()
+
+
 def test_ctrl_c_stops_the_robust_sampling():
     # Pure outliers and a sample limit of 10^7: seconds of sampling without Ctrl-C.
     rng = np.random.default_rng(2)

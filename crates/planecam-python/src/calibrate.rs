@@ -8,7 +8,7 @@ use planecam::{Arg, Error};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::options::{choice, flag, guard, optional_number, whole, Given};
+use crate::options::{choice, finish, flag, guard, optional_number, whole, Given, Signals};
 use crate::{read_image_points, read_object_points, read_pair, solve_options, to_py_err};
 
 /// The core's views, borrowing the points read from Python.
@@ -266,7 +266,7 @@ fn run_calibrate<'py>(
     uncertainty: &str,
     a: CalibrateArgs,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use planecam::calibrate::{calibrate, CalibrateOptions, Model, Uncertainty};
+    use planecam::calibrate::{calibrate_interruptible, CalibrateOptions, Model, Uncertainty};
     let CalibrateArgs {
         fix_alpha,
         reject_outliers,
@@ -294,9 +294,10 @@ fn run_calibrate<'py>(
         planarity_tol,
     };
     let views = borrow_views(&objs, &imgs);
-    let c = py
-        .detach(|| calibrate(&views, size, &opts))
-        .map_err(|e| to_py_err(py, e))?;
+    // Ctrl-C is honoured between refinement steps (planecam::interrupt).
+    let signals = Signals::default();
+    let result = py.detach(|| calibrate_interruptible(&views, size, &opts, &signals));
+    let c = finish(py, &signals, result)?;
     let d = PyDict::new(py);
     let k = &c.camera.intrinsics;
     d.set_item("f", k.f)?;

@@ -26,7 +26,9 @@ use crate::plane::PlaneFrame;
 pub mod solve;
 
 pub use linear::{linear_start, Start, StartMethod, StartOptions};
-pub use solve::{calibrate, CalibrateOptions, Calibration, Model, Uncertainty};
+pub use solve::{
+    calibrate, calibrate_interruptible, CalibrateOptions, Calibration, Model, Uncertainty,
+};
 
 /// The object points of one view: plane coordinates, or coplanar 3-D points in any frame.
 #[derive(Debug, Clone, Copy)]

@@ -22,7 +22,8 @@ use super::linear::{linear_start, Start, StartOptions};
 use super::{prepare_views, PlaneView, View};
 use crate::camera::Camera;
 use crate::error::{Arg, Error, Result};
-use crate::refine::{covariance, refine, Mode, Modes, Pose, Problem, ViewData};
+use crate::interrupt::{Interrupt, Never};
+use crate::refine::{covariance, refine_interruptible, Mode, Modes, Pose, Problem, ViewData};
 
 /// The distortion models (OpenCV's formulas and order); the name says which coefficients
 /// are free, the others are zero.
@@ -356,10 +357,11 @@ fn solve(
     camera: &Camera,
     poses: &[Pose],
     max_iterations: usize,
-) -> crate::refine::Refined {
+    interrupt: &dyn Interrupt,
+) -> Result<crate::refine::Refined> {
     let data = active.data();
     let problem = Problem::new(&data, modes, 1.0).with_std_tolerance(STD_TOLERANCE);
-    refine(&problem, camera, poses, max_iterations)
+    refine_interruptible(&problem, camera, poses, max_iterations, interrupt)
 }
 
 fn views_needed(opts: &CalibrateOptions) -> usize {
@@ -375,6 +377,17 @@ pub fn calibrate(
     views: &[View<'_>],
     image_size: Vector2<f64>,
     opts: &CalibrateOptions,
+) -> Result<Calibration> {
+    calibrate_interruptible(views, image_size, opts, &Never)
+}
+
+/// [`calibrate`], asking `interrupt` between refinement steps
+/// ([`crate::refine::refine_interruptible`]): `Err(Error::Interrupted)` when it says stop.
+pub fn calibrate_interruptible(
+    views: &[View<'_>],
+    image_size: Vector2<f64>,
+    opts: &CalibrateOptions,
+    interrupt: &dyn Interrupt,
 ) -> Result<Calibration> {
     check(opts)?;
     let plane_views = prepare_views(views, opts.planarity_tol)?;
@@ -429,7 +442,14 @@ pub fn calibrate(
             .iter()
             .map(|v| poses[v.0].expect("active views have poses"))
             .collect();
-        let r = solve(&active, modes, &camera, &pose_list, opts.max_iterations);
+        let r = solve(
+            &active,
+            modes,
+            &camera,
+            &pose_list,
+            opts.max_iterations,
+            interrupt,
+        )?;
         if !r.pixel_cost.is_finite() {
             return Err(Error::InvalidValue {
                 arg: Arg::Views,
@@ -517,7 +537,7 @@ pub fn calibrate(
         }];
         let problem = Problem::new(&data, Modes::FIXED, 1.0);
         let pose = poses[i].expect("usable views have poses");
-        let r = refine(&problem, &camera, &[pose], opts.max_iterations);
+        let r = refine_interruptible(&problem, &camera, &[pose], opts.max_iterations, interrupt)?;
         if r.pixel_cost.is_finite() {
             poses[i] = Some(r.poses[0]);
         }
@@ -575,7 +595,14 @@ pub fn calibrate(
     // The jackknife costs one solve per view: only when it is reported.
     let covariance_jackknife = match opts.uncertainty {
         Uncertainty::Noise => None,
-        _ => jackknife(&active, modes, &camera, &pose_list, opts.max_iterations),
+        _ => jackknife(
+            &active,
+            modes,
+            &camera,
+            &pose_list,
+            opts.max_iterations,
+            interrupt,
+        )?,
     };
     let nan = Mat9::from_element(f64::NAN);
     let covariance = match (opts.uncertainty, &covariance_noise, &covariance_jackknife) {
@@ -657,10 +684,11 @@ fn jackknife(
     camera: &Camera,
     poses: &[Pose],
     max_iterations: usize,
-) -> Option<Mat9> {
+    interrupt: &dyn Interrupt,
+) -> Result<Option<Mat9>> {
     let v = active.views.len();
     if v < 3 {
-        return None;
+        return Ok(None);
     }
     let data = active.data();
     let thetas = if v >= JACKKNIFE_ONE_STEP_MIN_VIEWS {
@@ -668,19 +696,26 @@ fn jackknife(
         // full solution gets it (the one-step jackknife, [`crate::refine::leave_one_out`]): one
         // assembly of the normal equations instead of one refinement per view.
         let problem = Problem::new(&data, modes, 1.0);
-        crate::refine::leave_one_out(&problem, camera, poses)?
+        match crate::refine::leave_one_out(&problem, camera, poses) {
+            Some(t) => t,
+            None => return Ok(None),
+        }
     } else {
         // Few views: each left out in turn and refined from the full solution (measured: the
         // one-step version understates the spread there, cx covered in 78 % of 8-view splits).
-        let refit = |leave: usize| -> Option<[f64; 9]> {
+        let refit = |leave: usize| -> Result<Option<[f64; 9]>> {
             let keep = |k: &usize| *k != leave;
             let sub: Vec<ViewData<'_>> = (0..v).filter(keep).map(|k| data[k]).collect();
             let sub_poses: Vec<Pose> = (0..v).filter(keep).map(|k| poses[k]).collect();
             let problem = Problem::new(&sub, modes, 1.0).with_std_tolerance(STD_TOLERANCE);
-            let r = refine(&problem, camera, &sub_poses, max_iterations);
-            r.pixel_cost.is_finite().then(|| r.camera.params())
+            let r = refine_interruptible(&problem, camera, &sub_poses, max_iterations, interrupt)?;
+            Ok(r.pixel_cost.is_finite().then(|| r.camera.params()))
         };
-        (0..v).map(refit).collect::<Option<Vec<_>>>()?
+        let refits = (0..v).map(refit).collect::<Result<Vec<_>>>()?;
+        match refits.into_iter().collect::<Option<Vec<_>>>() {
+            Some(t) => t,
+            None => return Ok(None),
+        }
     };
     let vf = v as f64;
     let mean: [f64; 9] = std::array::from_fn(|k| thetas.iter().map(|t| t[k]).sum::<f64>() / vf);
@@ -701,7 +736,7 @@ fn jackknife(
             0.0
         }
     });
-    c.iter().all(|x| x.is_finite()).then_some(c)
+    Ok(c.iter().all(|x| x.is_finite()).then_some(c))
 }
 
 #[cfg(test)]
@@ -759,6 +794,40 @@ mod tests {
             })
             .collect();
         (board, images, poses)
+    }
+
+    #[test]
+    fn an_interrupt_stops_the_calibration_and_otherwise_changes_nothing() {
+        let cam = truth();
+        let (board, images, _) = scene(&cam);
+        let views: Vec<View<'_>> = images
+            .iter()
+            .map(|q| View {
+                object: ObjectPoints::Plane(&board),
+                image: q,
+            })
+            .collect();
+        let size = Vector2::new(640.0, 480.0);
+        let opts = CalibrateOptions::default();
+        // Asked at the first refinement step: stops there.
+        let asked = std::cell::Cell::new(0);
+        let stop = || {
+            asked.set(asked.get() + 1);
+            true
+        };
+        assert_eq!(
+            calibrate_interruptible(&views, size, &opts, &stop).err(),
+            Some(Error::Interrupted)
+        );
+        assert_eq!(asked.get(), 1);
+        // Asked and told to go on: the same calibration as without asking.
+        let go_on = || {
+            asked.set(asked.get() + 1);
+            false
+        };
+        let c = calibrate_interruptible(&views, size, &opts, &go_on).unwrap();
+        assert!(asked.get() > 1);
+        assert_eq!(c.camera, calibrate(&views, size, &opts).unwrap().camera);
     }
 
     #[test]

@@ -320,14 +320,8 @@ fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f6
     Some((dc, dp))
 }
 
-/// The camera and poses moved by a step (compact intrinsics order).
-fn apply(
-    problem: &Problem<'_>,
-    camera: &Camera,
-    poses: &[Pose],
-    dc: &Vec9,
-    dp: &[Vector6<f64>],
-) -> (Camera, Vec<Pose>) {
+/// The camera moved by an intrinsics step (compact order).
+fn apply_intrinsics(problem: &Problem<'_>, camera: &Camera, dc: &Vec9) -> Camera {
     let mut params = camera.params();
     for (k, &index) in problem.free.indices().iter().enumerate() {
         if index < 2 {
@@ -336,6 +330,17 @@ fn apply(
             params[index] += dc[k];
         }
     }
+    Camera::from_params(&params)
+}
+
+/// The camera and poses moved by a step (compact intrinsics order).
+fn apply(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    poses: &[Pose],
+    dc: &Vec9,
+    dp: &[Vector6<f64>],
+) -> (Camera, Vec<Pose>) {
     let poses = poses
         .iter()
         .zip(dp)
@@ -344,7 +349,7 @@ fn apply(
             translation: pose.translation + Vector3::new(d[3], d[4], d[5]),
         })
         .collect();
-    (Camera::from_params(&params), poses)
+    (apply_intrinsics(problem, camera, dc), poses)
 }
 
 /// The largest step component, relative where the parameter has a scale: log f and log alpha
@@ -559,12 +564,11 @@ pub fn leave_one_out(
         s -= y * v.w.transpose();
         shares.push((share, reduced));
     }
-    let zero_poses = vec![Vector6::zeros(); poses.len()];
     shares
         .iter()
         .map(|(share, reduced)| {
             let dc = Cholesky::<9>::new(&(s - share), nc)?.solve(reduced);
-            Some(apply(problem, camera, poses, &dc, &zero_poses).0.params())
+            Some(apply_intrinsics(problem, camera, &dc).params())
         })
         .collect()
 }
