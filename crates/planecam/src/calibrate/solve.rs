@@ -796,17 +796,22 @@ mod tests {
         (board, images, poses)
     }
 
+    /// One view per image of the same board.
+    fn views_of<'a>(board: &'a [Vector2<f64>], images: &'a [Vec<Vector2<f64>>]) -> Vec<View<'a>> {
+        images
+            .iter()
+            .map(|q| View {
+                object: ObjectPoints::Plane(board),
+                image: q,
+            })
+            .collect()
+    }
+
     #[test]
     fn an_interrupt_stops_the_calibration_and_otherwise_changes_nothing() {
         let cam = truth();
         let (board, images, _) = scene(&cam);
-        let views: Vec<View<'_>> = images
-            .iter()
-            .map(|q| View {
-                object: ObjectPoints::Plane(&board),
-                image: q,
-            })
-            .collect();
+        let views = views_of(&board, &images);
         let size = Vector2::new(640.0, 480.0);
         let opts = CalibrateOptions::default();
         // Asked at the first refinement step: stops there.
@@ -834,13 +839,7 @@ mod tests {
     fn exact_on_noise_free_views_with_distortion_and_the_options_hold() {
         let cam = truth();
         let (board, images, poses) = scene(&cam);
-        let views: Vec<View<'_>> = images
-            .iter()
-            .map(|q| View {
-                object: ObjectPoints::Plane(&board),
-                image: q,
-            })
-            .collect();
+        let views = views_of(&board, &images);
         let c = calibrate(&views, Vector2::new(640.0, 480.0), &Default::default()).unwrap();
         let (got, want) = (c.camera.params(), cam.params());
         for k in 0..9 {

@@ -40,13 +40,7 @@ fn point_rows<const N: usize>(
     p: &Vector2<f64>,
     q: &Vector2<f64>,
 ) -> Option<Row<N>> {
-    let r = &pose.rotation;
-    // Plane points have z = 0: R X = x r1 + y r2.
-    let xr = r.column(0) * p.x + r.column(1) * p.y;
-    let xc = xr + pose.translation;
-    if !(xc.z > 0.0) {
-        return None;
-    }
+    let (xr, xc) = in_camera(pose, p)?;
     let k = &camera.intrinsics;
     let (f, fy) = (k.f, k.fy());
     let iz = 1.0 / xc.z;
@@ -65,6 +59,41 @@ fn point_rows<const N: usize>(
         fy * d.y, fy * d.y, 0.0, 1.0,
         fy * jk[(1, 0)], fy * jk[(1, 1)], fy * jk[(1, 2)], fy * jk[(1, 3)], fy * jk[(1, 4)],
     ];
+    // d pixel / d X_cam = diag(f, fy) (d distorted / d n) (d n / d X_cam), with
+    // d n / d X_cam = [[1/z, 0, -x/z], [0, 1/z, -y/z]].
+    let row =
+        |s: f64, j0: f64, j1: f64| [s * j0 * iz, s * j1 * iz, -s * (j0 * n.x + j1 * n.y) * iz];
+    let (ju, jv) = (
+        row(f, jn[(0, 0)], jn[(0, 1)]),
+        row(fy, jn[(1, 0)], jn[(1, 1)]),
+    );
+    let (a, b) = rows_of(&du, &dv, pick, &xr, ju, jv);
+    Some((a, b, res))
+}
+
+/// R X (plane points have z = 0: x r1 + y r2) and X_cam = R X + t of a plane point; `None`
+/// unless it is in front of the camera.
+#[inline(always)]
+fn in_camera(pose: &Pose, p: &Vector2<f64>) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let r = &pose.rotation;
+    let xr = r.column(0) * p.x + r.column(1) * p.y;
+    let xc = xr + pose.translation;
+    (xc.z > 0.0).then_some((xr, xc))
+}
+
+/// Both rows from their parts: the estimated intrinsics' entries of `du` and `dv` (the
+/// derivatives of u and v by every intrinsic; `pick` holds the estimated ones' indices), then
+/// the pose: d X_cam / d rotation increment = -[xr]x, so each rotation part is xr x (the row's
+/// d / d X_cam, `ju` or `jv`); the translation part is d / d X_cam itself.
+#[inline(always)]
+fn rows_of<const N: usize, const M: usize>(
+    du: &[f64; M],
+    dv: &[f64; M],
+    pick: &[usize; 9],
+    xr: &Vector3<f64>,
+    ju: [f64; 3],
+    jv: [f64; 3],
+) -> ([f64; N], [f64; N]) {
     let nc = N - 6;
     let mut a = [0.0; N];
     let mut b = [0.0; N];
@@ -72,37 +101,13 @@ fn point_rows<const N: usize>(
         a[k] = du[pick[k]];
         b[k] = dv[pick[k]];
     }
-    // d pixel / d X_cam = diag(f, fy) (d distorted / d n) (d n / d X_cam), with
-    // d n / d X_cam = [[1/z, 0, -x/z], [0, 1/z, -y/z]].
-    let row =
-        |s: f64, j0: f64, j1: f64| [s * j0 * iz, s * j1 * iz, -s * (j0 * n.x + j1 * n.y) * iz];
-    pose_columns(
-        &mut a,
-        &mut b,
-        &xr,
-        row(f, jn[(0, 0)], jn[(0, 1)]),
-        row(fy, jn[(1, 0)], jn[(1, 1)]),
-    );
-    Some((a, b, res))
-}
-
-/// The last six entries of both rows: d X_cam / d rotation increment = -[xr]x, so each
-/// rotation part is xr x (the row's d / d X_cam); the translation part is d / d X_cam itself.
-#[inline(always)]
-fn pose_columns<const N: usize>(
-    a: &mut [f64; N],
-    b: &mut [f64; N],
-    xr: &Vector3<f64>,
-    ju: [f64; 3],
-    jv: [f64; 3],
-) {
-    let nc = N - 6;
     let (ju, jv) = (Vector3::from(ju), Vector3::from(jv));
     let (ru, rv) = (xr.cross(&ju), xr.cross(&jv));
     a[nc..nc + 3].copy_from_slice(ru.as_slice());
     a[nc + 3..].copy_from_slice(ju.as_slice());
     b[nc..nc + 3].copy_from_slice(rv.as_slice());
     b[nc + 3..].copy_from_slice(jv.as_slice());
+    (a, b)
 }
 
 /// [`point_rows`] for a camera without distortion and with no distortion coefficient
@@ -115,12 +120,7 @@ fn pinhole_rows<const N: usize>(
     p: &Vector2<f64>,
     q: &Vector2<f64>,
 ) -> Option<Row<N>> {
-    let r = &pose.rotation;
-    let xr = r.column(0) * p.x + r.column(1) * p.y;
-    let xc = xr + pose.translation;
-    if !(xc.z > 0.0) {
-        return None;
-    }
+    let (xr, xc) = in_camera(pose, p)?;
     let (f, fy) = (k.f, k.fy());
     let iz = 1.0 / xc.z;
     let (nx, ny) = (xc.x * iz, xc.y * iz);
@@ -128,17 +128,11 @@ fn pinhole_rows<const N: usize>(
     // d / d (log f, log alpha, cx, cy) of u and of v.
     let du = [f * nx, 0.0, 1.0, 0.0];
     let dv = [fy * ny, fy * ny, 0.0, 1.0];
-    let nc = N - 6;
-    let mut a = [0.0; N];
-    let mut b = [0.0; N];
-    for k in 0..nc {
-        a[k] = du[pick[k]];
-        b[k] = dv[pick[k]];
-    }
     let (fz, fyz) = (f * iz, fy * iz);
-    pose_columns(
-        &mut a,
-        &mut b,
+    let (a, b) = rows_of(
+        &du,
+        &dv,
+        pick,
         &xr,
         [fz, 0.0, -fz * nx],
         [0.0, fyz, -fyz * ny],
