@@ -11,9 +11,9 @@
 //!   small angles about the **camera** axes) and t (tx, ty, tz).
 //!
 //! The cost is sum |pixel residual|^2 / pixel_sigma^2 + sum over the priors of
-//! ((x - mean) / sigma)^2. Levenberg-Marquardt (Marquardt's diagonal damping) with analytic
-//! Jacobians ([`Camera::project_with_jacobians`]); f and alpha are optimised as log f and
-//! log alpha so that they stay positive. Each step solves the normal equations by the Schur
+//! ((x - mean) / sigma)^2. Levenberg-Marquardt (Marquardt's diagonal damping, Nielsen's update
+//! of it) with analytic Jacobians ([`Camera::project_with_jacobians`]); f and alpha are
+//! optimised as log f and log alpha so that they stay positive. Each step solves the normal equations by the Schur
 //! complement on the pose blocks (Triggs et al. 2000, section 6.1), so the work per iteration is
 //! linear in the number of views.
 
@@ -422,6 +422,7 @@ pub fn refine_interruptible(
     // Gauss-Newton, since damping slows the steps along the long valleys of strongly
     // correlated parameters (f against the distance) by orders of magnitude.
     let mut lambda = 1e-9;
+    let mut nu = 2.0;
     let mut iterations = 0;
     let mut converged = false;
     while iterations < max_iterations {
@@ -441,7 +442,8 @@ pub fn refine_interruptible(
             break;
         }
         let Some((dc, dp)) = step(&system, nc, lambda) else {
-            lambda *= 10.0;
+            lambda *= nu;
+            nu *= 2.0;
             if lambda > 1e16 {
                 converged = true;
                 break;
@@ -474,7 +476,30 @@ pub fn refine_interruptible(
                 camera = cand_camera;
                 poses = cand_poses;
                 iterations += 1;
-                lambda = (lambda / 10.0).max(1e-15);
+                // Nielsen's update (Madsen, Nielsen & Tingleff 2004, eq. 3.16): by the gain
+                // ratio, so that a run of small accepted steps (a curved valley) does not
+                // alternate between a damping that is refused and one that is accepted.
+                let damping: f64 = (0..nc)
+                    .map(|k| system.u[(k, k)].max(1e-12) * dc[k] * dc[k])
+                    .chain(system.views.iter().zip(&dp).flat_map(|(v, d)| {
+                        (0..6).map(move |k| v.v[(k, k)].max(1e-12) * d[k] * d[k])
+                    }))
+                    .sum();
+                let g_dx: f64 = (0..nc).map(|k| system.g_c[k] * dc[k]).sum::<f64>()
+                    + system
+                        .views
+                        .iter()
+                        .zip(&dp)
+                        .map(|(v, d)| v.g_p.dot(d))
+                        .sum::<f64>();
+                let predicted = -g_dx + lambda * damping;
+                let rho = if predicted > 0.0 {
+                    decrease / predicted
+                } else {
+                    1.0
+                };
+                lambda = (lambda * (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3))).max(1e-15);
+                nu = 2.0;
                 // Converged when the step is negligible; a decrease at the rounding level of
                 // the cost alone is not enough (f is determined far more finely than the cost
                 // resolves), unless the step is small too; or when the step is a negligible part of
@@ -510,8 +535,8 @@ pub fn refine_interruptible(
             }
             _ => {
                 // At a minimum to rounding every step is refused, and growing lambda from
-                // ~1e-12 to 1e16 takes some 40 more refusals (measured: 40 % of a 540-point
-                // calibration). Stop as soon as a refused step is negligible by the same test
+                // ~1e-12 to 1e16 takes many more refusals (with factors of 10 it took 40,
+                // measured: 40 % of a 540-point calibration). Stop as soon as a refused step is negligible by the same test
                 // as an accepted one and its cost differs from the current one by rounding
                 // only.
                 if let Some(next) = next.filter(|n| n.is_finite()) {
@@ -522,7 +547,8 @@ pub fn refine_interruptible(
                         break;
                     }
                 }
-                lambda *= 10.0;
+                lambda *= nu;
+                nu *= 2.0;
                 if lambda > 1e16 {
                     // No descent direction left: at a minimum to rounding.
                     converged = true;
