@@ -435,12 +435,12 @@ fn search_focal(
             continue;
         };
         let k = pinhole(f, alpha, pp);
-        let c = crate::pose::reprojection_cost(&k, &rotation, &translation, object, image);
+        let pose = Pose {
+            rotation,
+            translation,
+        };
+        let c = crate::refine::pinhole_cost(&k, &pose, object, image);
         if c.is_finite() && best.as_ref().is_none_or(|(bc, _, _)| c < *bc) {
-            let pose = Pose {
-                rotation,
-                translation,
-            };
             best = Some((c, k, pose));
         }
     }

@@ -3,7 +3,6 @@
 
 use nalgebra::{Matrix3, Rotation3, Unit, Vector2, Vector3};
 
-use crate::camera::Intrinsics;
 use crate::rotation::nearest_rotation;
 
 /// R and t from a homography `hc` relative to the principal point and known `f`, `alpha`:
@@ -59,29 +58,6 @@ pub fn in_front(r: &Matrix3<f64>, t: &Vector3<f64>, object: &[Vector2<f64>]) -> 
     object
         .iter()
         .all(|p| (r * Vector3::new(p.x, p.y, 0.0) + t).z > 0.0)
-}
-
-/// The intrinsics-only helper used by both: K0 = diag(f, alpha f, 1) applied to a pose.
-pub(crate) fn reprojection_cost(
-    k: &Intrinsics,
-    r: &Matrix3<f64>,
-    t: &Vector3<f64>,
-    object: &[Vector2<f64>],
-    image: &[Vector2<f64>],
-) -> f64 {
-    object
-        .iter()
-        .zip(image)
-        .map(|(p, q)| {
-            let xc = r * Vector3::new(p.x, p.y, 0.0) + t;
-            if xc.z > 0.0 {
-                k.project(&xc)
-                    .map_or(f64::INFINITY, |uv| (uv - q).norm_squared())
-            } else {
-                f64::INFINITY
-            }
-        })
-        .sum()
 }
 
 #[cfg(test)]

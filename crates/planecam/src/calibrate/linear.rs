@@ -301,7 +301,11 @@ pub fn linear_start(
         let hc = norm.relative_to(h, &pp);
         match pose_from_homography(&hc, fx_n, intrinsics.alpha, &v.object) {
             Some((r, t)) => {
-                let cost = crate::pose::reprojection_cost(&intrinsics, &r, &t, &v.object, &v.image);
+                let pose = crate::refine::Pose {
+                    rotation: r,
+                    translation: t,
+                };
+                let cost = crate::refine::pinhole_cost(&intrinsics, &pose, &v.object, &v.image);
                 view_rms[i] = (cost / v.object.len() as f64).sqrt();
                 poses[i] = Some((r, t));
                 homographies[i] = Some(pixel_homography(&norm, h));

@@ -184,6 +184,17 @@ impl<'a> Problem<'a> {
     }
 }
 
+/// The sum of squared pixel residuals of one view of a pinhole camera (the linear starts'
+/// cost); infinite if a point is not in front of the camera.
+pub(crate) fn pinhole_cost(
+    intrinsics: &crate::camera::Intrinsics,
+    pose: &Pose,
+    object: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+) -> f64 {
+    view_cost(&Camera::pinhole(*intrinsics), pose, object, image).unwrap_or(f64::INFINITY)
+}
+
 /// The outcome of [`refine`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Refined {
