@@ -640,3 +640,45 @@ def test_a_distorted_view_is_drawn_and_measured_through_the_lens(server):
     assert out["summary"]["fov_diagonal"] == {"value": None, "std": None}
     assert any("Blender's camera has no lens distortion" in w for w in out["warnings"])
     assert "is not reproduced" in out["exports"]["blender"]
+
+
+def test_the_std_the_page_shows_covers_the_truth():
+    # The page's derived quantities (field of view, camera position, distance, height, tilt)
+    # carry std propagated from the estimate's covariance (api.propagate_std): over 300 noisy
+    # views of a board by cameras whose principal point and k1 are drawn from the library's
+    # priors, with only the image size given (the page's default), each holds the true value
+    # within 2 std in about 95 % of the draws.
+    rng = np.random.default_rng(11)
+    size = (640, 480)
+    sigma_pp = pc.PRINCIPAL_POINT_SIGMA_FRACTION * math.hypot(*size)
+    board = np.stack(np.meshgrid(np.arange(9.0), np.arange(7.0)), -1).reshape(-1, 2) * 0.03
+    board -= board.mean(axis=0)
+    names = ("fov_horizontal", "fov_diagonal", "x", "y", "z", "distance", "height", "tilt")
+    hits = {k: 0 for k in names}
+    valid = {k: 0 for k in names}
+    draws = 300
+    for _ in range(draws):
+        f = rng.uniform(600, 1000)
+        pp = (319.5 + rng.normal(0, sigma_pp), 239.5 + rng.normal(0, sigma_pp))
+        dist = np.array([rng.normal(0, pc.DISTORTION_SIGMA[0]), 0, 0, 0, 0])
+        K = np.array([[f, 0, pp[0]], [0, f, pp[1]], [0, 0, 1]])
+        R = rodrigues(np.r_[rng.uniform(-0.6, 0.6, 2), rng.uniform(-np.pi, np.pi)])
+        t = np.r_[rng.uniform(-0.03, 0.03, 2), rng.uniform(0.35, 0.5)]
+        img = pc.project_points(board, K, dist, R, t) + rng.normal(0, 0.5, (len(board), 2))
+        truth = api.Camera(f, 1.0, pp, R, t, size, dist).quantities()
+        e = pc.estimate(board, img, image_size=size)
+        cam = api.Camera(e.f, e.alpha, e.principal_point, e.R, e.t, size, e.dist)
+        values, std = cam.quantities(), api.propagate_std(cam, e.std, e.covariance)
+        for k in names:
+            s = std[k]
+            # A field of view reaching beyond where the estimated lens model is one-to-one
+            # is NaN (the page shows none), and so is its std.
+            if not math.isfinite(values[k]):
+                assert s is None or not math.isfinite(s), k
+                continue
+            assert s is not None and s > 0, k
+            valid[k] += 1
+            hits[k] += abs(values[k] - truth[k]) <= 2 * s
+    assert all(v >= 0.9 * draws for v in valid.values()), valid
+    coverage = {k: hits[k] / valid[k] for k in names}
+    assert all(0.9 <= c <= 0.99 for c in coverage.values()), coverage
