@@ -12,6 +12,7 @@ python3 -m pip install --quiet --disable-pip-version-check ".[dev]"
 step "cargo fmt / clippy"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
+cargo clippy -p planecam --all-targets --features baseline --quiet -- -D warnings
 
 step "cargo test (core crate; no Python needed)"
 cargo test --quiet
