@@ -132,7 +132,7 @@ fn start<'py>(
     let run = || {
         let pv = prepare_views(&views, planarity_tol)?;
         let s = linear_start(&pv, size, &opts)?;
-        let user: Vec<Option<(Matrix3<f64>, Vector3<f64>)>> = s
+        let user: Vec<ViewPose> = s
             .poses
             .iter()
             .zip(&pv)
@@ -148,32 +148,47 @@ fn start<'py>(
     d.set_item("principal_point", (k.cx, k.cy))?;
     d.set_item("method", s.method.name())?;
     d.set_item("conditioning", s.conditioning)?;
-    let rs: Vec<Option<Matrix3<f64>>> = user.iter().map(|p| p.map(|p| p.0)).collect();
-    d.set_item("R", stack3(&rs).into_pyarray(py))?;
-    let t = Array2::from_shape_fn((user.len(), 3), |(v, i)| {
-        user[v].map_or(f64::NAN, |p| p.1[i])
-    });
-    d.set_item("t", t.into_pyarray(py))?;
-    let rvecs = Array2::from_shape_fn((user.len(), 3), |(v, i)| {
-        user[v].map_or(f64::NAN, |p| planecam::rotation::rotation_to_rvec(&p.0)[i])
-    });
-    d.set_item("rvecs", rvecs.into_pyarray(py))?;
+    set_poses(py, &d, &user)?;
     d.set_item("H", stack3(&s.homographies).into_pyarray(py))?;
     d.set_item(
         "view_rms",
         Array1::from_vec(s.view_rms.clone()).into_pyarray(py),
     )?;
-    let failed = PyList::empty(py);
-    for e in &s.failed {
+    d.set_item("failed", failed_views(py, &s.failed)?)?;
+    d.set_item("warnings", s.warnings.clone())?;
+    Ok(d)
+}
+
+/// A view's pose (R, t), if it has one.
+type ViewPose = Option<(Matrix3<f64>, Vector3<f64>)>;
+type RowOf = fn(&(Matrix3<f64>, Vector3<f64>)) -> Vector3<f64>;
+
+/// Per view R (V, 3, 3), t (V, 3) and rvecs (V, 3) into `d`, NaN for views without a pose.
+fn set_poses(py: Python<'_>, d: &Bound<'_, PyDict>, poses: &[ViewPose]) -> PyResult<()> {
+    let rs: Vec<Option<Matrix3<f64>>> = poses.iter().map(|p| p.map(|p| p.0)).collect();
+    d.set_item("R", stack3(&rs).into_pyarray(py))?;
+    let rows = |f: RowOf| {
+        Array2::from_shape_fn((poses.len(), 3), |(v, i)| {
+            poses[v].map_or(f64::NAN, |p| f(&p)[i])
+        })
+    };
+    d.set_item("t", rows(|p| p.1).into_pyarray(py))?;
+    let rvecs = rows(|p| planecam::rotation::rotation_to_rvec(&p.0));
+    d.set_item("rvecs", rvecs.into_pyarray(py))?;
+    Ok(())
+}
+
+/// The views that could not be used, as (view index, reason) pairs.
+fn failed_views<'py>(py: Python<'py>, failed: &[Error]) -> PyResult<Bound<'py, PyList>> {
+    let list = PyList::empty(py);
+    for e in failed {
         let view = match e {
             Error::InView { view, .. } => *view,
             _ => usize::MAX,
         };
-        failed.append((view, e.innermost().to_string()))?;
+        list.append((view, e.innermost().to_string()))?;
     }
-    d.set_item("failed", failed)?;
-    d.set_item("warnings", s.warnings.clone())?;
-    Ok(d)
+    Ok(list)
 }
 
 fn mat9<'py>(
@@ -307,19 +322,12 @@ fn run_calibrate<'py>(
         "dist",
         Array1::from_vec(c.camera.distortion.to_array().to_vec()).into_pyarray(py),
     )?;
-    let rs: Vec<Option<Matrix3<f64>>> = c.poses.iter().map(|p| p.map(|p| p.rotation)).collect();
-    d.set_item("R", stack3(&rs).into_pyarray(py))?;
-    let v = c.poses.len();
-    let t = Array2::from_shape_fn((v, 3), |(i, j)| {
-        c.poses[i].map_or(f64::NAN, |p| p.translation[j])
-    });
-    d.set_item("t", t.into_pyarray(py))?;
-    let rvecs = Array2::from_shape_fn((v, 3), |(i, j)| {
-        c.poses[i].map_or(f64::NAN, |p| {
-            planecam::rotation::rotation_to_rvec(&p.rotation)[j]
-        })
-    });
-    d.set_item("rvecs", rvecs.into_pyarray(py))?;
+    let poses: Vec<ViewPose> = c
+        .poses
+        .iter()
+        .map(|p| p.map(|p| (p.rotation, p.translation)))
+        .collect();
+    set_poses(py, &d, &poses)?;
     let residuals = PyList::empty(py);
     for e in &c.residuals {
         let a = Array2::from_shape_fn((e.len(), 2), |(i, j)| e[i][j]);
@@ -346,15 +354,7 @@ fn run_calibrate<'py>(
     d.set_item("flagged_views", c.flagged_views.clone())?;
     d.set_item("flagged_points", c.flagged_points.clone())?;
     d.set_item("rejected", c.rejected)?;
-    let failed = PyList::empty(py);
-    for e in &c.failed {
-        let view = match e {
-            Error::InView { view, .. } => *view,
-            _ => usize::MAX,
-        };
-        failed.append((view, e.innermost().to_string()))?;
-    }
-    d.set_item("failed", failed)?;
+    d.set_item("failed", failed_views(py, &c.failed)?)?;
     d.set_item("warnings", c.warnings.clone())?;
     d.set_item("iterations", c.iterations)?;
     d.set_item("converged", c.converged)?;

@@ -63,39 +63,27 @@ fn project_points<'py>(
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     guard(py, "project_points", || {
-        project(py, object_points, K, dist, R, t)
+        let camera = read_camera(py, K, dist)?;
+        let rotation = read_mat3(py, Arg::Rotation, R, "a (3, 3) rotation matrix")?;
+        let tarr = read_array(py, Arg::Translation, t, "three numbers (tx, ty, tz)")?;
+        let ta = tarr.as_array();
+        if ta.len() != 3 {
+            return Err(to_py_err(
+                py,
+                shape_error(Arg::Translation, "three numbers (tx, ty, tz)", ta.shape()),
+            ));
+        }
+        let v: Vec<f64> = ta.iter().copied().collect();
+        let translation = Vector3::new(v[0], v[1], v[2]);
+        let object: Vec<Vector3<f64>> = match read_object_points(py, object_points)? {
+            ObjectPoints::Plane(o) => o.iter().map(|p| Vector3::new(p.x, p.y, 0.0)).collect(),
+            ObjectPoints::Space(o) => o,
+        };
+        let out = py
+            .detach(|| planecam::camera::project_points(&camera, &rotation, &translation, &object))
+            .map_err(|e| to_py_err(py, e))?;
+        Ok(pixels(py, &out))
     })
-}
-
-#[allow(non_snake_case)]
-fn project<'py>(
-    py: Python<'py>,
-    object_points: &Bound<'py, PyAny>,
-    K: &Bound<'py, PyAny>,
-    dist: Option<&Bound<'py, PyAny>>,
-    R: &Bound<'py, PyAny>,
-    t: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let camera = read_camera(py, K, dist)?;
-    let rotation = read_mat3(py, Arg::Rotation, R, "a (3, 3) rotation matrix")?;
-    let tarr = read_array(py, Arg::Translation, t, "three numbers (tx, ty, tz)")?;
-    let ta = tarr.as_array();
-    if ta.len() != 3 {
-        return Err(to_py_err(
-            py,
-            shape_error(Arg::Translation, "three numbers (tx, ty, tz)", ta.shape()),
-        ));
-    }
-    let v: Vec<f64> = ta.iter().copied().collect();
-    let translation = Vector3::new(v[0], v[1], v[2]);
-    let object: Vec<Vector3<f64>> = match read_object_points(py, object_points)? {
-        ObjectPoints::Plane(o) => o.iter().map(|p| Vector3::new(p.x, p.y, 0.0)).collect(),
-        ObjectPoints::Space(o) => o,
-    };
-    let out = py
-        .detach(|| planecam::camera::project_points(&camera, &rotation, &translation, &object))
-        .map_err(|e| to_py_err(py, e))?;
-    Ok(pixels(py, &out))
 }
 
 /// Undistorted pixels (N, 2) of image points (see planecam.undistort_points).

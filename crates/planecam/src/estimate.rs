@@ -26,7 +26,7 @@
 use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
 
 use crate::camera::{Camera, Distortion, Intrinsics};
-use crate::degeneracy::{classify, eq10_system};
+use crate::degeneracy::{classify, fixed_alpha_u};
 use crate::error::{Arg, Degeneracy, Error, Result};
 use crate::homography::homography_about;
 use crate::interrupt::{Interrupt, Never};
@@ -367,36 +367,18 @@ impl Estimate {
     }
 }
 
-/// f for fixed alpha from eq. (10): with w = u / alpha^2 both equations constrain u; least
-/// squares over the two. `Err` for a degenerate system, `Ok(None)` when u <= 0.
+/// f for fixed alpha from eq. (10) ([`fixed_alpha_u`]). `Err` for a degenerate system,
+/// `Ok(None)` when u <= 0.
 fn fixed_alpha_focal(
     hc: &Matrix3<f64>,
     alpha: f64,
     object: &[Vector2<f64>],
     tol: f64,
 ) -> Result<Option<f64>> {
-    let (a, b) = eq10_system(hc);
-    let ia2 = 1.0 / (alpha * alpha);
-    let (h11, h12, h21, h22) = (hc[(0, 0)], hc[(0, 1)], hc[(1, 0)], hc[(1, 1)]);
-    // With w = u / alpha^2 each equation reads (a_i0 + a_i1 / alpha^2) u = b_i. Scale-free:
-    // each is normalised by the size of its terms (for the second, h11^2 + h12^2 etc., as its
-    // coefficients are differences that may cancel).
-    let sizes = [
-        a[(0, 0)].abs() + a[(0, 1)].abs() * ia2,
-        (h11 * h11 + h12 * h12) + (h21 * h21 + h22 * h22) * ia2,
-    ];
-    let rows = [0, 1].map(|i| (a[(i, 0)] + a[(i, 1)] * ia2, b[i], sizes[i]));
-    let (mut num, mut den, mut size) = (0.0, 0.0, 0.0f64);
-    for (c, b, s) in rows {
-        let w = 1.0 / (s * s).max(1e-300);
-        num += w * c * b;
-        den += w * c * c;
-        size = size.max(c.abs() / s.max(1e-300));
-    }
+    let (u, size) = fixed_alpha_u(hc, alpha);
     if !(size > tol) {
         return Err(Error::Degenerate(classify(hc, object, size)));
     }
-    let u = num / den;
     Ok((u > 0.0 && u.is_finite()).then(|| 1.0 / u.sqrt()))
 }
 

@@ -350,17 +350,16 @@ fn flag(
 /// relative).
 const STD_TOLERANCE: f64 = 1e-3;
 
-/// One refinement over the active views from `camera` and their poses.
+/// One refinement over `data` from `camera` and the views' poses.
 fn solve(
-    active: &Active,
+    data: &[ViewData<'_>],
     modes: Modes,
     camera: &Camera,
     poses: &[Pose],
     max_iterations: usize,
     interrupt: &dyn Interrupt,
 ) -> Result<crate::refine::Refined> {
-    let data = active.data();
-    let problem = Problem::new(&data, modes, 1.0).with_std_tolerance(STD_TOLERANCE);
+    let problem = Problem::new(data, modes, 1.0).with_std_tolerance(STD_TOLERANCE);
     refine_interruptible(&problem, camera, poses, max_iterations, interrupt)
 }
 
@@ -443,7 +442,7 @@ pub fn calibrate_interruptible(
             .map(|v| poses[v.0].expect("active views have poses"))
             .collect();
         let r = solve(
-            &active,
+            &active.data(),
             modes,
             &camera,
             &pose_list,
@@ -707,8 +706,7 @@ fn jackknife(
             let keep = |k: &usize| *k != leave;
             let sub: Vec<ViewData<'_>> = (0..v).filter(keep).map(|k| data[k]).collect();
             let sub_poses: Vec<Pose> = (0..v).filter(keep).map(|k| poses[k]).collect();
-            let problem = Problem::new(&sub, modes, 1.0).with_std_tolerance(STD_TOLERANCE);
-            let r = refine_interruptible(&problem, camera, &sub_poses, max_iterations, interrupt)?;
+            let r = solve(&sub, modes, camera, &sub_poses, max_iterations, interrupt)?;
             Ok(r.pixel_cost.is_finite().then(|| r.camera.params()))
         };
         let refits = (0..v).map(refit).collect::<Result<Vec<_>>>()?;

@@ -22,7 +22,7 @@
 use nalgebra::{Matrix3, Vector2};
 
 use crate::camera::Intrinsics;
-use crate::degeneracy::eq10_system;
+use crate::degeneracy::{eq10_system, fixed_alpha_u};
 use crate::error::Error;
 use crate::homography::{homography_4pt_about, homography_dlt_weighted_about};
 use crate::pose::pose_from_homography;
@@ -87,26 +87,10 @@ pub fn check_sample(object: &[Vector2<f64>; 4], image: &[Vector2<f64>; 4]) -> Op
     None
 }
 
-/// f for a fixed alpha from the homography relative to the principal point: with
-/// w = u / alpha^2 both equations of eq. (10) constrain u = 1/f^2 alone (the paper's reference
-/// [10], Abidi & Chandra 1995); least squares over the two, each scaled by the size of its
-/// terms.
+/// f for a fixed alpha from the homography relative to the principal point
+/// ([`fixed_alpha_u`]).
 fn fixed_alpha_focal(hc: &Matrix3<f64>, alpha: f64) -> Result<f64, Rejection> {
-    let (a, b) = eq10_system(hc);
-    let ia2 = 1.0 / (alpha * alpha);
-    let (h11, h12, h21, h22) = (hc[(0, 0)], hc[(0, 1)], hc[(1, 0)], hc[(1, 1)]);
-    let sizes = [
-        a[(0, 0)].abs() + a[(0, 1)].abs() * ia2,
-        (h11 * h11 + h12 * h12) + (h21 * h21 + h22 * h22) * ia2,
-    ];
-    let (mut num, mut den) = (0.0, 0.0);
-    for (i, s) in sizes.iter().enumerate() {
-        let c = a[(i, 0)] + a[(i, 1)] * ia2;
-        let w = 1.0 / (s * s).max(1e-300);
-        num += w * c * b[i];
-        den += w * c * c;
-    }
-    let u = num / den;
+    let (u, _) = fixed_alpha_u(hc, alpha);
     if !(u > 0.0 && u.is_finite()) {
         return Err(Rejection::NoRealSolution);
     }
