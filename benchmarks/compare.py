@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 import timeit
 from pathlib import Path
@@ -32,6 +30,7 @@ import cv2
 import numpy as np
 import planecam as pc
 import poselib
+from _machine import machine
 
 HERE = Path(__file__).parent
 W, H = 1280, 960
@@ -166,28 +165,6 @@ def accuracy(problems: list[dict], noise: float, rng: np.random.Generator) -> di
             "numbers_where_no_real_solution_or_degenerate": cv_on_failed,
         },
         "PoseLib p4pf": {"problems_with_a_solution": int(pl_solved)},
-    }
-
-
-def machine() -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "opencv": cv2.__version__,
-        "poselib": getattr(poselib, "__version__", "?"),
-        "planecam": pc.__version__,
-        "load_average_at_start": load,
     }
 
 

@@ -31,8 +31,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -41,6 +39,7 @@ import cv2
 import numpy as np
 import planecam as pc
 import poselib
+from _machine import machine
 
 HERE = Path(__file__).parent
 W, H = 1920, 1080
@@ -237,26 +236,6 @@ def run_config(
             "correct_mirrored": by_hand["mirrored"],
         }
     return row
-
-
-def machine() -> dict[str, Any]:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "opencv": cv2.__version__,
-        "poselib": getattr(poselib, "__version__", "?"),
-        "planecam": pc.__version__,
-        "load_average_at_start": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
-    }
 
 
 def fmt(x: float | None, spec: str) -> str:
