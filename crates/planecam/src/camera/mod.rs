@@ -9,7 +9,7 @@ mod distortion;
 
 pub use distortion::{Distortion, UndistortFailure, DISTORTION_NAMES};
 
-use nalgebra::{Matrix2x3, Matrix3, SMatrix, Vector2, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 
 use crate::error::{Arg, Error, Result};
 
@@ -151,54 +151,6 @@ impl Camera {
     pub fn pixel_of_normalized(&self, d: &Vector2<f64>) -> Vector2<f64> {
         let k = &self.intrinsics;
         Vector2::new(k.cx + k.f * d.x, k.cy + k.fy() * d.y)
-    }
-
-    /// The pixel of a point in front of the camera, with d pixel / d X_cam (2 x 3) and
-    /// d pixel / d (f, alpha, cx, cy, k1, k2, p1, p2, k3) (2 x 9); `None` unless z > 0.
-    #[inline]
-    pub fn project_with_jacobians(
-        &self,
-        x_cam: &Vector3<f64>,
-    ) -> Option<(Vector2<f64>, Matrix2x3<f64>, SMatrix<f64, 2, 9>)> {
-        if !(x_cam.z > 0.0) {
-            return None;
-        }
-        let k = &self.intrinsics;
-        let (f, fy) = (k.f, k.fy());
-        let iz = 1.0 / x_cam.z;
-        let n = Vector2::new(x_cam.x * iz, x_cam.y * iz);
-        if self.distortion.is_zero() {
-            // The pinhole camera: d(x'', y'') / d(x', y') = I; the distortion columns are
-            // those of the model at k = 0.
-            let uv = Vector2::new(k.cx + f * n.x, k.cy + fy * n.y);
-            let jx = Matrix2x3::new(f * iz, 0.0, -f * n.x * iz, 0.0, fy * iz, -fy * n.y * iz);
-            let r2 = n.x * n.x + n.y * n.y;
-            let xy2 = 2.0 * n.x * n.y;
-            #[rustfmt::skip]
-            let ji = SMatrix::<f64, 2, 9>::from_row_slice(&[
-                n.x, 0.0, 1.0, 0.0, f * n.x * r2, f * n.x * r2 * r2, f * xy2, f * (r2 + 2.0 * n.x * n.x), f * n.x * r2 * r2 * r2,
-                k.alpha * n.y, f * n.y, 0.0, 1.0, fy * n.y * r2, fy * n.y * r2 * r2, fy * (r2 + 2.0 * n.y * n.y), fy * xy2, fy * n.y * r2 * r2 * r2,
-            ]);
-            return Some((uv, jx, ji));
-        }
-        let (d, jn, jk) = self.distortion.apply_with_jacobians(&n);
-        let uv = Vector2::new(k.cx + f * d.x, k.cy + fy * d.y);
-        // d n / d X_cam = [[1/z, 0, -x/z], [0, 1/z, -y/z]].
-        let dn = Matrix2x3::new(iz, 0.0, -n.x * iz, 0.0, iz, -n.y * iz);
-        let mut jx = jn * dn;
-        jx.row_mut(0).scale_mut(f);
-        jx.row_mut(1).scale_mut(fy);
-        let mut ji = SMatrix::<f64, 2, 9>::zeros();
-        ji[(0, 0)] = d.x;
-        ji[(1, 0)] = k.alpha * d.y;
-        ji[(1, 1)] = f * d.y;
-        ji[(0, 2)] = 1.0;
-        ji[(1, 3)] = 1.0;
-        for j in 0..5 {
-            ji[(0, 4 + j)] = f * jk[(0, j)];
-            ji[(1, 4 + j)] = fy * jk[(1, j)];
-        }
-        Some((uv, jx, ji))
     }
 
     /// The undistorted pixel of a pixel: K (x', y', 1) for the undistorted normalized

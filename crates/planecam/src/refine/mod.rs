@@ -12,7 +12,7 @@
 //!
 //! The cost is sum |pixel residual|^2 / pixel_sigma^2 + sum over the priors of
 //! ((x - mean) / sigma)^2. Levenberg-Marquardt (Marquardt's diagonal damping, Nielsen's update
-//! of it) with analytic Jacobians ([`Camera::project_with_jacobians`]); f and alpha are
+//! of it) with analytic Jacobians (`system.rs`); f and alpha are
 //! optimised as log f and log alpha so that they stay positive. Each step solves the normal equations by the Schur
 //! complement on the pose blocks (Triggs et al. 2000, section 6.1), so the work per iteration is
 //! linear in the number of views.

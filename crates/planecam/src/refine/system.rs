@@ -29,7 +29,7 @@ pub(crate) struct ViewSystem {
 
 /// The residual of one point and its two Jacobian rows in the compact order (the estimated
 /// intrinsics, then rx, ry, rz, tx, ty, tz), for the camera with OpenCV's distortion
-/// ([`Camera::project_with_jacobians`], written out here): `pick` holds the estimated
+/// (the derivatives of [`Camera::project`], written out): `pick` holds the estimated
 /// intrinsics' indices in f, alpha, cx, cy, k1, k2, p1, p2, k3. `None` if the point is not in
 /// front of the camera.
 #[inline(always)]
