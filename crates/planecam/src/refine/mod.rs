@@ -254,41 +254,40 @@ fn assemble(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Option<Sy
     })
 }
 
-/// The inverse of a symmetric positive definite 6 x 6 matrix (Cholesky), `None` if it is not.
-fn inverse6(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
-    Cholesky::<6>::new(m, 6).map(|c| c.inverse())
+/// Eliminates one view's pose block V (positive definite, else `None`) from the reduced
+/// system over the first `nc` rows (the rows of fixed intrinsics are zero: skipping them saves
+/// most of the work when few intrinsics are free). With V = L L^T, y = L^-1 W^T (one column
+/// per free intrinsic) and z = L^-1 g_p: S -= y^T y (= W V^-1 W^T) and b += y^T z
+/// (= W V^-1 g_p). Returns (L, y, z).
+fn eliminate(
+    s: &mut Mat9,
+    b: &mut Vec9,
+    v: &Matrix6<f64>,
+    w: &Mat96,
+    g_p: &Vector6<f64>,
+    nc: usize,
+) -> Option<(Cholesky<6>, [Vector6<f64>; 9], Vector6<f64>)> {
+    let c = Cholesky::<6>::new(v, 6)?;
+    let z = c.forward(g_p);
+    let mut y = [Vector6::zeros(); 9];
+    for (a, ya) in y.iter_mut().enumerate().take(nc) {
+        *ya = c.forward(&Vector6::from_fn(|l, _| w[(a, l)]));
+    }
+    for a in 0..nc {
+        for cc in 0..=a {
+            let d = y[a].dot(&y[cc]);
+            s[(a, cc)] -= d;
+            if cc != a {
+                s[(cc, a)] -= d;
+            }
+        }
+        b[a] += y[a].dot(&z);
+    }
+    Some((c, y, z))
 }
 
 /// One damped step: (intrinsics step in the compact order, pose steps); `None` if the damped
 /// system is not positive definite.
-/// s -= W V^-1 W^T and b += W V^-1 g_p over the first `nc` rows only (the rows of fixed
-/// intrinsics are zero: skipping them saves most of the work when few intrinsics are free).
-fn schur_update(
-    s: &mut Mat9,
-    b: &mut Vec9,
-    w: &Mat96,
-    vi: &Matrix6<f64>,
-    g_p: &Vector6<f64>,
-    nc: usize,
-) {
-    let mut y = [[0.0f64; 6]; 9];
-    for (a, row) in y.iter_mut().enumerate().take(nc) {
-        for (j, out) in row.iter_mut().enumerate() {
-            *out = (0..6).map(|l| w[(a, l)] * vi[(l, j)]).sum();
-        }
-    }
-    for a in 0..nc {
-        for c in 0..=a {
-            let d: f64 = (0..6).map(|l| y[a][l] * w[(c, l)]).sum();
-            s[(a, c)] -= d;
-            if c != a {
-                s[(c, a)] -= d;
-            }
-        }
-        b[a] += (0..6).map(|l| y[a][l] * g_p[l]).sum::<f64>();
-    }
-}
-
 fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f64>>)> {
     let damp = |d: f64| lambda * d.max(1e-12);
     let mut s = system.u;
@@ -296,32 +295,14 @@ fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f6
         s[(k, k)] += damp(system.u[(k, k)]);
     }
     let mut b = -system.g_c;
-    // Per view, with V = L L^T its damped pose block: y = L^-1 W^T (one column per free
-    // intrinsic) and z = L^-1 g_p; then S -= y^T y, b += y^T z, and the pose step is
-    // -L^-T (z + y dc).
+    // Each view's damped pose block eliminated; its pose step is then -L^-T (z + y dc).
     let mut parts = Vec::with_capacity(system.views.len());
     for v in &system.views {
         let mut vd = v.v;
         for k in 0..6 {
             vd[(k, k)] += damp(v.v[(k, k)]);
         }
-        let c = Cholesky::<6>::new(&vd, 6)?;
-        let z = c.forward(&v.g_p);
-        let mut y = [Vector6::zeros(); 9];
-        for (a, ya) in y.iter_mut().enumerate().take(nc) {
-            *ya = c.forward(&Vector6::from_fn(|l, _| v.w[(a, l)]));
-        }
-        for a in 0..nc {
-            for cc in 0..=a {
-                let d = y[a].dot(&y[cc]);
-                s[(a, cc)] -= d;
-                if cc != a {
-                    s[(cc, a)] -= d;
-                }
-            }
-            b[a] += y[a].dot(&z);
-        }
-        parts.push((c, y, z));
+        parts.push(eliminate(&mut s, &mut b, &vd, &v.w, &v.g_p, nc)?);
     }
     let dc = Cholesky::<9>::new(&s, nc)?.solve(&b);
     let dp = parts
@@ -595,11 +576,11 @@ pub fn leave_one_out(
     let mut shares = Vec::with_capacity(poses.len());
     let mut s = system.u;
     for v in &system.views {
-        let y = v.w * inverse6(&v.v)?;
-        let share = v.u - y * v.w.transpose();
-        let reduced = v.g_c - y * v.g_p;
-        s -= y * v.w.transpose();
-        shares.push((share, reduced));
+        // share = U_j - W_j V_j^-1 W_j^T; reduced = g_j - W_j V_j^-1 g_pj.
+        let (mut share, mut b) = (v.u, -v.g_c);
+        eliminate(&mut share, &mut b, &v.v, &v.w, &v.g_p, nc)?;
+        s -= v.u - share;
+        shares.push((share, -b));
     }
     shares
         .iter()
@@ -645,11 +626,12 @@ fn covariance_of(system: &System, problem: &Problem<'_>, camera: &Camera) -> Opt
     let nc = problem.free.len();
     let mut s = system.u;
     let mut unused = Vec9::zeros();
-    let mut inverses = Vec::with_capacity(system.views.len());
+    let mut blocks = Vec::with_capacity(system.views.len());
     for v in &system.views {
-        let vi = inverse6(&v.v)?;
-        schur_update(&mut s, &mut unused, &v.w, &vi, &v.g_p, nc);
-        inverses.push(vi);
+        let (c, y, _) = eliminate(&mut s, &mut unused, &v.v, &v.w, &v.g_p, nc)?;
+        // V^-1 and the rows of W V^-1 (= L^-T y, V being symmetric).
+        let wvi: [Vector6<f64>; 9] = std::array::from_fn(|a| c.backward(&y[a]));
+        blocks.push((c.inverse(), wvi));
     }
     // Scale to unit diagonal for a well-conditioned inversion (of the free rows only).
     let d = Vec9::from_fn(|i, _| 1.0 / s[(i, i)].max(1e-300).sqrt());
@@ -674,15 +656,9 @@ fn covariance_of(system: &System, problem: &Problem<'_>, camera: &Camera) -> Opt
     }
     let mut pose_blocks = Vec::with_capacity(system.views.len());
     let mut cross = Vec::with_capacity(system.views.len());
-    for (v, vi) in system.views.iter().zip(&inverses) {
+    for (vi, y) in &blocks {
         // [S^-1, -S^-1 W V^-1; ., V^-1 + V^-1 W^T S^-1 W V^-1], over the free rows only:
         // y = W V^-1 and t = S^-1 y are nc x 6.
-        let mut y = [[0.0f64; 6]; 9];
-        for (a, row) in y.iter_mut().enumerate().take(nc) {
-            for (j, out) in row.iter_mut().enumerate() {
-                *out = (0..6).map(|l| v.w[(a, l)] * vi[(l, j)]).sum();
-            }
-        }
         let mut t = [[0.0f64; 6]; 9];
         for (a, row) in t.iter_mut().enumerate().take(nc) {
             for (j, out) in row.iter_mut().enumerate() {
