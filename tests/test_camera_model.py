@@ -160,7 +160,7 @@ def test_image_size_alone_puts_the_principal_point_under_a_prior(rng):
     K, R, t, obj, img = wide_view(rng, tilt=0.5)
     noisy = img + np.random.default_rng(3).normal(0, 0.3, img.shape)
     known = pc.estimate(obj, noisy, principal_point=K[:2, 2], distortion="none")
-    prior = pc.estimate(obj, noisy, image_size=(640, 480), distortion="none")
+    prior = pc.estimate(obj, noisy, image_size=(640, 480), distortion="none", alpha="free")
     assert known.std["cx"] == 0 and known.modes["cx"] == "fixed"
     assert prior.modes["cx"] == prior.modes["cy"] == "prior"
     sigma = pc.PRINCIPAL_POINT_SIGMA_FRACTION * np.hypot(640, 480)
@@ -168,6 +168,11 @@ def test_image_size_alone_puts_the_principal_point_under_a_prior(rng):
     # std of f grows to include it.
     assert prior.std["cx"] == pytest.approx(sigma, rel=1e-3)
     assert prior.std["f"] > 2 * known.std["f"]
+    # With square pixels (the default for image_size alone) the view's two constraints on the
+    # image of the absolute conic also bear on the principal point: its std drops below the
+    # prior's.
+    square = pc.estimate(obj, noisy, image_size=(640, 480), distortion="none")
+    assert square.modes["alpha"] == "prior" and square.std["cx"] < 0.999 * sigma
     fixed = pc.estimate(
         obj, noisy, image_size=(640, 480), distortion="none", principal_point_sigma=0
     )
@@ -237,14 +242,23 @@ def test_simulated_coverage_of_the_2_sigma_interval():
 
 
 def test_real_photos_coverage_and_error_not_worse_than_without_distortion():
+    """The webcams of tests/data, one view at a time, image size only. With alpha free (the
+    paper's model) modelling distortion does not raise the f error; the default, square pixels
+    under the prior, meets the floors of the square-pixels issue: median f error at most 10 %,
+    2-sigma coverage at least 90 % per camera."""
     real = benchmark("real_photos")
     corners = json.loads((DATA / "corners.json").read_text())
     for cam in ("left", "right"):
         assert real.REFERENCE_FX[cam] == REFERENCE[cam][0]
-        after = real.evaluate(corners, cam, {"image_size": (640, 480)})
-        none = real.evaluate(corners, cam, {"image_size": (640, 480), "distortion": "none"})
+        free = {"image_size": (640, 480), "alpha": "free"}
+        after = real.evaluate(corners, cam, free)
+        none = real.evaluate(corners, cam, {**free, "distortion": "none"})
         before = real.evaluate(corners, cam, real.SETTINGS["before (0.1 model)"])
         assert after["answered"] == 18 and after["coverage_2sigma"] >= 0.9, after
         assert after["f_rel_error_median"] <= none["f_rel_error_median"] + 1e-12
         assert after["f_rel_error_median"] <= before["f_rel_error_median"]
         assert before["coverage_2sigma"] <= 0.5
+        square = real.evaluate(corners, cam, {"image_size": (640, 480)})
+        assert square["answered"] == 18 and square["coverage_2sigma"] >= 0.9, square
+        assert square["f_rel_error_median"] <= 0.10, square
+        assert square["f_rel_error_median"] < 0.5 * after["f_rel_error_median"], (square, after)

@@ -22,8 +22,10 @@ def test_solve_prints_a_summary_of_the_shipped_example():
     p = run("solve", str(EXAMPLES / "left13.json"))
     assert p.returncode == 0, p.stderr
     assert "30 points" in p.stdout and "f " in p.stdout and "alpha (fy/fx)" in p.stdout
-    # Only the image size is in the file: the principal point is under a prior.
-    assert "principal point   (319." in p.stdout and "estimated under a prior" in p.stdout
+    # Only the image size is in the file: the principal point and alpha (square pixels) are
+    # under priors.
+    assert "principal point   (" in p.stdout and "estimated under a prior" in p.stdout
+    assert "alpha (fy/fx)     0.99" in p.stdout
     assert "distortion        k1 = " in p.stdout
 
 
@@ -37,7 +39,9 @@ def test_json_output_is_machine_readable_and_matches_the_api(capsys, corners):
     e = pc.estimate(*args, image_size=v["image_size"])
     assert out["f"] == e.f and out["alpha"] == e.alpha and out["n_points"] == 30
     np.testing.assert_array_equal(out["R"], e.R)
-    assert out["std"] == e.std and out["iterations"] == e.iterations and out["start"] == "linear"
+    assert out["std"] == e.std and out["iterations"] == e.iterations
+    # Square pixels by default (image size only): eq. (10) with alpha = 1 starts.
+    assert out["start"] == "fixed_alpha" and out["modes"]["alpha"] == "prior"
     assert set(out) >= {"fx", "fy", "K", "rvec", "t", "reprojection_error", "covariance"}
     assert out["dist"] == e.dist.tolist() and out["modes"] == e.modes
     assert out["modes"]["cx"] == "prior" and out["pixel_sigma"] == e.pixel_sigma
@@ -83,8 +87,12 @@ def test_csv_and_principal_point_override(capsys):
         == 0
     )
     b = json.loads(capsys.readouterr().out)
-    # The image centre is the prior's mean; one plane view hardly moves it.
-    assert a["principal_point"] == pytest.approx([319.5, 239.5], abs=1.0)
+    # The image centre is the prior's mean; with square pixels one plane view moves it within
+    # the prior's sigma (24 px), here towards the reference calibration's (337.3, 245.2).
+    ref, centre = np.array([337.3, 245.2]), np.array([319.5, 239.5])
+    moved = np.array(a["principal_point"])
+    assert np.linalg.norm(moved - centre) < 24
+    assert np.linalg.norm(moved - ref) < np.linalg.norm(centre - ref)
     assert b["principal_point"] == [337.3, 245.2]
     assert a["f"] != b["f"]
 

@@ -134,10 +134,11 @@ def test_fronto_parallel_is_degenerate_not_a_huge_focal_length():
 
 
 @pytest.mark.parametrize("axis, name", [([1, 0, 0], "x"), ([0, 1, 0], "y")])
-def test_plane_parallel_to_one_axis_names_it_and_suggests_fixing_alpha(axis, name):
+def test_plane_parallel_to_one_axis_names_it_and_suggests_square_pixels(axis, name):
     obj, img = view(rodrigues(0.5 * np.array(axis, float)) @ rodrigues([0, 0, 0.3]))
     with pytest.raises(
-        pc.DegenerateError, match=f"parallel to the camera {name} axis.*fix alpha"
+        pc.DegenerateError,
+        match=f'parallel to the camera {name} axis.*square pixels.*alpha="prior"',
     ) as e:
         pc.solve_p4p(obj, img, principal_point=PP)
     assert e.value.reason == f"parallel_to_{name}_axis"

@@ -62,7 +62,9 @@ def test_fix_alpha_solves_the_plane_parallel_to_the_x_axis():
     with pytest.raises(pc.DegenerateError) as err:
         pc.solve_p4p(obj, img, principal_point=(255.5, 255.5))
     assert err.value.reason == "parallel_to_x_axis"
-    with pytest.raises(pc.DegenerateError, match=r"fix_alpha=1\.0"):
+    # With the principal point given, alpha is free (the paper's model) and undetermined here:
+    # the error suggests square pixels.
+    with pytest.raises(pc.DegenerateError, match=r'alpha="prior"'):
         pc.estimate(obj, img, principal_point=(255.5, 255.5))
     e = pc.estimate(obj, img, principal_point=(255.5, 255.5), fix_alpha=0.8)
     assert e.f == pytest.approx(1000.0, rel=1e-9) and e.alpha == 0.8

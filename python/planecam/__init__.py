@@ -27,6 +27,7 @@ from ._errors import (
     PlanecamError,
 )
 from ._planecam import (
+    ALPHA_SIGMA,
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_DISTORTION,
     DEFAULT_PLANARITY_TOL,
@@ -48,6 +49,7 @@ from ._planecam import (
 from .crossval import CrossValidation, cross_validate
 
 __all__ = [
+    "ALPHA_SIGMA",
     "BatchResult",
     "Calibration",
     "CalibrationStart",

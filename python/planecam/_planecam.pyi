@@ -14,6 +14,7 @@ __all__ = [
     "DEFAULT_DEGENERACY_TOL",
     "DEFAULT_DISTORTION",
     "DEFAULT_PLANARITY_TOL",
+    "ALPHA_SIGMA",
     "DISTORTION_SIGMA",
     "PRINCIPAL_POINT_SIGMA_FRACTION",
     "Estimate",
@@ -38,6 +39,7 @@ __all__ = [
 DEFAULT_DEGENERACY_TOL: float
 DEFAULT_PLANARITY_TOL: float
 DEFAULT_DISTORTION: str
+ALPHA_SIGMA: float
 DISTORTION_SIGMA: list[float]
 PRINCIPAL_POINT_SIGMA_FRACTION: float
 __version__: str
@@ -191,6 +193,8 @@ def estimate(
     principal_point: _Pair | None = None,
     image_size: _Pair | None = None,
     *,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
     principal_point_sigma: float | None = None,
     distortion: str | Sequence[float] | npt.NDArray[np.floating] | None = None,
     distortion_sigma: tuple[float, float] | None = None,
@@ -201,9 +205,15 @@ def estimate(
     degeneracy_tol: float = ...,
     planarity_tol: float = ...,
 ) -> Estimate:
-    """f, alpha (or f alone with fix_alpha), R, t and, under Gaussian priors, the principal
-    point and lens distortion, from N >= 4 coplanar points: the paper's linear solution (or a
-    feasible fallback) refined by Levenberg-Marquardt, with its covariance."""
+    """f, alpha, R, t and, under Gaussian priors, the principal point and lens distortion, from
+    N >= 4 coplanar points: the paper's linear solution (or a feasible fallback) refined by
+    Levenberg-Marquardt, with its covariance.
+
+    ``alpha`` (fy / fx): ``"prior"``, square pixels under a log-normal prior with median 1 and
+    ``alpha_sigma`` (std of ln alpha, default ``ALPHA_SIGMA`` = 0.005), the default when only
+    ``image_size`` is given (a photo from an unknown camera); ``"free"``, estimated from the
+    data alone (the paper's model), the default when ``principal_point`` is given; or a number,
+    alpha fixed there (``fix_alpha=`` is its older spelling)."""
 
 def estimate_pose(
     object_points: _ArrayLike,
@@ -300,6 +310,8 @@ def estimate_robust(
     principal_point: _Pair | None = None,
     image_size: _Pair | None = None,
     *,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
     threshold: float = ...,
     confidence: float = ...,
     max_iterations: int = ...,
@@ -315,14 +327,15 @@ def estimate_robust(
     degeneracy_tol: float = ...,
     planarity_tol: float = ...,
 ) -> RobustEstimate:
-    """f, alpha (or f alone with fix_alpha), R, t from N >= 4 coplanar correspondences with
-    outliers: LO-MSAC around the paper's 4-point solver (samples refused early when collinear,
-    behind the camera, degenerate, without a real solution or implausible), then the
-    maximum-likelihood estimate on the inliers. Deterministic for a given seed (default 0).
-    Defaults: threshold 3.0 px, confidence 0.9999, max_iterations 100000, alpha_range
-    (0.5, 2.0), min_inliers 8, f_range 0.1 to 100 times the RMS distance of the image points
-    from the principal point. Raises NoModelError when no camera has min_inliers inliers
-    within threshold pixels."""
+    """f, alpha (``alpha=`` as in :func:`estimate`: the square-pixel prior by default with only
+    ``image_size``, free with ``principal_point``, or fixed), R, t from N >= 4 coplanar
+    correspondences with outliers: LO-MSAC around the paper's 4-point solver (samples refused
+    early when collinear, behind the camera, degenerate, without a real solution or
+    implausible), then the maximum-likelihood estimate on the inliers. Deterministic for a given
+    seed (default 0). Defaults: threshold 3.0 px, confidence 0.9999, max_iterations 100000,
+    alpha_range (0.5, 2.0), min_inliers 8, f_range 0.1 to 100 times the RMS distance of the
+    image points from the principal point. Raises NoModelError when no camera has min_inliers
+    inliers within threshold pixels."""
 
 def paper_setup() -> dict[str, Any]:
     """The paper's set-up (section 5) and the experiment's defaults: ``f``, ``alpha``,

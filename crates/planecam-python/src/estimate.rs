@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use planecam::camera::{Distortion, INTRINSIC_NAMES};
 use planecam::estimate::principal_point_prior_sigma;
 use planecam::refine::{Mode, Modes};
-use planecam::{Arg, DistortionModel, Error, EstimateOptions};
+use planecam::{AlphaModel, Arg, DistortionModel, Error, EstimateOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
@@ -146,6 +146,69 @@ fn read_distortion_model(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Dis
     read_distortion(py, Arg::Distortion, obj).map(DistortionModel::Fixed)
 }
 
+/// The `alpha=` option (with its older spelling `fix_alpha=` and `alpha_sigma=`): "free",
+/// "prior", a number (fixed), or None for the default of the view (the core's
+/// `AlphaModel::default_for`: free when the principal point is given, else the prior).
+pub(crate) fn read_alpha(
+    py: Python<'_>,
+    alpha: Option<&Bound<'_, PyAny>>,
+    fix_alpha: Option<&Bound<'_, PyAny>>,
+    alpha_sigma: Option<&Bound<'_, PyAny>>,
+    principal_point_known: bool,
+) -> PyResult<AlphaModel> {
+    fn given<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
+        o.filter(|o| !o.is_none())
+    }
+    let invalid = |option: &'static str, problem: String| {
+        to_py_err(py, Error::InvalidOption { option, problem })
+    };
+    let sigma = optional_number(py, "alpha_sigma", alpha_sigma)?;
+    let model = match (given(alpha), given(fix_alpha)) {
+        (Some(_), Some(_)) => {
+            return Err(invalid(
+                "alpha",
+                "give alpha= or its older spelling fix_alpha=, not both".into(),
+            ))
+        }
+        (None, Some(f)) => {
+            let a = crate::options::number(py, "fix_alpha", f)?;
+            planecam::estimate::check_alpha_value("fix_alpha", a).map_err(|e| to_py_err(py, e))?;
+            AlphaModel::Fixed(a)
+        }
+        (None, None) => AlphaModel::default_for(principal_point_known),
+        (Some(a), None) => match a.cast::<PyString>() {
+            Ok(name) => match &*name.to_cow()? {
+                "free" => AlphaModel::Free,
+                "prior" => AlphaModel::Prior {
+                    sigma_log: planecam::estimate::DEFAULT_ALPHA_SIGMA,
+                },
+                other => {
+                    return Err(invalid(
+                        "alpha",
+                        format!("must be \"prior\" (square pixels), \"free\" (estimated from the data alone) or a number (fixed); got {other:?}"),
+                    ))
+                }
+            },
+            Err(_) => {
+                let a = crate::options::number(py, "alpha", a)?;
+                planecam::estimate::check_alpha_value("alpha", a).map_err(|e| to_py_err(py, e))?;
+                AlphaModel::Fixed(a)
+            }
+        },
+    };
+    match (model, sigma) {
+        (AlphaModel::Prior { .. }, Some(sigma_log)) => Ok(AlphaModel::Prior { sigma_log }),
+        (_, Some(_)) => Err(invalid(
+            "alpha_sigma",
+            format!(
+                "applies only with alpha=\"prior\" (here alpha is {}): drop alpha_sigma or pass alpha=\"prior\"",
+                model.name()
+            ),
+        )),
+        (m, None) => Ok(m),
+    }
+}
+
 /// What `estimate`'s principal-point arguments mean: the point, its prior sigma (0 = known) and
 /// the image size if given.
 type PrincipalPointSetup = (Vector2<f64>, f64, Option<(f64, f64)>);
@@ -192,9 +255,9 @@ pub(crate) fn principal_point_setup(
 /// f, alpha, R, t and, under priors, the principal point and distortion from N >= 4 coplanar
 /// points (see planecam.estimate).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=Given::ABSENT, sigma=None, max_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=Given::ABSENT, sigma=None, max_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
 #[pyo3(
-    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=True, sigma=None, max_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=True, sigma=None, max_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
 )]
 fn estimate(
     py: Python<'_>,
@@ -202,6 +265,8 @@ fn estimate(
     image_points: &Bound<'_, PyAny>,
     principal_point: Option<&Bound<'_, PyAny>>,
     image_size: Option<&Bound<'_, PyAny>>,
+    alpha: Option<&Bound<'_, PyAny>>,
+    alpha_sigma: Option<&Bound<'_, PyAny>>,
     principal_point_sigma: Option<&Bound<'_, PyAny>>,
     distortion: Option<&Bound<'_, PyAny>>,
     distortion_sigma: Option<&Bound<'_, PyAny>>,
@@ -215,7 +280,8 @@ fn estimate(
     let principal_point_sigma =
         optional_number(py, "principal_point_sigma", principal_point_sigma)?;
     let distortion_sigma = read_distortion_sigma(py, distortion_sigma)?;
-    let fix_alpha = optional_number(py, "fix_alpha", fix_alpha)?;
+    let known_pp = principal_point.is_some_and(|p| !p.is_none());
+    let alpha = read_alpha(py, alpha, fix_alpha, alpha_sigma, known_pp)?;
     let refine = flag(py, "refine", &refine, true)?;
     let sigma = optional_number(py, "sigma", sigma)?;
     let max_iterations = iterations(py, max_iterations)?;
@@ -229,7 +295,7 @@ fn estimate(
         None => planecam::estimate::DEFAULT_DISTORTION_MODEL,
     };
     let opts = EstimateOptions {
-        fix_alpha,
+        alpha,
         refine,
         sigma,
         max_iterations,
@@ -308,6 +374,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "DISTORTION_SIGMA",
         planecam::estimate::DEFAULT_DISTORTION_SIGMA.to_vec(),
     )?;
+    m.add("ALPHA_SIGMA", planecam::estimate::DEFAULT_ALPHA_SIGMA)?;
     m.add(
         "DEFAULT_DISTORTION",
         planecam::estimate::DEFAULT_DISTORTION_MODEL.name(),

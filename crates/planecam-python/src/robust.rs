@@ -166,9 +166,9 @@ fn range(
 /// f, alpha, R, t from N >= 4 coplanar correspondences with outliers (see
 /// planecam.estimate_robust).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, threshold=Given::ABSENT, confidence=Given::ABSENT, max_iterations=None, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=None, min_inliers=None, local_optimization=Given::ABSENT, sigma=None, refine_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, threshold=Given::ABSENT, confidence=Given::ABSENT, max_iterations=None, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=None, min_inliers=None, local_optimization=Given::ABSENT, sigma=None, refine_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
 #[pyo3(
-    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, threshold=3.0, confidence=0.9999, max_iterations=100000, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=(0.5, 2.0), min_inliers=8, local_optimization=True, sigma=None, refine_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, threshold=3.0, confidence=0.9999, max_iterations=100000, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=(0.5, 2.0), min_inliers=8, local_optimization=True, sigma=None, refine_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
 )]
 fn estimate_robust(
     py: Python<'_>,
@@ -176,6 +176,8 @@ fn estimate_robust(
     image_points: &Bound<'_, PyAny>,
     principal_point: Option<&Bound<'_, PyAny>>,
     image_size: Option<&Bound<'_, PyAny>>,
+    alpha: Option<&Bound<'_, PyAny>>,
+    alpha_sigma: Option<&Bound<'_, PyAny>>,
     threshold: Given<'_>,
     confidence: Given<'_>,
     max_iterations: Option<&Bound<'_, PyAny>>,
@@ -205,7 +207,8 @@ fn estimate_robust(
     )?;
     let any = (i128::MIN, i128::MAX);
     let seed: u64 = whole(py, "seed", seed, 0, any, "an integer from 0 to 2**64 - 1")?;
-    let fix_alpha = optional_number(py, "fix_alpha", fix_alpha)?;
+    let known_pp = principal_point.is_some_and(|p| !p.is_none());
+    let alpha = crate::estimate::read_alpha(py, alpha, fix_alpha, alpha_sigma, known_pp)?;
     let f_range = range(py, Arg::FRange, f_range, None)?;
     let alpha_range =
         range(py, Arg::AlphaRange, alpha_range, Some(DEFAULT_ALPHA_RANGE))?.unwrap_or_default();
@@ -246,7 +249,7 @@ fn estimate_robust(
         min_inliers,
         local_optimization,
         estimate: EstimateOptions {
-            fix_alpha,
+            alpha,
             refine: true,
             sigma,
             max_iterations: refine_iterations,

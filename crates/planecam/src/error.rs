@@ -213,8 +213,9 @@ impl fmt::Display for Degeneracy {
                 f,
                 "the object plane is parallel to the camera {axis} axis (paper eq. 11; \
                  conditioning {conditioning:.2e}): f and alpha are not both determined; \
-                 tilt the target about another axis, or fix alpha: \
-                 estimate(..., fix_alpha=1.0) (or the known alpha) solves for f alone"
+                 tilt the target about another axis, or assume square pixels: \
+                 estimate(..., alpha=\"prior\") (or alpha=1.0, or the known alpha) \
+                 solves for f alone"
             ),
             Degeneracy::FrontoParallel { conditioning } => write!(
                 f,

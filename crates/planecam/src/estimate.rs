@@ -3,8 +3,9 @@
 //! ([`crate::refine`]) to the maximum-likelihood estimate under Gaussian pixel noise, or the
 //! maximum a posteriori one where some intrinsics are under a prior, and its covariance.
 //!
-//! - [`estimate`] / [`estimate_3d`]: f, alpha (or f alone with `fix_alpha`, the paper's
-//!   reference [10], Abidi & Chandra 1995), R, t; and, beyond the paper's camera, the principal
+//! - [`estimate`] / [`estimate_3d`]: f, alpha ([`AlphaModel`]: free as in the paper, under a
+//!   square-pixel prior, or fixed so that f alone is estimated, the paper's reference [10],
+//!   Abidi & Chandra 1995), R, t; and, beyond the paper's camera, the principal
 //!   point under a Gaussian prior ([`EstimateOptions::principal_point_sigma`]) and lens
 //!   distortion in OpenCV's model ([`EstimateOptions::distortion`]).
 //! - [`estimate_pose`] / [`estimate_pose_3d`]: R, t of a calibrated camera (intrinsics and
@@ -132,11 +133,72 @@ impl DistortionModel {
     }
 }
 
+/// Default standard deviation of ln alpha under [`AlphaModel::Prior`]: 0.005, half a percent
+/// (real digital cameras have square pixels to a fraction of a percent; the webcams of the
+/// test photos calibrate to alpha = 0.99926 +- 0.00054).
+pub const DEFAULT_ALPHA_SIGMA: f64 = 0.005;
+
+/// How [`estimate`] treats the aspect ratio alpha = fy / fx.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AlphaModel {
+    /// Estimated from the data alone: the paper's model (eqs. 10-11). Undetermined where the
+    /// plane is nearly parallel to the camera's x or y axis (the degenerate case of eq. 11).
+    Free,
+    /// Under a log-normal prior with median 1 (square pixels) and this standard deviation of
+    /// ln alpha ([`DEFAULT_ALPHA_SIGMA`] by default). The start solves eq. (10) with alpha = 1
+    /// (the paper's reference [10]), so planes parallel to a camera axis start right.
+    Prior { sigma_log: f64 },
+    /// Fixed at this value: f alone is estimated (the paper's reference [10]).
+    Fixed(f64),
+}
+
+impl AlphaModel {
+    /// The default for a view: [`AlphaModel::Free`] (the paper's setting) when the principal
+    /// point is known, square pixels under the prior ([`DEFAULT_ALPHA_SIGMA`]) for a photo
+    /// from an unknown camera (only its image size known).
+    pub fn default_for(principal_point_known: bool) -> Self {
+        if principal_point_known {
+            AlphaModel::Free
+        } else {
+            AlphaModel::Prior {
+                sigma_log: DEFAULT_ALPHA_SIGMA,
+            }
+        }
+    }
+
+    /// The model's name, as the Python API spells it ("free", "prior" or "fixed").
+    pub fn name(&self) -> &'static str {
+        match self {
+            AlphaModel::Free => "free",
+            AlphaModel::Prior { .. } => "prior",
+            AlphaModel::Fixed(_) => "fixed",
+        }
+    }
+
+    /// The value alpha starts from and the linear solvers use, when it is not free: the fixed
+    /// value, or 1 (the prior's median).
+    pub fn known(&self) -> Option<f64> {
+        match *self {
+            AlphaModel::Free => None,
+            AlphaModel::Prior { .. } => Some(1.0),
+            AlphaModel::Fixed(a) => Some(a),
+        }
+    }
+
+    /// The fixed value, if alpha is fixed.
+    pub fn fixed(&self) -> Option<f64> {
+        match *self {
+            AlphaModel::Fixed(a) => Some(a),
+            _ => None,
+        }
+    }
+}
+
 /// Options of the estimators.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EstimateOptions {
-    /// Estimate f alone, with alpha fixed to this value.
-    pub fix_alpha: Option<f64>,
+    /// How alpha = fy / fx is treated (free, under the square-pixel prior, or fixed).
+    pub alpha: AlphaModel,
     /// Run the refinement (otherwise return the start).
     pub refine: bool,
     /// Known pixel noise (standard deviation per coordinate) for the covariance.
@@ -163,7 +225,7 @@ pub struct EstimateOptions {
 impl Default for EstimateOptions {
     fn default() -> Self {
         EstimateOptions {
-            fix_alpha: None,
+            alpha: AlphaModel::Free,
             refine: true,
             sigma: None,
             max_iterations: 100,
@@ -181,9 +243,34 @@ fn invalid(arg: Arg, problem: String) -> Error {
     Error::InvalidValue { arg, problem }
 }
 
-/// The range of `fix_alpha` (alpha = fy / fx): beyond it no real camera, and fy = alpha f
+/// The relative std of a free alpha above which [`estimate`] warns that the view does not
+/// determine it (near eq. 11's degenerate set): 5 %, ten times the spread of real cameras.
+pub const ALPHA_UNDETERMINED_STD: f64 = 0.05;
+
+/// The range of a fixed alpha (alpha = fy / fx): beyond it no real camera, and fy = alpha f
 /// would lose the precision of f.
 pub const FIX_ALPHA_RANGE: (f64, f64) = (1e-3, 1e3);
+
+/// The range of `alpha_sigma` (the std of ln alpha under [`AlphaModel::Prior`]): below it the
+/// prior is a fixed alpha in all but name (the information matrix loses its precision), above
+/// it no prior at all.
+pub const ALPHA_SIGMA_RANGE: (f64, f64) = (1e-6, 1.0);
+
+/// Checks a fixed alpha against [`FIX_ALPHA_RANGE`]; `option` names the argument it came from
+/// (`alpha`, or the older `fix_alpha`).
+pub fn check_alpha_value(option: &'static str, a: f64) -> Result<()> {
+    let (lo, hi) = FIX_ALPHA_RANGE;
+    if a > 0.0 && a >= lo && a <= hi {
+        return Ok(());
+    }
+    Err(Error::InvalidOption {
+        option,
+        problem: format!(
+            "must be a positive number in [0.001, 1000] (alpha = fy / fx), \"prior\" or \"free\"; got {}",
+            crate::fmt_num(a)
+        ),
+    })
+}
 
 /// The range of `sigma` (pixels): its square must stay finite and non-zero in the covariance.
 pub const SIGMA_RANGE: (f64, f64) = (1e-12, 1e6);
@@ -200,30 +287,19 @@ impl EstimateOptions {
     }
 
     fn check(&self) -> Result<()> {
-        let ((alo, ahi), (slo, shi)) = (FIX_ALPHA_RANGE, SIGMA_RANGE);
-        for (option, v, lo, hi, what) in [
-            (
-                "fix_alpha",
-                self.fix_alpha,
-                alo,
-                ahi,
-                "a positive number in [0.001, 1000]",
-            ),
-            (
-                "sigma",
-                self.sigma,
-                slo,
-                shi,
-                "a positive finite number in [1e-12, 1e6] (pixels)",
-            ),
-        ] {
-            if let Some(x) = v {
-                if !(x > 0.0 && x >= lo && x <= hi) {
-                    return Err(Error::InvalidOption {
-                        option,
-                        problem: format!("must be {what}; got {}", crate::fmt_num(x)),
-                    });
-                }
+        if let Some(a) = self.alpha.fixed() {
+            check_alpha_value("alpha", a)?;
+        }
+        let (slo, shi) = SIGMA_RANGE;
+        if let Some(x) = self.sigma {
+            if !(x > 0.0 && x >= slo && x <= shi) {
+                return Err(Error::InvalidOption {
+                    option: "sigma",
+                    problem: format!(
+                        "must be a positive finite number in [1e-12, 1e6] (pixels); got {}",
+                        crate::fmt_num(x)
+                    ),
+                });
             }
         }
         if self.max_iterations > MAX_ITERATIONS_LIMIT {
@@ -234,6 +310,18 @@ impl EstimateOptions {
                     self.max_iterations
                 ),
             });
+        }
+        if let AlphaModel::Prior { sigma_log } = self.alpha {
+            let (lo, hi) = ALPHA_SIGMA_RANGE;
+            if !(sigma_log >= lo && sigma_log <= hi) {
+                return Err(Error::InvalidOption {
+                    option: "alpha_sigma",
+                    problem: format!(
+                        "must be a number in [{lo:e}, {hi}] (the std of ln alpha; 0.005 = half a percent); got {}",
+                        crate::fmt_num(sigma_log)
+                    ),
+                });
+            }
         }
         let s = self.principal_point_sigma;
         if !(s.is_finite() && s >= 0.0) {
@@ -452,7 +540,7 @@ fn linear_start(
         rotation,
         translation,
     };
-    match opts.fix_alpha {
+    match opts.alpha.known() {
         Some(alpha) => {
             let f = fixed_alpha_focal(&hc, alpha, object, opts.solve.degeneracy_tol)?;
             match f.and_then(|f| pose_from_homography(&hc, f, alpha, object).map(|p| (f, p))) {
@@ -528,9 +616,14 @@ fn modes_for(
         Some((median, sigma_log)) => Mode::LogPrior { median, sigma_log },
         None => Mode::Free,
     };
-    if opts.fix_alpha.is_none() {
-        modes.0[1] = Mode::Free;
-    }
+    modes.0[1] = match opts.alpha {
+        AlphaModel::Free => Mode::Free,
+        AlphaModel::Prior { sigma_log } => Mode::LogPrior {
+            median: 1.0,
+            sigma_log,
+        },
+        AlphaModel::Fixed(_) => Mode::Fixed,
+    };
     if opts.principal_point_sigma > 0.0 {
         let sigma = opts.principal_point_sigma;
         modes.0[2] = Mode::Prior { mean: pp.x, sigma };
@@ -656,12 +749,18 @@ fn finish(
             .unwrap_or(f64::INFINITY))
     };
     // Pass 1: the parameters under a prior held at their means (the paper's camera when the
-    // principal point is known and there is no distortion to estimate).
-    let held = Modes(modes.0.map(|m| match m {
+    // principal point is known and there is no distortion to estimate). The broad prior on f
+    // only keeps f finite: f is free here. alpha under the square-pixel prior starts at its
+    // median (1) and is held there, as a free alpha would run off along eq. (11)'s degenerate
+    // direction on views of a plane parallel to a camera axis.
+    let mut held = Modes(modes.0.map(|m| match m {
         Mode::Prior { .. } => Mode::Fixed,
         Mode::LogPrior { .. } => Mode::Free,
         other => other,
     }));
+    if modes.0[1].has_prior() {
+        held.0[1] = Mode::Fixed;
+    }
     let first = Problem::new(&views, held, 1.0);
     let mut cost = run(&first, &mut camera, &mut pose)?;
     fn noise(
@@ -789,6 +888,16 @@ fn finish(
         warnings.push(format!(
             "this view does not determine f: its std ({std_f:.0} px) exceeds f itself ({:.0} px); the plane is seen nearly head-on (fronto-parallel) or with too little perspective: tilt the target, or give f",
             camera.intrinsics.f
+        ));
+    }
+    let std_alpha = covariance_matrix[(1, 1)].sqrt();
+    if opts.alpha == AlphaModel::Free
+        && std_alpha > ALPHA_UNDETERMINED_STD * camera.intrinsics.alpha
+    {
+        warnings.push(format!(
+            "this view does not determine alpha (fy / fx): its std ({std_alpha:.3}) exceeds {:.0} % of alpha ({:.3}); too few points, too little perspective, or a plane nearly parallel to the camera's x or y axis (paper eq. 11, as in broadcast views with no roll): pass alpha=\"prior\" (square pixels) or the known alpha",
+            100.0 * ALPHA_UNDETERMINED_STD,
+            camera.intrinsics.alpha
         ));
     }
     if let Some((w, h)) = opts.image_size {

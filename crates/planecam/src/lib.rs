@@ -49,7 +49,7 @@ pub use camera::{Camera, Distortion, Intrinsics};
 pub use degeneracy::DEFAULT_DEGENERACY_TOL;
 pub use error::{Arg, Axis, Degeneracy, Error, ErrorKind, Result};
 pub use estimate::{
-    estimate, estimate_3d, estimate_pose, estimate_pose_3d, DistortionModel, Estimate,
+    estimate, estimate_3d, estimate_pose, estimate_pose_3d, AlphaModel, DistortionModel, Estimate,
     EstimateOptions, Start,
 };
 pub use plane::{PlaneFrame, DEFAULT_PLANARITY_TOL};

@@ -77,7 +77,7 @@ fn a_plane_parallel_to_one_camera_axis_names_that_axis() {
                 Err(Error::Degenerate(d @ Degeneracy::ParallelToAxis { axis, .. })) => {
                     assert_eq!(axis, expect, "n={n}");
                     assert_eq!(d.reason(), reason);
-                    assert!(d.to_string().contains("fix alpha"));
+                    assert!(d.to_string().contains("square pixels"));
                 }
                 other => panic!("{axis:?} n={n}: {other:?}"),
             }

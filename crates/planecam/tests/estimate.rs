@@ -8,8 +8,8 @@ use nalgebra::{Matrix3, Rotation3, Unit, Vector2, Vector3};
 use planecam::camera::{Camera, Intrinsics};
 use planecam::sim::{Rng, Scene};
 use planecam::{
-    estimate, estimate_3d, estimate_pose, solve_p4p, Degeneracy, Error, EstimateOptions,
-    SolveOptions, Start,
+    estimate, estimate_3d, estimate_pose, solve_p4p, AlphaModel, Degeneracy, Error,
+    EstimateOptions, SolveOptions, Start,
 };
 
 const CAM: Intrinsics = Intrinsics {
@@ -69,9 +69,9 @@ fn fix_alpha_recovers_f_where_the_plane_is_parallel_to_the_x_axis() {
         Err(Error::Degenerate(Degeneracy::ParallelToAxis { .. }))
     ));
     let e = estimate(&s.object, &s.image, pp, &EstimateOptions::default()).unwrap_err();
-    assert!(e.to_string().contains("fix_alpha=1.0"), "{e}");
+    assert!(e.to_string().contains("alpha=\"prior\""), "{e}");
     let opts = EstimateOptions {
-        fix_alpha: Some(0.8),
+        alpha: AlphaModel::Fixed(0.8),
         ..EstimateOptions::default()
     };
     let e = estimate(&s.object, &s.image, pp, &opts).unwrap();
@@ -109,7 +109,7 @@ fn fronto_parallel_stays_degenerate_even_with_fixed_alpha() {
     let r = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.4).into_inner();
     let s = Scene::new(CAM, r, Vector3::new(0.0, 0.0, 5.0), obj).unwrap();
     let opts = EstimateOptions {
-        fix_alpha: Some(0.8),
+        alpha: AlphaModel::Fixed(0.8),
         ..EstimateOptions::default()
     };
     let e = estimate(&s.object, &s.image, CAM.principal_point(), &opts).unwrap_err();
@@ -221,7 +221,11 @@ fn four_points_have_no_noise_estimate_unless_sigma_is_given() {
         .iter()
         .all(|&i| std[i].is_finite() && std[i] > 0.0));
     assert!((2..9).all(|i| std[i] == 0.0));
-    assert!(e.warnings.is_empty());
+    // Four points with 1 px noise leave alpha (free, the paper's model) uncertain to 38 %: the
+    // one warning says so.
+    assert!(std[1] > 0.05 * e.intrinsics.alpha);
+    assert_eq!(e.warnings.len(), 1, "{:?}", e.warnings);
+    assert!(e.warnings[0].contains("does not determine alpha"));
     let bad = EstimateOptions {
         sigma: Some(-1.0),
         ..Default::default()

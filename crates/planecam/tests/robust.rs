@@ -7,7 +7,7 @@ use common::rel;
 use nalgebra::{Vector2, Vector3};
 use planecam::camera::Intrinsics;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng, Scene};
-use planecam::{estimate_robust, estimate_robust_3d, Arg, Error, RobustOptions};
+use planecam::{estimate_robust, estimate_robust_3d, AlphaModel, Arg, Error, RobustOptions};
 
 /// A scene of `n` points with a fraction `outliers` of them replaced by pixels 15 to 300 px
 /// away from their true image (never within 10 px of any model near the truth), plus Gaussian
@@ -251,7 +251,7 @@ fn fixed_alpha_solves_a_plane_parallel_to_a_camera_axis() {
         "{free:?}"
     );
     let mut opts = RobustOptions::default();
-    opts.estimate.fix_alpha = Some(1.0);
+    opts.estimate.alpha = AlphaModel::Fixed(1.0);
     let fixed = estimate_robust(&s.object, &image, pp(&s), None, &opts).unwrap();
     assert_eq!(fixed.n_inliers, 100);
     assert!(rel(fixed.estimate.intrinsics.f, 1200.0) < 1e-9);

@@ -88,14 +88,15 @@ pub struct RobustOptions {
     /// Plausible focal lengths [lo, hi] in pixels; `None`: [`DEFAULT_F_RANGE_RADII`] times the
     /// RMS distance of the image points from the principal point.
     pub f_range: Option<(f64, f64)>,
-    /// Plausible aspect ratios (ignored with `estimate.fix_alpha`).
+    /// Plausible aspect ratios (ignored unless `estimate.alpha` is free).
     pub alpha_range: (f64, f64),
     /// The least number of inliers a model must have (capped at the number of points).
     pub min_inliers: usize,
     /// Local optimization of each so-far-the-best hypothesis.
     pub local_optimization: bool,
-    /// Options of the final maximum-likelihood estimate (fix_alpha, sigma, iterations,
-    /// tolerances); `fix_alpha` applies to the samples too.
+    /// Options of the final maximum-likelihood estimate (alpha, sigma, iterations,
+    /// tolerances); a fixed alpha, or alpha under the square-pixel prior (alpha = 1), applies
+    /// to the samples too.
     pub estimate: EstimateOptions,
 }
 
@@ -311,7 +312,7 @@ fn search(
         pp,
         f_range,
         alpha_range: opts.alpha_range,
-        fix_alpha: opts.estimate.fix_alpha,
+        fix_alpha: opts.estimate.alpha.known(),
         degeneracy_tol: opts.estimate.solve.degeneracy_tol,
     };
     let t2 = opts.threshold * opts.threshold;
@@ -437,7 +438,7 @@ fn finish(
     }
 }
 
-/// f, alpha (or f alone with `opts.estimate.fix_alpha`), R and t from N >= 4 correspondences
+/// f, alpha (or f alone with `opts.estimate.alpha` fixed), R and t from N >= 4 correspondences
 /// of plane points, some of them outliers (see the module docs). `scores` (one per point,
 /// higher = more likely correct) switch on PROSAC ordering.
 pub fn estimate_robust(

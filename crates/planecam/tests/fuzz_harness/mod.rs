@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use planecam::batch::{Outputs, PerProblem, Problems};
 use planecam::camera::Intrinsics;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng};
-use planecam::{Camera, Distortion, DistortionModel, EstimateOptions, SolveOptions};
+use planecam::{AlphaModel, Camera, Distortion, DistortionModel, EstimateOptions, SolveOptions};
 
 /// Reads the fuzz input; past its end every read gives zeros.
 struct Bytes<'a> {
@@ -147,10 +147,16 @@ pub fn decode(data: &[u8]) -> Problem {
         degeneracy_tol: option(&mut b, planecam::DEFAULT_DEGENERACY_TOL),
         planarity_tol: option(&mut b, planecam::DEFAULT_PLANARITY_TOL),
     };
-    let fix_alpha = match b.u8() % 6 {
-        0 => Some(b.special()),
-        1 => Some(intrinsics.alpha),
-        _ => None,
+    let alpha = match b.u8() % 8 {
+        0 => AlphaModel::Fixed(b.special()),
+        1 => AlphaModel::Fixed(intrinsics.alpha),
+        2 => AlphaModel::Prior {
+            sigma_log: planecam::estimate::DEFAULT_ALPHA_SIGMA,
+        },
+        3 => AlphaModel::Prior {
+            sigma_log: b.special(),
+        },
+        _ => AlphaModel::Free,
     };
     let refine = b.u8() % 5 != 0;
     let sigma = (b.u8() % 4 == 0).then(|| b.special());
@@ -180,7 +186,7 @@ pub fn decode(data: &[u8]) -> Problem {
     };
     let image_size = (b.u8() % 3 == 0).then_some((640.0, 480.0));
     let estimate = EstimateOptions {
-        fix_alpha,
+        alpha,
         refine,
         sigma,
         max_iterations,
