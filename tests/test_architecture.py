@@ -229,15 +229,18 @@ def test_rust_super_super_and_other_crate(tmp_path: Path) -> None:
         tmp_path / "src",
         {
             "lib.rs": "mod a;\nmod estimate;\n",
-            "a/mod.rs": "pub mod b;\n",
+            "a/mod.rs": "pub mod b;\nuse self::b::c::Cee;\n",
             "a/b/mod.rs": "pub mod c;\n",
-            "a/b/c.rs": "use super::super::super::estimate::x;\nuse planecam::estimate;\n",
+            "a/b/c.rs": (
+                "use super::super::super::estimate::x;\nuse planecam::estimate;\npub struct Cee;\n"
+            ),
             "estimate.rs": "pub fn x() {}\n",
         },
     )
     layer = ci.check_rust_crate(src)
     edges = {(e.source, e.target) for e in layer.edges}
-    assert ("a/b/c.rs", "estimate.rs") in edges
+    assert ("a/b/c.rs", "estimate.rs") in edges and ("a/mod.rs", "a/b/c.rs") in edges
+    # `planecam::estimate` names the other crate, not this crate's `estimate`.
     assert len([e for e in layer.edges if e.source == "a/b/c.rs"]) == 1
 
 
