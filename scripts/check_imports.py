@@ -870,10 +870,9 @@ def report(layers: list[Layer]) -> str:
                 for e in path:
                     out.append(f"      {e['from']}:{e['line']}: {e['text']}")
             for e in c["key_edges"]:
-                out.append(
-                    f"   without {e['from']} -> {e['to']} ({e['from']}:{e['line']}) the largest "
-                    f"cycle has {e['largest_cycle_without']} files"
-                )
+                n = e["largest_cycle_without"]
+                left = f"the largest cycle left has {n} files" if n > 1 else "no cycle is left"
+                out.append(f"   without {e['from']} -> {e['to']} ({e['from']}:{e['line']}): {left}")
         if layer.upward:
             out.append(f"-- upward imports ({len(layer.upward)}):")
             for e in layer.upward:
