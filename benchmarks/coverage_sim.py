@@ -1,16 +1,17 @@
 """Does `estimate`'s 2-sigma interval cover the truth on simulated real-camera views?
 
-Each draw: a 640 x 480 camera with f = 800, alpha = 1, its principal point off the image centre
-and a radial lens distortion k1, a 9 x 7 board (63 points) seen with a tilt of 0.3 to 0.9 rad
+Each draw: a 640 x 480 camera with f = 800, alpha near 1, its principal point off the image
+centre and a radial lens distortion k1, a 9 x 7 board (63 points) seen with a tilt of 0.3 to 0.9 rad
 filling about 70 % of the image, Gaussian pixel noise of 0.5 px. `estimate` is given only the
 image size (its defaults: principal point under a prior centred on the image centre, sigma
-0.03 of the diagonal = 24 px; k1 under a zero-mean prior, sigma 0.25).
+0.03 of the diagonal = 24 px; k1 under a zero-mean prior, sigma 0.25; alpha under the
+square-pixel prior, log-normal with median 1 and sigma 0.005 in ln alpha).
 
 Two set-ups:
-- "prior": the principal point offset and k1 drawn from the priors themselves (the calibration
-  check of a Bayesian interval: nominal coverage is 95 %);
+- "prior": the principal point offset, k1 and alpha drawn from the priors themselves (the
+  calibration check of a Bayesian interval: nominal coverage is 95 %);
 - "webcam": the offset fixed at (2.7, 31.4) px, the left webcam of tests/data (4 % of the
-  diagonal, 1.3 sigma), and k1 = -0.2.
+  diagonal, 1.3 sigma), k1 = -0.2 and alpha = 0.99926 (its calibration).
 
 Usage: python benchmarks/coverage_sim.py [--draws 1000] [--seed 0]
 """
@@ -45,10 +46,12 @@ def draw(rng: np.random.Generator, setup: str) -> dict[str, object] | None:
     if setup == "prior":
         pp = np.array(CENTRE) + rng.normal(0, sigma_pp, 2)
         k1 = rng.normal(0, pc.DISTORTION_SIGMA[0])
+        alpha = math.exp(rng.normal(0, pc.ALPHA_SIGMA))
     else:
         pp = np.array(CENTRE) + [2.7, 31.4]
         k1 = -0.2
-    K = np.array([[F, 0, pp[0]], [0, F, pp[1]], [0, 0, 1]])
+        alpha = 0.99926
+    K = np.array([[F, 0, pp[0]], [0, alpha * F, pp[1]], [0, 0, 1]])
     dist = np.array([k1, 0, 0, 0, 0])
     tilt = rng.uniform(0.3, 0.9)
     phi = rng.uniform(0, 2 * math.pi)
@@ -64,14 +67,14 @@ def draw(rng: np.random.Generator, setup: str) -> dict[str, object] | None:
     if not ((img[:, 0] > 0) & (img[:, 0] < W - 1) & (img[:, 1] > 0) & (img[:, 1] < H - 1)).all():
         return None
     img = img + rng.normal(0, 0.5, img.shape)
-    return {"obj": obj, "img": img, "pp": pp, "k1": k1}
+    return {"obj": obj, "img": img, "pp": pp, "k1": k1, "alpha": alpha}
 
 
 def run(draws: int, seed: int, setup: str, before: bool = False) -> dict[str, float]:
     """Coverage over `draws` answered draws; `before` = planecam 0.1's model (principal point
     fixed at the image centre, no distortion)."""
     rng = np.random.default_rng(seed)
-    hits = {"f": 0, "cx": 0, "cy": 0, "k1": 0}
+    hits = {"f": 0, "alpha": 0, "cx": 0, "cy": 0, "k1": 0}
     errors, answered, tried = [], 0, 0
     while answered < draws:
         d = draw(rng, setup)
@@ -86,8 +89,15 @@ def run(draws: int, seed: int, setup: str, before: bool = False) -> dict[str, fl
         except pc.PlanecamError:
             continue
         answered += 1
-        truth = {"f": F, "cx": d["pp"][0], "cy": d["pp"][1], "k1": d["k1"]}  # type: ignore[index]
-        got = {"f": e.f, "cx": e.principal_point[0], "cy": e.principal_point[1], "k1": e.dist[0]}
+        pp = d["pp"]
+        truth = {"f": F, "alpha": d["alpha"], "cx": pp[0], "cy": pp[1], "k1": d["k1"]}  # type: ignore[index]
+        got = {
+            "f": e.f,
+            "alpha": e.alpha,
+            "cx": e.principal_point[0],
+            "cy": e.principal_point[1],
+            "k1": e.dist[0],
+        }
         for k in hits:
             hits[k] += abs(got[k] - truth[k]) <= 2 * e.std[k]
         errors.append(abs(e.f - F) / F)
@@ -110,7 +120,8 @@ def main() -> None:
     for setup, r in results.items():
         print(
             f"{setup:19s} draws {r['draws']}: 2-sigma coverage f {r['coverage_f']:.1%}, "
-            f"cx {r['coverage_cx']:.1%}, cy {r['coverage_cy']:.1%}, k1 {r['coverage_k1']:.1%}; "
+            f"alpha {r['coverage_alpha']:.1%}, cx {r['coverage_cx']:.1%}, "
+            f"cy {r['coverage_cy']:.1%}, k1 {r['coverage_k1']:.1%}; "
             f"median |f/800 - 1| {r['f_rel_error_median']:.2%}"
         )
     out = Path(__file__).with_name("coverage_sim.json")

@@ -241,6 +241,15 @@ def test_simulated_coverage_of_the_2_sigma_interval():
         assert before["coverage_f"] < 0.5 and r["f_rel_error_median"] < before["f_rel_error_median"]
 
 
+def test_coverage_with_alpha_drawn_from_the_square_pixel_prior():
+    """The floor of the square-pixels issue: 1000 draws (seed 0) with the principal point, k1
+    and alpha drawn from the priors, image size only: the 2-sigma intervals of f, alpha, cx
+    and cy each hold the truth in 93 to 97 % of the draws."""
+    r = benchmark("coverage_sim").run(1000, 0, "prior")
+    for name in ("f", "alpha", "cx", "cy"):
+        assert 0.93 <= r[f"coverage_{name}"] <= 0.97, (name, r)
+
+
 def test_real_photos_coverage_and_error_not_worse_than_without_distortion():
     """The webcams of tests/data, one view at a time, image size only. With alpha free (the
     paper's model) modelling distortion does not raise the f error; the default, square pixels
