@@ -148,7 +148,7 @@ def cross_validate(
     ``principal_point`` and a ``std`` dict (keys ``f``, ``cx``, ``cy``). A calibration that
     raises is counted in ``failures`` and its split left out (z = NaN)."""
     if calibrate is None:
-        from . import calibrate as default
+        from ._calibrate import calibrate as default
 
         calibrate = default
     views = list(views)

@@ -35,7 +35,7 @@ from .._planecam import (
     solve_p4p,
     undistort_points,
 )
-from ..cli import solution_to_dict
+from .._serialize import solution_to_dict
 
 F64 = npt.NDArray[np.float64]
 

@@ -9,17 +9,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ._calibrate import INTRINSIC_NAMES, MODELS, Calibration, calibrate, write_opencv_yaml
-from ._errors import InvalidInputError
-
-EXIT_INPUT = 2
-
-
-def _pm(value: float, std: float, fmt: str) -> str:
-    text = format(value, fmt)
-    if not math.isfinite(std):
-        return f"{text} ± ?"
-    return f"{text} ± {std:.2g}" if std > 0 else f"{text} (fixed)"
+from .._calibrate import INTRINSIC_NAMES, MODELS, Calibration, calibrate, write_opencv_yaml
+from .._errors import InvalidInputError
+from ._common import EXIT_INPUT, plus_minus
 
 
 def format_calibration(c: Calibration, names: list[str], n_points: int) -> str:
@@ -29,13 +21,14 @@ def format_calibration(c: Calibration, names: list[str], n_points: int) -> str:
     lines = [
         f"calibration of {len(used)} views ({n_points} points), model {c.model}, "
         f"{c.iterations} iterations from the {c.start.get('method', '?')} start",
-        f"  f                 {_pm(c.f, s['f'], '.3f')} px",
-        f"  alpha (fy/fx)     {_pm(c.alpha, s['alpha'], '.6f')}",
+        f"  f                 {plus_minus(c.f, '.3f', s['f'])} px",
+        f"  alpha (fy/fx)     {plus_minus(c.alpha, '.6f', s['alpha'])}",
         f"  fx, fy            {c.fx:.3f}, {c.fy:.3f} px",
-        f"  principal point   ({_pm(cx, s['cx'], '.3f')}, {_pm(cy, s['cy'], '.3f')}) px",
+        f"  principal point   ({plus_minus(cx, '.3f', s['cx'])}, "
+        f"{plus_minus(cy, '.3f', s['cy'])}) px",
         "  distortion        "
         + ", ".join(
-            f"{n} {_pm(float(v), s[n], '.5f')}" for n, v in zip(INTRINSIC_NAMES[4:], c.dist)
+            f"{n} {plus_minus(float(v), '.5f', s[n])}" for n, v in zip(INTRINSIC_NAMES[4:], c.dist)
         ),
         f"  RMS               {c.rms:.4f} px (noise estimate {c.sigma:.4f} px per coordinate, "
         f"{c.dof} degrees of freedom)",
@@ -72,7 +65,7 @@ def format_calibration(c: Calibration, names: list[str], n_points: int) -> str:
 
 def _load(args: argparse.Namespace) -> tuple[list[str], list[Any], list[Any], Any, list[str]]:
     """(names, object points, image points, image size, notes on photos that failed)."""
-    from .detect import detect, read_corners_json
+    from ..detect import detect, read_corners_json
 
     path = Path(args.input)
     is_json = path.suffix.lower() == ".json"
@@ -115,7 +108,7 @@ def _load(args: argparse.Namespace) -> tuple[list[str], list[Any], list[Any], An
     return d.names, [obj] * len(imgs), imgs, d.image_size, notes
 
 
-def cmd_calibrate(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     try:
         names, objs, imgs, size, notes = _load(args)
     except ModuleNotFoundError as e:
@@ -142,7 +135,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     out["not_detected"] = notes
     cv_text = ""
     if args.cross_validate:
-        from .crossval import cross_validate
+        from ..crossval import cross_validate
 
         sizes = [s for s in (3, 5, 8) if 2 * s <= len(views)]
         if not sizes:
@@ -169,7 +162,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             )
         except InvalidInputError:
             pass
-        from ._report import report_figure
+        from .._report import report_figure
 
         report_figure(c, imgs, d / "report.png", names=names)
     if args.json:
@@ -188,7 +181,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_calibrate_parser(sub: Any) -> None:
+def add_parser(sub: Any) -> None:
     p = sub.add_parser(
         "calibrate",
         help="calibrate one camera from several photos of a plane (or their corners)",
@@ -260,4 +253,4 @@ def add_calibrate_parser(sub: Any) -> None:
     )
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_calibrate)
+    p.set_defaults(func=run)

@@ -1,95 +1,34 @@
-"""The ``planecam`` command line tool."""
+"""``planecam solve``: one view from a JSON or CSV file of correspondences, printed as text or
+JSON (:mod:`planecam._serialize`)."""
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
-import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
-from . import __version__
-from ._errors import DegenerateError, InvalidInputError, NoRealSolutionError, PlanecamError
-from ._planecam import (
+from .._errors import InvalidInputError
+from .._planecam import (
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_PLANARITY_TOL,
     PRINCIPAL_POINT_SIGMA_FRACTION,
     Estimate,
     RobustEstimate,
     Solution,
+    __version__,
     estimate,
     estimate_robust,
-    paper_setup,
     solve_p4p,
 )
-from .io import Problem, read_problem
-
-EXIT_INTERNAL = 1
-EXIT_INPUT = 2
-EXIT_DEGENERATE = 3
-EXIT_NO_REAL_SOLUTION = 4
-EXIT_INTERRUPTED = 130
-
-
-Result = Union[Solution, Estimate, RobustEstimate]
-
-
-def solution_to_dict(s: Result, n_points: int) -> dict[str, Any]:
-    """A JSON-ready dictionary of a solution or an estimate."""
-    out: dict[str, Any] = {
-        "method": "linear (Hu, Lei & Wu 2001)"
-        if isinstance(s, Solution)
-        else "maximum likelihood (Levenberg-Marquardt from the linear solution)",
-        "n_points": n_points,
-        "f": s.f,
-        "alpha": s.alpha,
-        "fx": s.fx,
-        "fy": s.fy,
-        "principal_point": list(s.principal_point),
-        "K": s.K.tolist(),
-        "R": s.R.tolist(),
-        "rvec": s.rvec.tolist(),
-        "t": s.t.tolist(),
-        "reprojection_error": s.reprojection_error,
-    }
-    if isinstance(s, Solution):
-        out["H"] = s.H.tolist()
-        out["conditioning"] = s.conditioning
-    else:
-        out["std"] = {k: (v if math.isfinite(v) else None) for k, v in s.std.items()}
-        out["covariance"] = [
-            [v if math.isfinite(v) else None for v in row] for row in s.covariance.tolist()
-        ]
-        out["dist"] = s.dist.tolist()
-        out["modes"] = s.modes
-        out["pixel_sigma"] = s.pixel_sigma if math.isfinite(s.pixel_sigma) else None
-        out["iterations"] = s.iterations
-        out["converged"] = s.converged
-        out["start"] = s.start
-        out["warnings"] = list(s.warnings)
-    if isinstance(s, RobustEstimate):
-        out["method"] = "robust (LO-MSAC), then maximum likelihood on the inliers"
-        out.update(iterations=s.refine_iterations, samples=s.iterations, n_inliers=s.n_inliers)
-        out.update(inliers=s.inliers.tolist(), rejections=s.rejections)
-    if s.plane_origin is not None and s.plane_axes is not None:
-        out["plane_origin"] = s.plane_origin.tolist()
-        out["plane_axes"] = s.plane_axes.tolist()
-    return out
+from .._serialize import Result, solution_to_dict
+from ..io import Problem, read_problem
+from ._common import plus_minus
 
 
 def _fmt_row(v: Iterable[float]) -> str:
     return "[" + ", ".join(f"{x: .6f}" for x in v) + "]"
-
-
-def _pm(value: float, fmt: str, std: float | None) -> str:
-    text = format(value, fmt)
-    if std is None:
-        return text
-    if not math.isfinite(std):
-        return f"{text} ± ?"
-    return f"{text} ± {std:.2g}" if std > 0 else f"{text} (fixed)"
 
 
 _MODE_WORDS = {"free": "estimated", "prior": "estimated under a prior", "fixed": "fixed"}
@@ -100,10 +39,10 @@ def _intrinsics_lines(s: Estimate | RobustEstimate) -> list[str]:
     sd, modes = s.std, s.modes
     cx, cy = s.principal_point
     pp_mode = _MODE_WORDS[modes["cx"]]
-    pp = f"({_pm(cx, '.3f', sd['cx'])}, {_pm(cy, '.3f', sd['cy'])}) px, {pp_mode}"
+    pp = f"({plus_minus(cx, '.3f', sd['cx'])}, {plus_minus(cy, '.3f', sd['cy'])}) px, {pp_mode}"
     names = ("k1", "k2", "p1", "p2", "k3")
     shown = [
-        f"{k} = {_pm(v, '.5f', sd[k])}"
+        f"{k} = {plus_minus(v, '.5f', sd[k])}"
         + (" (kept at 0, its uncertainty included)" if v == 0 else "")
         for k, v in zip(names, s.dist.tolist())
         if modes[k] != "fixed"
@@ -134,8 +73,8 @@ def format_solution(s: Result, problem: Problem) -> str:
         )
     lines = [
         f"planecam {__version__}: {problem.name or 'input'}, {n} points, {method}",
-        f"  f                 {_pm(s.f, '.3f', sd.get('f'))} px",
-        f"  alpha (fy/fx)     {_pm(s.alpha, '.6f', sd.get('alpha'))}",
+        f"  f                 {plus_minus(s.f, '.3f', sd.get('f'))} px",
+        f"  alpha (fy/fx)     {plus_minus(s.alpha, '.6f', sd.get('alpha'))}",
         f"  fx, fy            {s.fx:.3f}, {s.fy:.3f} px",
     ]
     if isinstance(s, Solution):
@@ -179,7 +118,7 @@ def _distortion_option(text: str) -> str | list[float]:
         ) from None
 
 
-def _cmd_solve(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     problem = read_problem(Path(args.input), args.view)
     # The command line overrides the file. A principal point means it is known; an image size
     # alone puts it under a prior at the image centre (and tells the estimator the image).
@@ -244,106 +183,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_experiment(args: argparse.Namespace) -> int:
-    from . import experiment
-
-    # The bar appears once the run has taken 2 s (and only on a terminal).
-    progress = experiment.ProgressBar(sys.stderr) if sys.stderr.isatty() else None
-    result = experiment.run(
-        trials=args.trials,
-        seed=args.seed,
-        points=args.points,
-        noise=args.noise,
-        method=args.method,
-        progress=progress,
-    )
-    try:
-        paths = experiment.write(result, args.out)
-    except OSError as e:
-        print(f"planecam: cannot write the results: {e}", file=sys.stderr)
-        return EXIT_INPUT
-    print(experiment.format_table(result))
-    print("wrote " + ", ".join(str(p) for p in paths))
-    return 0
-
-
-def _add_experiment_parser(sub: Any) -> None:
-    setup = paper_setup()
-    exp = sub.add_parser(
-        "experiment",
-        help="run the paper's simulation experiment (section 5) and write JSON, CSV and a figure",
-        description="The simulation of Hu, Lei & Wu (2001), section 5: f = 1000, alpha = 0.8, "
-        "a 512 x 512 image, per trial a random plane with 100 points and a random camera, 4 of "
-        "the points inside the image; uniform noise of amplitude 0, 0.05, ..., 1.0 px on each "
-        "coordinate, the same scenes at every level. Writes DIR/experiment.json, "
-        "DIR/experiment.csv and DIR/experiment.png and prints a table.",
-    )
-    exp.add_argument(
-        "--trials",
-        type=int,
-        default=setup["trials"],
-        metavar="N",
-        help="trials per noise level (default %(default)s)",
-    )
-    exp.add_argument(
-        "--seed", type=int, default=0, metavar="S", help="random seed (default %(default)s)"
-    )
-    exp.add_argument(
-        "--out",
-        default="results",
-        metavar="DIR",
-        help="output directory, created if needed (default %(default)s)",
-    )
-    exp.add_argument(
-        "--points",
-        type=int,
-        default=setup["points_per_trial"],
-        metavar="N",
-        help="points per trial, 4 (the paper) to 100 (default %(default)s)",
-    )
-    exp.add_argument(
-        "--noise",
-        default=setup["noise"],
-        metavar="|".join(setup["noise_models"]),
-        help="uniform (each coordinate in [-a, a]) or gaussian (sigma a) (default %(default)s)",
-    )
-    exp.add_argument(
-        "--method",
-        default=setup["method"],
-        metavar="|".join(setup["methods"]),
-        help="the estimator: " + ", ".join(setup["methods"]) + " (default %(default)s)",
-    )
-    exp.set_defaults(func=_cmd_experiment)
-
-
-def _cmd_ui(args: argparse.Namespace) -> int:
-    from .ui import run
-
-    return run(Path(args.photo) if args.photo else None, args.port, not args.no_browser)
-
-
-def _add_ui_parser(sub: Any) -> None:
-    ui = sub.add_parser(
-        "ui",
-        help="click points on a photo in the browser, get the camera, see it drawn back",
-        description="Serves a local page on 127.0.0.1 (a free port unless --port) and opens it "
-        "in the default browser: load a photo, click the corners of a known rectangle or grid "
-        "or points of known plane coordinates, and read f, alpha and the pose. Ctrl-C stops it.",
-    )
-    ui.add_argument("photo", nargs="?", metavar="PHOTO", help="a JPEG or PNG photo to open")
-    ui.add_argument("--port", type=int, default=0, help="port (default: a free one)")
-    ui.add_argument("--no-browser", action="store_true", help="do not open a browser")
-    ui.set_defaults(func=_cmd_ui)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="planecam",
-        description="Camera pose, focal length and aspect ratio from one image of four or more "
-        "points on a plane.",
-    )
-    parser.add_argument("--version", action="version", version=f"planecam {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
+def add_parser(sub: Any) -> None:
     solve = sub.add_parser(
         "solve",
         help="solve one view from a JSON or CSV file of correspondences",
@@ -417,46 +257,4 @@ def build_parser() -> argparse.ArgumentParser:
         help="inlier threshold of --robust, pixels (default %(default)s)",
     )
     solve.add_argument("--json", action="store_true", help="print machine-readable JSON")
-    solve.set_defaults(func=_cmd_solve)
-    _add_experiment_parser(sub)
-    from ._calibrate_cli import add_calibrate_parser
-
-    add_calibrate_parser(sub)
-    _add_ui_parser(sub)
-    return parser
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        code: int = args.func(args)
-        return code
-    except DegenerateError as e:
-        print(f"planecam: degenerate configuration ({e.reason}): {e}", file=sys.stderr)
-        return EXIT_DEGENERATE
-    except NoRealSolutionError as e:
-        print(f"planecam: no real solution: {e}", file=sys.stderr)
-        return EXIT_NO_REAL_SOLUTION
-    except PlanecamError as e:
-        print(f"planecam: invalid input: {e}", file=sys.stderr)
-        return EXIT_INPUT
-    except BrokenPipeError:
-        return 0
-    except OSError as e:
-        print(f"planecam: cannot read input: {e}", file=sys.stderr)
-        return EXIT_INPUT
-    except KeyboardInterrupt:
-        print("\nplanecam: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except Exception as e:  # the last line of defence: never a traceback
-        print(
-            f"planecam: internal error ({type(e).__name__}: {e}); please report it with the "
-            "input that caused it",
-            file=sys.stderr,
-        )
-        return EXIT_INTERNAL
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    solve.set_defaults(func=run)

@@ -1,0 +1,23 @@
+"""What the commands of ``planecam`` share: the exit codes and the formatting of a value with
+its standard deviation."""
+
+from __future__ import annotations
+
+import math
+
+EXIT_INTERNAL = 1
+EXIT_INPUT = 2
+EXIT_DEGENERATE = 3
+EXIT_NO_REAL_SOLUTION = 4
+EXIT_INTERRUPTED = 130
+
+
+def plus_minus(value: float, fmt: str, std: float | None) -> str:
+    """``value ± std`` (``?`` for a std that is not finite, ``(fixed)`` for 0), or the value
+    alone when there is no std."""
+    text = format(value, fmt)
+    if std is None:
+        return text
+    if not math.isfinite(std):
+        return f"{text} ± ?"
+    return f"{text} ± {std:.2g}" if std > 0 else f"{text} (fixed)"
