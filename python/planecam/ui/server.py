@@ -22,6 +22,7 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from .._errors import InvalidInputError, PlanecamError
+from .._planecam import __version__
 from . import api
 
 MAX_BODY = 4 << 20
@@ -100,8 +101,6 @@ class Handler(BaseHTTPRequestHandler):
                 ctype += "; charset=utf-8"
             self._send(HTTPStatus.OK, self.server.static[name], ctype)
         elif path == "/api/config":
-            from .. import __version__
-
             photo = self.server.photo
             self._json(
                 HTTPStatus.OK,

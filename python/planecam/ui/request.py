@@ -1,0 +1,142 @@
+"""The requests of ``planecam ui``: checking the page's JSON and turning it into the arguments of
+the library (plane coordinates of the clicks, keyword arguments of :func:`planecam.estimate`).
+
+A request (``POST /api/solve``)::
+
+    {"image_points": [[u, v], ...],                 # pixels, as clicked, in order
+     "image_size": [width, height],                 # of the photo, pixels
+     "plane": {"kind": "rectangle", "width": W, "height": H}
+            | {"kind": "grid", "cols": C, "rows": R, "spacing": S}
+            | {"kind": "points", "object_points": [[x, y], ...]},
+     "units": "m",                                  # a label; m, cm, mm, in, ft scale Blender
+     "options": {...},                              # see estimate_kwargs
+     "photo": "name.jpg"}                           # optional, for the exports
+
+The rectangle's corners are (0, 0), (W, 0), (W, H), (0, H) in click order; a grid's points are
+(i S, j S) row by row (i = 0 .. C-1 along x first), and may be clicked only in part.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .._errors import InvalidInputError
+
+F64 = npt.NDArray[np.float64]
+
+MAX_POINTS = 10_000
+
+
+def number(value: Any, name: str, *, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InvalidInputError(f"{name} must be a number; got {value!r}", argument=name)
+    x = float(value)
+    if not math.isfinite(x) or (positive and x <= 0):
+        kind = "a positive number" if positive else "a finite number"
+        raise InvalidInputError(f"{name} must be {kind}; got {value!r}", argument=name)
+    return x
+
+
+def count(value: Any, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InvalidInputError(f"{name} must be a whole number >= 1; got {value!r}", argument=name)
+    return value
+
+
+def pairs(value: Any, name: str) -> F64:
+    if not isinstance(value, list) or len(value) > MAX_POINTS:
+        raise InvalidInputError(f"{name} must be a list of [x, y] pairs", argument=name)
+    rows = []
+    for i, p in enumerate(value):
+        if not isinstance(p, list) or len(p) != 2:
+            raise InvalidInputError(f"{name}[{i}] must be a pair [x, y]; got {p!r}", argument=name)
+        rows.append([number(p[0], f"{name}[{i}][0]"), number(p[1], f"{name}[{i}][1]")])
+    return np.array(rows, dtype=np.float64).reshape(-1, 2)
+
+
+def object_points(plane: Any, n: int) -> F64:
+    """Plane coordinates of the first ``n`` clicked points for a plane description."""
+    if not isinstance(plane, dict):
+        raise InvalidInputError("plane must be an object with a 'kind'", argument="plane")
+    kind = plane.get("kind")
+    if kind == "rectangle":
+        w = number(plane.get("width"), "plane.width", positive=True)
+        h = number(plane.get("height"), "plane.height", positive=True)
+        if n != 4:
+            raise InvalidInputError(
+                f"a rectangle needs its 4 corners, in order around it; {n} points are placed",
+                argument="image_points",
+            )
+        return np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]])
+    if kind == "grid":
+        cols = count(plane.get("cols"), "plane.cols")
+        rows = count(plane.get("rows"), "plane.rows")
+        s = number(plane.get("spacing"), "plane.spacing", positive=True)
+        if n > cols * rows:
+            raise InvalidInputError(
+                f"a {cols} x {rows} grid has {cols * rows} points; {n} are placed",
+                argument="image_points",
+            )
+        k = np.arange(n)
+        grid: F64 = np.c_[(k % cols) * s, (k // cols) * s].astype(np.float64)
+        return grid
+    if kind == "points":
+        pts = plane.get("object_points")
+        if isinstance(pts, list):
+            for i, p in enumerate(pts[:n]):
+                if p is None or (isinstance(p, list) and any(c is None for c in p)):
+                    raise InvalidInputError(
+                        f"point {i + 1} has no plane coordinates: fill in its x and y",
+                        argument="object_points",
+                    )
+        obj = pairs(pts, "object_points")
+        if len(obj) < n:
+            raise InvalidInputError(
+                f"{n} points are placed but only {len(obj)} have plane coordinates",
+                argument="object_points",
+            )
+        return obj[:n]
+    raise InvalidInputError(
+        f"plane.kind must be 'rectangle', 'grid' or 'points'; got {kind!r}", argument="plane"
+    )
+
+
+def estimate_kwargs(options: dict[str, Any], image_size: tuple[float, float]) -> dict[str, Any]:
+    """The page's options as keyword arguments of :func:`planecam.estimate`: the one place
+    where the page's controls meet the library (which checks the values and says what is
+    wrong). The image size is always passed, as by ``planecam solve``. ``options``, all
+    optional:
+
+    - ``principal_point``: ``"centre_prior"`` (default, as ``estimate`` given the image size:
+      the image centre as a prior of std ``principal_point_sigma`` px, or the library's default
+      of 0.03 of the diagonal), ``"centre"`` (fixed at ``((w - 1) / 2, (h - 1) / 2)``) or
+      ``"known"`` (``cx``, ``cy``, fixed, or under a prior of ``principal_point_sigma``);
+    - ``fix_alpha`` (bool): alpha = 1, f alone estimated;
+    - ``distortion``: ``"auto"`` (default, the library's), ``"none"``, ``"k1"``, ``"k1k2"``;
+    - ``sigma``: the pixel noise of the clicks, for the std (else from the residuals).
+    """
+    kw: dict[str, Any] = {"image_size": image_size}  # also sets the prior on f, as the CLI
+    mode = options.get("principal_point", "centre_prior")
+    if mode == "centre":
+        kw["principal_point"] = ((image_size[0] - 1) / 2, (image_size[1] - 1) / 2)
+    elif mode == "known":
+        kw["principal_point"] = (number(options.get("cx"), "cx"), number(options.get("cy"), "cy"))
+    elif mode != "centre_prior":
+        raise InvalidInputError(
+            f"principal_point must be 'centre', 'centre_prior' or 'known'; got {mode!r}",
+            argument="principal_point",
+        )
+    if mode != "centre" and options.get("principal_point_sigma") is not None:
+        kw["principal_point_sigma"] = number(
+            options["principal_point_sigma"], "principal_point_sigma (the prior's std, px)"
+        )
+    if options.get("fix_alpha"):
+        kw["fix_alpha"] = 1.0
+    kw["distortion"] = options.get("distortion", "auto")
+    if options.get("sigma") is not None:
+        kw["sigma"] = number(options["sigma"], "sigma (click precision, px)", positive=True)
+    return kw
