@@ -28,8 +28,10 @@ __all__ = [
     "_calibration_start",
     "_solve_p4p_batch",
     "homography",
+    "monotonic_radius",
     "paper_setup",
     "project_points",
+    "rvec_to_rotation",
     "simulate",
     "solve_p4p",
     "undistort_points",
@@ -233,6 +235,14 @@ def project_points(
 def undistort_points(image_points: _ArrayLike, K: _ArrayLike, dist: _ArrayLike | None) -> _F64:
     """Undistorted pixel coordinates (N, 2) of image points, as cv2.undistortPoints with P=K,
     iterated to full precision."""
+
+def rvec_to_rotation(rvec: Sequence[float] | _F64) -> _F64:
+    """The rotation matrix (3, 3) of an axis-angle vector (Rodrigues' formula)."""
+
+def monotonic_radius(dist: Sequence[float], limit: float) -> float:
+    """The largest undistorted normalized radius up to which the radial distortion (k1, k2, p1,
+    p2, k3) is one-to-one, searched up to ``limit`` (``limit`` itself if it is one-to-one all
+    the way)."""
 
 @final
 class RobustEstimate:

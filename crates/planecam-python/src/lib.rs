@@ -9,6 +9,7 @@ mod calibrate;
 mod camera;
 mod estimate;
 mod experiment;
+mod geometry;
 mod options;
 mod result;
 mod robust;
@@ -513,6 +514,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_p4p, m)?)?;
     m.add_function(wrap_pyfunction!(homography, m)?)?;
     experiment::register(m)?;
+    geometry::register(m)?;
     batch::register(m)?;
     robust::register(m)?;
     calibrate::register(m)?;
