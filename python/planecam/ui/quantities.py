@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._errors import PlanecamError
-from .._planecam import project_points, undistort_points
+from .._planecam import monotonic_radius, project_points, rvec_to_rotation, undistort_points
 
 F64 = npt.NDArray[np.float64]
 
@@ -21,20 +21,21 @@ F64 = npt.NDArray[np.float64]
 FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
 
 
-def _exp_so3(r: Sequence[float]) -> F64:
-    """Rotation exp([r]x) (Rodrigues' formula)."""
-    v = np.asarray(r, dtype=np.float64)
-    theta = float(np.linalg.norm(v))
-    kx: F64 = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    if theta < 1e-12:
-        first_order: F64 = np.eye(3) + kx
-        return first_order
-    kx /= theta
-    rot: F64 = np.eye(3) + math.sin(theta) * kx + (1 - math.cos(theta)) * (kx @ kx)
-    return rot
-
-
 DIST_NAMES = ("k1", "k2", "p1", "p2", "k3")
+
+
+def fold_radius(dist: F64, reach: float) -> float:
+    """The normalized radius, up to ``reach``, where the radial distortion first folds over
+    (``reach`` if it does not), from the core's search (:func:`planecam._planecam.monotonic_radius`)
+    over doubling ranges, so that a fold near the centre is found even when ``reach`` is far out
+    (points near the camera's horizon): each search samples its range in 2000 steps."""
+    coefficients = [float(k) for k in dist]
+    limit = min(reach, 1.0)
+    while True:
+        fold = monotonic_radius(coefficients, limit)
+        if fold < limit or limit >= reach:
+            return fold
+        limit = min(2 * limit, reach)
 
 
 class PageCamera:
@@ -77,7 +78,7 @@ class PageCamera:
         elif name in ("rx", "ry", "rz"):
             r = [0.0, 0.0, 0.0]
             r["xyz".index(name[1])] = d
-            R = _exp_so3(r) @ R
+            R = rvec_to_rotation(r) @ R
         elif name in ("tx", "ty", "tz"):
             t["xyz".index(name[1])] += d
         else:
@@ -92,15 +93,16 @@ class PageCamera:
         z = xc[:, 2]
         uv = np.full((len(X3), 2), np.nan)
         ok = z > 0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r2 = ((xc[:, :2] / z[:, None]) ** 2).sum(axis=1)
-        k1, k2, _, _, k3 = self.dist
-        # Where the radial model folds over (d r_distorted / d r <= 0) there is no pixel.
-        ok &= 1 + 3 * k1 * r2 + 5 * k2 * r2**2 + 7 * k3 * r2**3 > 0
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            radius = np.hypot(xc[:, 0], xc[:, 1]) / z  # normalized, before the distortion
+        ok &= np.isfinite(radius)
+        if ok.any():
+            # Beyond the radius where the core's radial model folds over there is no pixel.
+            ok &= radius <= fold_radius(self.dist, float(radius[ok].max()))
         try:
             if ok.any():
                 uv[ok] = project_points(X3[ok], self.K, self.dist, self.R, self.t)
-        except PlanecamError:  # folded by the tangential terms: point by point
+        except PlanecamError:  # refused as a whole (the core's checks): point by point
             for i in np.flatnonzero(ok):
                 try:
                     uv[i] = project_points(X3[i : i + 1], self.K, self.dist, self.R, self.t)[0]
