@@ -1,8 +1,10 @@
-"""What the commands of ``planecam`` share: the exit codes and the formatting of a value with
-its standard deviation."""
+"""What the commands of ``planecam`` share: the exit codes, the arguments several commands take
+(``--principal-point``, ``--image-size``, ``--json``) and the formatting of a value with its
+standard deviation."""
 
 from __future__ import annotations
 
+import argparse
 import math
 
 EXIT_INTERNAL = 1
@@ -21,3 +23,18 @@ def plus_minus(value: float, fmt: str, std: float | None) -> str:
     if not math.isfinite(std):
         return f"{text} ± ?"
     return f"{text} ± {std:.2g}" if std > 0 else f"{text} (fixed)"
+
+
+def add_principal_point(parser: argparse.ArgumentParser, text: str) -> None:
+    """``--principal-point CX CY``, pixels."""
+    parser.add_argument("--principal-point", nargs=2, type=float, metavar=("CX", "CY"), help=text)
+
+
+def add_image_size(parser: argparse.ArgumentParser, text: str) -> None:
+    """``--image-size W H``, pixels."""
+    parser.add_argument("--image-size", nargs=2, type=float, metavar=("W", "H"), help=text)
+
+
+def add_json(parser: argparse.ArgumentParser) -> None:
+    """``--json``: print the result as JSON instead of text."""
+    parser.add_argument("--json", action="store_true", help="print machine-readable JSON")

@@ -11,7 +11,7 @@ from typing import Any
 
 from .._calibrate import INTRINSIC_NAMES, MODELS, Calibration, calibrate, write_opencv_yaml
 from .._errors import InvalidInputError
-from ._common import EXIT_INPUT, plus_minus
+from ._common import EXIT_INPUT, add_image_size, add_json, add_principal_point, plus_minus
 
 
 def format_calibration(c: Calibration, names: list[str], n_points: int) -> str:
@@ -213,21 +213,9 @@ def add_parser(sub: Any) -> None:
         choices=list(MODELS),
         help="distortion model (default %(default)s)",
     )
-    p.add_argument(
-        "--principal-point",
-        nargs=2,
-        type=float,
-        metavar=("CX", "CY"),
-        help="keep the principal point fixed at this value",
-    )
+    add_principal_point(p, "keep the principal point fixed at this value")
     p.add_argument("--fix-alpha", type=float, metavar="A", help="keep alpha = fy/fx fixed")
-    p.add_argument(
-        "--image-size",
-        nargs=2,
-        type=float,
-        metavar=("W", "H"),
-        help="image size (overrides the file)",
-    )
+    add_image_size(p, "image size (overrides the file)")
     p.add_argument(
         "--uncertainty",
         default="larger",
@@ -251,6 +239,6 @@ def add_parser(sub: Any) -> None:
         metavar="DIR",
         help="write calibration.json, calibration.yaml, cameras.txt and report.png there",
     )
-    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    add_json(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

@@ -24,7 +24,7 @@ from .._planecam import (
 )
 from .._serialize import Result, solution_to_dict
 from ..io import Problem, read_problem
-from ._common import plus_minus
+from ._common import add_image_size, add_json, add_principal_point, plus_minus
 
 
 def _fmt_row(v: Iterable[float]) -> str:
@@ -192,19 +192,10 @@ def add_parser(sub: Any) -> None:
     )
     solve.add_argument("input", metavar="INPUT", help="JSON or CSV file")
     solve.add_argument("--view", help="the view to solve, for JSON files with several 'views'")
-    solve.add_argument(
-        "--principal-point",
-        nargs=2,
-        type=float,
-        metavar=("CX", "CY"),
-        help="principal point in pixels (overrides the file)",
-    )
-    solve.add_argument(
-        "--image-size",
-        nargs=2,
-        type=float,
-        metavar=("W", "H"),
-        help="image size; without --principal-point the principal point is estimated under a "
+    add_principal_point(solve, "principal point in pixels (overrides the file)")
+    add_image_size(
+        solve,
+        "image size; without --principal-point the principal point is estimated under a "
         "prior centred on ((W-1)/2, (H-1)/2)",
     )
     solve.add_argument(
@@ -256,5 +247,5 @@ def add_parser(sub: Any) -> None:
         metavar="PX",
         help="inlier threshold of --robust, pixels (default %(default)s)",
     )
-    solve.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    add_json(solve)
     solve.set_defaults(func=run)

@@ -11,8 +11,7 @@ import numpy as np
 
 from .._errors import InvalidInputError
 from .._planecam import Estimate, Solution, __version__, estimate, solve_p4p
-from .._serialize import finite_or_none as _finite
-from .._serialize import solution_to_dict
+from .._serialize import finite_or_none, solution_to_dict
 from .exports import METRES_PER_UNIT, blender_script, solve_input
 from .quantities import (
     DIST_NAMES,
@@ -136,7 +135,10 @@ def solve(request: Any) -> dict[str, Any]:
                 "view of the undistorted photo"
             )
     result["units"] = units
-    summary = {k: {"value": _finite(v), "std": _finite(std.get(k))} for k, v in values.items()}
+    summary = {
+        k: {"value": finite_or_none(v), "std": finite_or_none(std.get(k))}
+        for k, v in values.items()
+    }
     summary["reprojection_error"] = {"value": s.reprojection_error, "std": None}
     return {
         "ok": True,
@@ -145,7 +147,7 @@ def solve(request: Any) -> dict[str, Any]:
         "principal_point": list(s.principal_point),
         "conditioning": conditioning,
         "object_points": obj.tolist(),
-        "reprojected": [[_finite(float(c)) for c in p] for p in reproj],
+        "reprojected": [[finite_or_none(float(c)) for c in p] for p in reproj],
         "residuals": residuals.tolist(),
         "warnings": warnings,
         **plane_grid(cam, obj),
@@ -163,6 +165,10 @@ def error_response(e: Exception) -> dict[str, Any]:
         if hasattr(e, attr):
             v = getattr(e, attr)
             err[attr] = (
-                list(v) if isinstance(v, tuple) else _finite(v) if isinstance(v, float) else v
+                list(v)
+                if isinstance(v, tuple)
+                else finite_or_none(v)
+                if isinstance(v, float)
+                else v
             )
     return {"ok": False, "error": err}
