@@ -181,3 +181,26 @@ def test_principal_point_and_distortion_options(capsys):
     assert "distortion must be" in capsys.readouterr().err
     assert main(["solve", ex, "--distortion", "0.1,x"]) == 2
     assert main(["solve", ex, "--linear", "--distortion", "k1"]) == 2
+
+
+def test_alpha_option_prior_free_or_fixed(capsys, corners):
+    import planecam as pc
+
+    v = corners["views"]["left13.jpg"]
+    args = (corners["object_points"], v["image_points"])
+    example = str(EXAMPLES / "left13.json")
+    std = {}
+    for flag, mode in (("prior", "prior"), ("free", "free"), ("1", "fixed")):
+        assert main(["solve", example, "--json", "--alpha", flag]) == 0
+        out = json.loads(capsys.readouterr().out)
+        std[mode] = out["std"]["alpha"]
+        alpha: str | float = 1.0 if flag == "1" else flag
+        e = pc.estimate(*args, image_size=v["image_size"], alpha=alpha)
+        assert out["modes"]["alpha"] == mode and out["f"] == e.f and out["alpha"] == e.alpha
+    assert main(["solve", example, "--json", "--alpha-sigma", "0.05"]) == 0
+    loose = json.loads(capsys.readouterr().out)
+    assert std["fixed"] == 0 and std["prior"] < loose["std"]["alpha"] < std["free"], std
+    assert main(["solve", example, "--alpha", "square"]) == 2
+    assert "--alpha must be prior, free or a number" in capsys.readouterr().err
+    assert main(["solve", example, "--alpha", "free", "--alpha-sigma", "0.01"]) == 2
+    assert "alpha_sigma" in capsys.readouterr().err

@@ -73,7 +73,8 @@ def rect_request(img: np.ndarray, w: float = 5, h: float = 4, **options: Any) ->
 def synthetic(
     f: float = 900.0, alpha: float = 1.1, size: tuple[int, int] = (800, 600)
 ) -> tuple[dict[str, Any], np.ndarray, np.ndarray, np.ndarray]:
-    """A 2 x 1.5 m rectangle seen by a known camera (pp at the image centre), noise-free."""
+    """A 2 x 1.5 m rectangle seen by a known camera (pp at the image centre), noise-free. Its
+    pixels are not square (alpha 1.1): the page is told to estimate alpha freely."""
     R = rodrigues([0.6, -0.3, 0.0]) @ rodrigues([0, 0, 0.4])
     t = np.array([-0.8, -0.4, 5.0])
     pp = ((size[0] - 1) / 2, (size[1] - 1) / 2)
@@ -85,7 +86,7 @@ def synthetic(
         "image_size": list(size),
         "plane": {"kind": "rectangle", "width": 2, "height": 1.5},
         "units": "m",
-        "options": {"sigma": 0.5},
+        "options": {"sigma": 0.5, "alpha": "free"},
     }
     return req, K, R, t
 
@@ -381,7 +382,16 @@ def test_estimate_kwargs_maps_the_page_options():
     kw = estimate_kwargs(
         {"principal_point": "centre", "principal_point_sigma": 9, "distortion": "k1k2"}, size
     )
-    assert kw == {"image_size": size, "principal_point": (319.5, 239.5), "distortion": "k1k2"}
+    # Square pixels whatever the principal point (the library's default with one is free).
+    assert kw == {
+        "image_size": size,
+        "principal_point": (319.5, 239.5),
+        "alpha": "prior",
+        "distortion": "k1k2",
+    }
+    assert estimate_kwargs({"alpha": "free"}, size)["alpha"] == "free"
+    assert "alpha" not in estimate_kwargs({"alpha": "free", "principal_point": "centre"}, size)
+    assert estimate_kwargs({"alpha": "prior", "alpha_sigma": 0.01}, size)["alpha_sigma"] == 0.01
     kw = estimate_kwargs({"principal_point_sigma": 20, "distortion": "none"}, size)
     assert kw == {"image_size": size, "principal_point_sigma": 20.0, "distortion": "none"}
 
@@ -395,7 +405,7 @@ def test_principal_point_and_distortion_options_reach_estimate(server, corners):
     }
     args = (corners["object_points"], v["image_points"])
     cases = [
-        ({"principal_point": "centre"}, {"principal_point": (319.5, 239.5)}),
+        ({"principal_point": "centre"}, {"principal_point": (319.5, 239.5), "alpha": "prior"}),
         ({"principal_point": "centre", "solver": "linear"}, None),
         (
             {"principal_point_sigma": 5, "distortion": "k1"},
@@ -403,7 +413,7 @@ def test_principal_point_and_distortion_options_reach_estimate(server, corners):
         ),
         (
             {"principal_point": "known", "cx": 322.2, "cy": 270.9, "distortion": "none"},
-            {"principal_point": (322.2, 270.9), "distortion": "none"},
+            {"principal_point": (322.2, 270.9), "distortion": "none", "alpha": "prior"},
         ),
     ]
     for options, kw in cases:
@@ -536,7 +546,7 @@ def blender_project(scene: Any, data: Any, world: np.ndarray, X: np.ndarray) -> 
 @pytest.mark.parametrize("alpha", [1.1, 0.9])
 def test_the_blender_camera_reproduces_the_view(server, alpha):
     req, K, R, t = synthetic(alpha=alpha)
-    req["options"] = {"principal_point": "known", "cx": 420.25, "cy": 280.5}
+    req["options"] = {"principal_point": "known", "cx": 420.25, "cy": 280.5, "alpha": "free"}
     img = project(
         np.array([[900, 0, 420.25], [0, alpha * 900, 280.5], [0, 0, 1]]),
         R,
@@ -682,3 +692,24 @@ def test_the_std_the_page_shows_covers_the_truth():
     assert all(v >= 0.9 * draws for v in valid.values()), valid
     coverage = {k: hits[k] / valid[k] for k in names}
     assert all(0.9 <= c <= 0.99 for c in coverage.values()), coverage
+
+
+def test_square_pixels_by_default_and_a_wrong_rectangle_is_flagged(server):
+    """The page's default is the square-pixel prior, whatever the principal point; a rectangle
+    entered with the wrong width x height leaves residuals far above the click precision, and
+    the page says so."""
+    req, K, R, t = synthetic(alpha=1.0)
+    req["options"] = {"principal_point": "known", "cx": 399.5, "cy": 299.5, "sigma": 0.5}
+    status, out = solve(server, req)
+    assert status == 200, out
+    assert out["result"]["modes"]["alpha"] == "prior"
+    assert out["result"]["f"] == pytest.approx(900, rel=1e-3)  # the broad prior on f
+    assert not any("width x height" in w for w in out["warnings"]), out["warnings"]
+    req["plane"] = {"kind": "rectangle", "width": 2, "height": 1.0}  # the true one is 2 x 1.5
+    status, out = solve(server, req)
+    assert status == 200, out
+    assert any("width x height" in w for w in out["warnings"]), out["warnings"]
+    assert np.sqrt(np.mean(np.square(out["residuals"]))) > 3 * 0.5
+    req["options"]["alpha"] = "bogus"
+    status, out = solve(server, req)
+    assert status == 422 and out["error"]["argument"] == "alpha"

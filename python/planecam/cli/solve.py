@@ -11,6 +11,7 @@ from typing import Any
 
 from .._errors import InvalidInputError
 from .._planecam import (
+    ALPHA_SIGMA,
     DEFAULT_DEGENERACY_TOL,
     DEFAULT_PLANARITY_TOL,
     PRINCIPAL_POINT_SIGMA_FRACTION,
@@ -118,6 +119,19 @@ def _distortion_option(text: str) -> str | list[float]:
         ) from None
 
 
+def _alpha_option(text: str | None) -> str | float | None:
+    """--alpha: prior, free, or a number (alpha fixed there)."""
+    if text is None or text in ("prior", "free"):
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise InvalidInputError(
+            f"--alpha must be prior, free or a number (alpha = fy/fx fixed); got {text!r}",
+            argument="alpha",
+        ) from None
+
+
 def run(args: argparse.Namespace) -> int:
     problem = read_problem(Path(args.input), args.view)
     # The command line overrides the file. A principal point means it is known; an image size
@@ -146,13 +160,20 @@ def run(args: argparse.Namespace) -> int:
         if (
             any(
                 v is not None
-                for v in (args.fix_alpha, args.sigma, args.distortion, args.principal_point_sigma)
+                for v in (
+                    args.alpha,
+                    args.alpha_sigma,
+                    args.fix_alpha,
+                    args.sigma,
+                    args.distortion,
+                    args.principal_point_sigma,
+                )
             )
             or args.robust
         ):
             raise InvalidInputError(
-                "--fix-alpha, --sigma, --distortion, --principal-point-sigma and --robust apply "
-                "to the refined estimate: drop --linear"
+                "--alpha, --alpha-sigma, --fix-alpha, --sigma, --distortion, "
+                "--principal-point-sigma and --robust apply to the refined estimate: drop --linear"
             )
         s = solve_p4p(*points, principal_point=pp, image_size=None if pp else size, **tols)
     elif args.robust:
@@ -161,6 +182,8 @@ def run(args: argparse.Namespace) -> int:
             principal_point=pp,
             image_size=None if pp else size,
             threshold=args.threshold,
+            alpha=_alpha_option(args.alpha),
+            alpha_sigma=args.alpha_sigma,
             fix_alpha=args.fix_alpha,
             sigma=args.sigma,
             **tols,
@@ -172,6 +195,8 @@ def run(args: argparse.Namespace) -> int:
             image_size=size,
             principal_point_sigma=args.principal_point_sigma,
             distortion=None if args.distortion is None else _distortion_option(args.distortion),
+            alpha=_alpha_option(args.alpha),
+            alpha_sigma=args.alpha_sigma,
             fix_alpha=args.fix_alpha,
             sigma=args.sigma,
             **tols,
@@ -230,7 +255,24 @@ def add_parser(sub: Any) -> None:
         help="the paper's linear solver alone (default: maximum-likelihood refinement from it)",
     )
     solve.add_argument(
-        "--fix-alpha", type=float, metavar="A", help="estimate f alone with alpha = fy/fx fixed"
+        "--alpha",
+        metavar="MODE",
+        help="the aspect ratio alpha = fy/fx: prior (square pixels under a log-normal prior of "
+        f"median 1 and std {ALPHA_SIGMA:g} in ln alpha; the default without --principal-point), "
+        "free (estimated from the data alone, the paper's model; the default with "
+        "--principal-point) or a number (fixed there)",
+    )
+    solve.add_argument(
+        "--alpha-sigma",
+        type=float,
+        metavar="S",
+        help=f"std of ln alpha under --alpha prior (default {ALPHA_SIGMA:g})",
+    )
+    solve.add_argument(
+        "--fix-alpha",
+        type=float,
+        metavar="A",
+        help="estimate f alone with alpha = fy/fx fixed (the older spelling of --alpha A)",
     )
     solve.add_argument(
         "--sigma", type=float, metavar="PX", help="known pixel noise for the uncertainty"

@@ -49,6 +49,12 @@ __all__ = [
 #: photos of tests/data, views above 0.05 give f within 10 % of the calibration).
 WEAK_CONDITIONING = 0.05
 
+#: The click precision (px) the page assumes when none is given, for the residual check: a
+#: residual RMS above ``RESIDUAL_FACTOR`` times it means the points do not fit one camera with
+#: square pixels, typically a rectangle entered with the wrong width x height.
+DEFAULT_CLICK_PRECISION = 1.0
+RESIDUAL_FACTOR = 3.0
+
 
 def solve(request: Any) -> dict[str, Any]:
     """Answers ``POST /api/solve``; raises :class:`planecam.PlanecamError` (the message is
@@ -83,6 +89,7 @@ def solve(request: Any) -> dict[str, Any]:
     if solver == "linear":
         if kw.get("distortion") in ("auto", "none"):
             del kw["distortion"]  # the paper's solver has no distortion
+        kw.pop("alpha", None)  # and estimates alpha from the data (eq. 10), prior or not
         if "principal_point" in kw:
             del kw["image_size"]
         extra = sorted(set(kw) - {"principal_point", "image_size"})
@@ -119,7 +126,8 @@ def solve(request: Any) -> dict[str, Any]:
             conditioning = None
     else:
         conditioning = s.conditioning
-    if conditioning is not None and conditioning < WEAK_CONDITIONING:
+    alpha_free = not isinstance(s, Estimate) or s.modes["alpha"] == "free"
+    if alpha_free and conditioning is not None and conditioning < WEAK_CONDITIONING:
         warnings.append(
             f"the conditioning kappa = {conditioning:.3f} (eq. 11) is small: the plane is nearly "
             "parallel to a camera axis or to the image, so f is poorly determined (its error "
@@ -127,6 +135,15 @@ def solve(request: Any) -> dict[str, Any]:
         )
     reproj, _ = cam.project(obj)
     residuals = np.linalg.norm(reproj - img, axis=1)
+    precision = kw.get("sigma", DEFAULT_CLICK_PRECISION)
+    rms = float(np.sqrt(np.mean(residuals**2)))
+    if rms > RESIDUAL_FACTOR * precision:
+        warnings.append(
+            f"the clicks lie {rms:.1f} px (RMS) from the solved camera's view of the plane, more "
+            f"than {RESIDUAL_FACTOR:g} times the click precision ({precision:g} px): check the "
+            "rectangle's width x height (or the grid's spacing) and the order of the clicks; a "
+            "camera with square pixels cannot fit a rectangle of the wrong shape"
+        )
     result = solution_to_dict(s, len(img))
     if isinstance(s, Estimate):
         if s.dist.any():

@@ -30,6 +30,8 @@ def solve_input(
         "principal_point_sigma": "--principal-point-sigma",
         "distortion": "--distortion",
         "fix_alpha": "--fix-alpha",
+        "alpha": "--alpha",
+        "alpha_sigma": "--alpha-sigma",
         "sigma": "--sigma",
     }
     command = (

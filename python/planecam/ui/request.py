@@ -115,7 +115,10 @@ def estimate_kwargs(options: dict[str, Any], image_size: tuple[float, float]) ->
       the image centre as a prior of std ``principal_point_sigma`` px, or the library's default
       of 0.03 of the diagonal), ``"centre"`` (fixed at ``((w - 1) / 2, (h - 1) / 2)``) or
       ``"known"`` (``cx``, ``cy``, fixed, or under a prior of ``principal_point_sigma``);
-    - ``fix_alpha`` (bool): alpha = 1, f alone estimated;
+    - ``alpha``: ``"prior"`` (default: square pixels, alpha under the library's prior of
+      median 1, whatever the principal point), ``"free"`` (the paper's model, from the data
+      alone) or ``"fixed"`` (alpha = 1, f alone estimated; also ``fix_alpha: true``), with
+      ``alpha_sigma`` for the prior's std of ln alpha;
     - ``distortion``: ``"auto"`` (default, the library's), ``"none"``, ``"k1"``, ``"k1k2"``;
     - ``sigma``: the pixel noise of the clicks, for the std (else from the residuals).
     """
@@ -134,8 +137,25 @@ def estimate_kwargs(options: dict[str, Any], image_size: tuple[float, float]) ->
         kw["principal_point_sigma"] = number(
             options["principal_point_sigma"], "principal_point_sigma (the prior's std, px)"
         )
-    if options.get("fix_alpha"):
+    alpha = options.get("alpha", "fixed" if options.get("fix_alpha") else "prior")
+    if alpha not in ("prior", "free", "fixed"):
+        raise InvalidInputError(
+            f"alpha must be 'prior' (square pixels), 'free' or 'fixed' (alpha = 1); got {alpha!r}",
+            argument="alpha",
+        )
+    if alpha == "fixed":
         kw["fix_alpha"] = 1.0
+    elif alpha == "prior" and "principal_point" in kw:
+        kw["alpha"] = "prior"  # the library's default with a principal point would be free
+    elif alpha == "free" and "principal_point" not in kw:
+        kw["alpha"] = "free"  # the library's default with the image size alone is the prior
+    if options.get("alpha_sigma") is not None:
+        if alpha != "prior":
+            raise InvalidInputError(
+                "alpha_sigma applies only with alpha 'prior'", argument="alpha_sigma"
+            )
+        kw["alpha"] = "prior"
+        kw["alpha_sigma"] = number(options["alpha_sigma"], "alpha_sigma", positive=True)
     kw["distortion"] = options.get("distortion", "auto")
     if options.get("sigma") is not None:
         kw["sigma"] = number(options["sigma"], "sigma (click precision, px)", positive=True)

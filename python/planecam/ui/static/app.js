@@ -460,7 +460,7 @@
     }
     requestSolve();
   }
-  for (const id of ["solver", "pp-mode", "fix-alpha", "distortion"]) $(id).onchange = optionsChanged;
+  for (const id of ["solver", "pp-mode", "alpha-mode", "distortion"]) $(id).onchange = optionsChanged;
   for (const id of ["cx", "cy", "pp-sigma", "sigma"]) $(id).addEventListener("input", optionsChanged);
 
   function request() {
@@ -490,7 +490,7 @@
         cx: num("cx"),
         cy: num("cy"),
         principal_point_sigma: mode === "centre" ? null : num("pp-sigma"),
-        fix_alpha: $("fix-alpha").checked,
+        alpha: $("alpha-mode").value,
         distortion: $("distortion").value,
         sigma: num("sigma"),
       },
