@@ -45,10 +45,12 @@ from ._planecam import (
     solve_p4p,
     undistort_points,
 )
+from .broadcast import BroadcastFrame, simulate_broadcast
 from .crossval import CrossValidation, cross_validate
 
 __all__ = [
     "BatchResult",
+    "BroadcastFrame",
     "Calibration",
     "CalibrationStart",
     "CrossValidation",
@@ -81,6 +83,7 @@ __all__ = [
     "homography",
     "project_points",
     "simulate",
+    "simulate_broadcast",
     "solve_p4p",
     "solve_p4p_batch",
     "undistort_points",
