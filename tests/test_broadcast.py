@@ -142,6 +142,10 @@ def test_options() -> None:
     f = np.array([fr.f for fr in big])
     assert 1460 * 1.5 <= f.min() and f.max() <= 5700 * 1.5 and f.max() > 4000 * 1.5
     assert all(fr.principal_point == (960.0, 500.0) and fr.image_size == (1920, 1080) for fr in big)
+    same = pc.simulate_broadcast(
+        5, 3, image_size=(1920, 1080), principal_point=np.array([960, 500])
+    )
+    np.testing.assert_array_equal(same[2].image_points, big[2].image_points)
 
 
 def test_deterministic() -> None:

@@ -27,7 +27,7 @@ from ._planecam import DISTORTION_SIGMA, PRINCIPAL_POINT_SIGMA_FRACTION, project
 from .pitch import Template, soccer_pitch
 
 F64 = npt.NDArray[np.float64]
-PrincipalPoint = Union[str, tuple[float, float]]
+PrincipalPoint = Union[str, tuple[float, float], npt.NDArray[np.floating]]
 
 CAMERA_BEHIND_TOUCH_LINE = 45.0
 """Mean distance (m) of the camera centre behind the near touch line."""
@@ -176,16 +176,18 @@ def _check_args(
                 f"principal_point must be {pp_what}, got {principal_point!r}", "principal_point"
             )
         pp = None if principal_point == "prior" else ((w - 1) / 2.0, (h - 1) / 2.0)
-    elif (
-        isinstance(principal_point, (tuple, list))
-        and len(principal_point) == 2
-        and None not in (c := [_finite(v) for v in principal_point])
-    ):
-        pp = (float(c[0]), float(c[1]))  # type: ignore[arg-type]
     else:
-        raise InvalidInputError(
-            f"principal_point must be {pp_what}, got {principal_point!r}", "principal_point"
+        c = (
+            [_finite(v) for v in principal_point]
+            if isinstance(principal_point, (tuple, list, np.ndarray)) and len(principal_point) == 2
+            else [None]
         )
+        cx, cy = (c[0], c[-1])
+        if cx is None or cy is None:
+            raise InvalidInputError(
+                f"principal_point must be {pp_what}, got {principal_point!r}", "principal_point"
+            )
+        pp = (cx, cy)
     return seed_, n, w, h, sigma, alpha_, pp
 
 
