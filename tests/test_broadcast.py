@@ -42,6 +42,9 @@ def test_camera_statistics(frames: list[pc.BroadcastFrame]) -> None:
     np.testing.assert_allclose(c.std(axis=0), [2.0, 9.0, 3.0], rtol=0.07)
     f = np.array([fr.f for fr in frames])
     assert 1460 <= f.min() < 1500 and 5650 < f.max() <= 5700
+    # Narrow views see fewer keypoints and are redrawn more often: measured median 2884 px
+    # (the drawn uniform: 3580).
+    assert 2600 < np.median(f) < 3200
     roll = np.array([fr.roll for fr in frames])
     assert np.abs(roll).max() < 1.0 and np.abs(roll).max() > 0.99
     tilt = np.array([fr.tilt for fr in frames])

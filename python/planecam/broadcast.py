@@ -203,31 +203,38 @@ def simulate_broadcast(
     pitch: Template | None = None,
 ) -> list[BroadcastFrame]:
     """`n_frames` simulated broadcast frames, deterministic for a given `seed` (one
-        ``numpy.random.default_rng(seed)`` stream, frame after frame).
+    ``numpy.random.default_rng(seed)`` stream, frame after frame).
 
-        Per frame: the camera centre drawn around (0, W/2 + 45, -17) m in the pitch frame (45 m
-        behind the near touch line, 17 m high) with std (2, 9, 3) m; f uniform in 1460 to 5700 px
-        at an image width of 1280 (scaled with the width); aimed (its optical axis) at a uniformly
-        random point of the pitch; roll uniform within +-1 degree; pixels with aspect ratio `alpha`
-        (1: square). The principal point, with ``"prior"``, is offset from the image centre
-        ((W - 1) / 2, (H - 1) / 2) by a Gaussian of std ``PRINCIPAL_POINT_SIGMA_FRACTION`` (0.03)
-        of the image diagonal per coordinate, and with `distortion` k1 is drawn from a Gaussian of
-        std ``DISTORTION_SIGMA[0]`` (0.25) (the priors of :func:`planecam.estimate`, as
-        ``benchmarks/coverage_sim.py``); ``"centre"`` puts it at the image centre, a pair (cx, cy)
-        there. Every draw takes the same random numbers whatever the options, so `noise`,
-        `distortion` and `principal_point` change the frames of a seed only where they change
-        which draws are kept.
+    Per frame: the camera centre drawn around (0, W/2 + 45, -17) m in the pitch frame (45 m
+    behind the near touch line, 17 m high) with std (2, 9, 3) m; f uniform in 1460 to 5700 px
+    at an image width of 1280 (scaled with the width); aimed (its optical axis) at a uniformly
+    random point of the pitch; roll uniform within +-1 degree; pixels with aspect ratio `alpha`
+    (1: square). The principal point, with ``"prior"``, is offset from the image centre
+    ((W - 1) / 2, (H - 1) / 2) by a Gaussian of std ``PRINCIPAL_POINT_SIGMA_FRACTION`` (0.03)
+    of the image diagonal per coordinate, and with `distortion` k1 is drawn from a Gaussian of
+    std ``DISTORTION_SIGMA[0]`` (0.25) (the priors of :func:`planecam.estimate`, as
+    ``benchmarks/coverage_sim.py``); ``"centre"`` puts it at the image centre, a pair (cx, cy)
+    there. Every draw takes the same random numbers whatever the options, so `noise`,
+    `distortion` and `principal_point` change the frames of a seed only where they change
+    which draws are kept.
 
-        A keypoint of `pitch` (default: the FIFA soccer pitch, :func:`planecam.pitch.soccer_pitch`)
-        is visible when it lies in front of the camera, its projection (OpenCV's distortion model)
-        falls inside the image, and it lies where the distortion is monotonic (so that no point far
-        outside the field of view folds back into the image). Draws with fewer than 4 visible
-        keypoints, or without four of them in general position (all, or all but one, on one line:
-    no homography), are redrawn (``BroadcastFrame.redraws``). Gaussian
-        noise of std `noise` px is added to each coordinate.
+    A keypoint of `pitch` (default: the FIFA soccer pitch, :func:`planecam.pitch.soccer_pitch`)
+    is visible when it lies in front of the camera, its projection (OpenCV's distortion model)
+    falls inside the image, and it lies where the distortion is monotonic (so that no point far
+    outside the field of view folds back into the image). Draws with fewer than 4 visible
+    keypoints, or without four of them in general position (all, or all but one, on one line:
+    no homography), are redrawn (``BroadcastFrame.redraws``). Gaussian noise of std `noise` px
+    is added to each coordinate.
 
-        Raises InvalidInputError (naming the argument) for a negative or non-finite `noise`,
-        `n_frames` outside 1 to 10**6, a bad `image_size`, `seed`, `alpha` or `principal_point`.
+    Redrawing shapes the kept frames (measured on 2000 frames of seed 0, 1280 x 720): about
+    42 % of the draws are redrawn (27 % with fewer than 4 visible keypoints, 16 % without four
+    in general position, e.g. the middle line and one more point), so a kept frame tends to a
+    wider view (median f about 2900 px rather than the drawn 3580), a camera about 1 m further
+    back, and an aim towards the penalty areas (mean |x| of the aim 34 m rather than 26 m); it
+    shows 4 to 20 keypoints, median 11 (5th-95th percentile 5-15).
+
+    Raises InvalidInputError (naming the argument) for a negative or non-finite `noise`,
+    `n_frames` outside 1 to 10**6, a bad `image_size`, `seed`, `alpha` or `principal_point`.
     """
     seed_, n, w, h, sigma, alpha_, pp_fixed = _check_args(
         seed, n_frames, image_size, noise, distortion, principal_point, alpha
