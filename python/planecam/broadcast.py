@@ -218,13 +218,15 @@ def simulate_broadcast(
     `distortion` and `principal_point` change the frames of a seed only where they change
     which draws are kept.
 
-    A keypoint of `pitch` (default: the FIFA soccer pitch, :func:`planecam.pitch.soccer_pitch`)
-    is visible when it lies in front of the camera, its projection (OpenCV's distortion model)
-    falls inside the image, and it lies where the distortion is monotonic (so that no point far
-    outside the field of view folds back into the image). Draws with fewer than 4 visible
-    keypoints, or without four of them in general position (all, or all but one, on one line:
-    no homography), are redrawn (``BroadcastFrame.redraws``). Gaussian noise of std `noise` px
-    is added to each coordinate.
+    `pitch` (default: the FIFA pitch, :func:`planecam.pitch.soccer_pitch`; another size or
+    field as a :class:`planecam.pitch.Template` centred on its origin with x along its length)
+    gives the keypoints on its plane z = 0; the camera stands behind its side y = max. A
+    keypoint is visible when it lies in front of the camera, its projection (OpenCV's
+    distortion model) falls inside the image, and it lies where the distortion is monotonic (so
+    that no point far outside the field of view folds back into the image). Draws with fewer
+    than 4 visible keypoints, or without four of them in general position (all, or all but
+    one, on one line: no homography), are redrawn (``BroadcastFrame.redraws``). Gaussian noise
+    of std `noise` px is added to each coordinate.
 
     Redrawing shapes the kept frames (measured on 2000 frames of seed 0, 1280 x 720): about
     42 % of the draws are redrawn (27 % with fewer than 4 visible keypoints, 16 % without four
