@@ -10,7 +10,9 @@ configurations:
 - old default: alpha estimated freely (`alpha="free"` where `estimate` has `alpha=`, else the
   plain call, which then is that);
 - new default: `alpha="prior"` (skipped, with a note, where `estimate` has no `alpha=`);
-- `fix_alpha=1.0`.
+- `fix_alpha=1.0`;
+- and, where `estimate` has `alpha=`, the plain call with the image size only (which should be
+  the new default).
 
 Reported per configuration, as shares of all the frames (a frame where `estimate` raises
 counts as a miss, and the raises are counted): camera height (-z of C = -R^T t) within 1 m of
@@ -55,6 +57,7 @@ def configurations() -> tuple[dict[str, dict[str, Any]], list[str]]:
     if has_alpha_argument():
         configs['old default (alpha="free")'] = {"alpha": "free"}
         configs['new default (alpha="prior")'] = {"alpha": "prior"}
+        configs["plain call (image_size only)"] = {}
     else:
         configs["old default (plain call, alpha free)"] = {}
         notes.append(
@@ -138,8 +141,8 @@ COLUMNS = [
     ("f cov. ±2σ", "f_coverage_2std", "{:.1%}"),
     ("converged", "converged", "{:.1%}"),
     ("median steps", "iterations_median", "{:.0f}"),
-    ("alpha p5", "alpha_p5", "{:.3f}"),
-    ("alpha p95", "alpha_p95", "{:.3f}"),
+    ("alpha p5", "alpha_p5", "{:.5f}"),
+    ("alpha p95", "alpha_p95", "{:.5f}"),
     ("ms/frame (median)", "ms_per_frame_median", "{:.3f}"),
     ("ms/frame (mean)", "ms_per_frame_mean", "{:.3f}"),
     ("raised", "failures", "{}"),
@@ -201,6 +204,7 @@ def main() -> None:
         "args": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
         "machine": info,
         "image_size": IMAGE_SIZE,
+        "estimate_has_alpha": has_alpha_argument(),
         "generator": gen,
         "notes": notes,
         "results": results,
