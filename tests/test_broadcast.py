@@ -217,3 +217,30 @@ def test_bad_arguments(kwargs: dict[str, object], argument: str) -> None:
     with pytest.raises(pc.InvalidInputError, match=argument) as info:
         pc.simulate_broadcast(**args)  # type: ignore[arg-type]
     assert isinstance(info.value, ValueError) and info.value.argument == argument
+
+
+def test_the_default_meets_the_square_pixel_floors_on_broadcast_frames() -> None:
+    """The floors of the square-pixels issue, 1000 frames (seed 0), 1 px noise, image size
+    only (principal point and k1 unknown): with the default (alpha under the square-pixel
+    prior) the camera height is within 1 m of the truth in at least 95 % of the frames, every
+    frame converges, and f +- 2 std holds the truth in 93 to 97 %. alpha free, the paper's
+    model, is far from that on the same frames (the degenerate case of eq. 11)."""
+    frames = pc.simulate_broadcast(seed=0, n_frames=1000)
+    height_ok = converged = covered = 0
+    free_height_ok = 0
+    for fr in frames:
+        e = pc.estimate(fr.object_points, fr.image_points, image_size=fr.image_size)
+        # eq. (10) with alpha = 1, or the search over f where it has no positive 1 / f^2
+        assert e.modes["alpha"] == "prior" and e.start in ("fixed_alpha", "fallback")
+        height = (e.R.T @ e.t)[2]  # -z of the centre C = -R^T t (z points down)
+        height_ok += abs(height + fr.centre[2]) <= 1.0
+        converged += e.converged
+        covered += abs(e.f - fr.f) <= 2 * e.std["f"]
+        free = pc.estimate(
+            fr.object_points, fr.image_points, image_size=fr.image_size, alpha="free"
+        )
+        free_height_ok += abs((free.R.T @ free.t)[2] + fr.centre[2]) <= 1.0
+    assert height_ok >= 950, height_ok
+    assert converged == 1000
+    assert 930 <= covered <= 970, covered
+    assert free_height_ok < 200, free_height_ok

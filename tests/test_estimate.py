@@ -135,3 +135,40 @@ def test_std_statistics_with_a_fixed_seed():
     rmse = float(np.sqrt(np.mean((np.array(fs) - 1000.0) ** 2)))
     assert 0.75 < np.mean(stds) / rmse < 1.33
     assert abs(np.mean(fs) - 1000.0) < 3 * rmse / np.sqrt(200) + 0.01 * rmse
+
+
+def _rotation(axis: list[float], angle: float) -> np.ndarray:
+    return rodrigues(angle * np.asarray(axis, float))
+
+
+@pytest.mark.parametrize("eps_deg", [0.5, 8.0])
+def test_free_alpha_near_eq11_degenerate_views_warns_and_its_std_covers(eps_deg):
+    """A 9 x 7 board tilted about the camera x axis (0.4 to 0.8 rad) and only eps_deg about y:
+    close to eq. (11)'s degenerate set, where alpha is weakly determined. With alpha free (the
+    default with the principal point given) the 2-sigma interval of alpha still holds the truth
+    in 92 to 98 % of 300 draws (seed 0, 0.5 px noise); at 0.5 degree the warning that alpha is
+    not determined comes in many views and names alpha="prior", at 8 degrees in none."""
+    xs, ys = np.meshgrid(np.linspace(-1, 1, 9), np.linspace(-0.75, 0.75, 7))
+    obj = np.c_[xs.ravel(), ys.ravel()]
+    K = np.array([[800.0, 0, 319.5], [0, 800.0, 239.5], [0, 0, 1]])
+    rng = np.random.default_rng(0)
+    hits = warned = 0
+    for _ in range(300):
+        R = (
+            _rotation([1, 0, 0], rng.uniform(0.4, 0.8))
+            @ _rotation([0, 1, 0], np.radians(eps_deg) * rng.choice([-1, 1]))
+            @ _rotation([0, 0, 1], rng.uniform(-0.2, 0.2))
+        )
+        t = np.array([rng.normal(0, 0.1), rng.normal(0, 0.1), 3.6])
+        img = pc.project_points(obj, K, None, R, t) + rng.normal(0, 0.5, (63, 2))
+        e = pc.estimate(obj, img, principal_point=(319.5, 239.5))
+        assert e.modes["alpha"] == "free" and e.converged
+        hits += abs(e.alpha - 1.0) <= 2 * e.std["alpha"]
+        w = [m for m in e.warnings if "does not determine alpha" in m]
+        warned += bool(w)
+        assert all('alpha="prior"' in m for m in w)
+    assert 0.92 <= hits / 300 <= 0.98, hits
+    if eps_deg < 1:
+        assert warned > 100, warned
+    else:
+        assert warned == 0
