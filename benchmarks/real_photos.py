@@ -23,7 +23,8 @@ DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "corners.json"
 REFERENCE_FX = {"left": 962.9, "right": 968.2}
 SETTINGS: dict[str, dict[str, Any]] = {
     "before (0.1 model)": {"principal_point": (319.5, 239.5), "distortion": "none"},
-    "after (defaults)": {"image_size": (640, 480)},
+    "after (defaults: square pixels)": {"image_size": (640, 480)},
+    "after, alpha='free'": {"image_size": (640, 480), "alpha": "free"},
     "after, distortion='none'": {"image_size": (640, 480), "distortion": "none"},
     "after, distortion='k1k2'": {"image_size": (640, 480), "distortion": "k1k2"},
 }
