@@ -10,6 +10,8 @@ array([-41.5,   0. ,   0. ])
 """
 
 from ._template import Arc, Template
+from .basketball import basketball_court
 from .soccer import soccer_pitch
+from .tennis import tennis_court
 
-__all__ = ["Arc", "Template", "soccer_pitch"]
+__all__ = ["Arc", "Template", "basketball_court", "soccer_pitch", "tennis_court"]

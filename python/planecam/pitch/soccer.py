@@ -32,6 +32,11 @@ GOAL_WIDTH = 7.32
 FIFA_LENGTH = 105.0
 FIFA_WIDTH = 68.0
 
+SOCCER_FRAME = (
+    "SoccerNet's: origin at the centre mark, x along the length towards the right goal, y "
+    "towards the main camera's side, z down (z = x cross y); the pitch is z = 0"
+)
+
 GOAL_LEFT_POST_LEFT = "Goal left post left "
 """SoccerNet's name of that post, trailing space included."""
 
@@ -175,4 +180,4 @@ def soccer_pitch(length: float = FIFA_LENGTH, width: float = FIFA_WIDTH) -> Temp
         ),
     }
     keypoints = {name: frozen_array(v, (3,)) for name, v in k.items()}
-    return Template(f"soccer {length:g} x {width:g} m", segments, arcs, keypoints)
+    return Template(f"soccer {length:g} x {width:g} m", segments, arcs, keypoints, SOCCER_FRAME)
