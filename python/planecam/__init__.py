@@ -46,7 +46,7 @@ from ._planecam import (
     solve_p4p,
     undistort_points,
 )
-from .broadcast import BroadcastFrame, simulate_broadcast
+from .broadcast import BroadcastFrame, simulate_broadcast, simulate_pitch_frames
 from .crossval import CrossValidation, cross_validate
 
 __all__ = [
@@ -86,6 +86,7 @@ __all__ = [
     "project_points",
     "simulate",
     "simulate_broadcast",
+    "simulate_pitch_frames",
     "solve_p4p",
     "solve_p4p_batch",
     "undistort_points",

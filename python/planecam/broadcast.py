@@ -11,6 +11,7 @@ alpha is not determined by the points.
 >>> frames = pc.simulate_broadcast(seed=0, n_frames=10)      # doctest: +SKIP
 >>> fr = frames[0]
 >>> e = pc.estimate(fr.object_points, fr.image_points, image_size=fr.image_size)  # doctest: +SKIP
+>>> obs = pc.simulate_pitch_frames(seed=0, n_frames=10)  # the same cameras, lines and circles
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy.typing as npt
 
 from ._errors import InvalidInputError
 from ._planecam import DISTORTION_SIGMA, PRINCIPAL_POINT_SIGMA_FRACTION, project_points
-from .pitch import Template, soccer_pitch
+from .pitch import PitchCamera, PitchObservations, Template, soccer_pitch
 
 F64 = npt.NDArray[np.float64]
 PrincipalPoint = Union[str, tuple[float, float], npt.NDArray[np.floating]]
@@ -342,3 +343,192 @@ def _frame(
         roll=roll,
         redraws=redraws,
     )
+
+
+MIN_DEPTH = 0.5
+"""Elements are clipped to the part at least this many metres in front of the camera."""
+_LINE_SAMPLES = 400
+_CIRCLE_SAMPLES = 720
+_REFINEMENTS = 3
+_REFINE_SAMPLES = 33
+
+
+def _visible_mask(
+    pts: F64, K: F64, dist: F64, R: F64, t: F64, size: tuple[int, int]
+) -> tuple[npt.NDArray[np.bool_], F64]:
+    """Which 3-D points are seen (in front of the camera by MIN_DEPTH, where the distortion is
+    monotonic, projected inside the image) and their exact pixels (NaN where not seen)."""
+    cam = pts @ R.T + t
+    ok = cam[:, 2] > MIN_DEPTH
+    if dist[0] < 0:
+        r2 = np.full(len(cam), np.inf)
+        r2[ok] = (cam[ok, 0] ** 2 + cam[ok, 1] ** 2) / cam[ok, 2] ** 2
+        ok &= r2 < 1.0 / (3.0 * -dist[0])
+    px = np.full((len(pts), 2), np.nan)
+    if ok.any():
+        px[ok] = project_points(pts[ok], K, dist, R, t)
+    w, h = size
+    with np.errstate(invalid="ignore"):
+        ok &= (px[:, 0] >= 0) & (px[:, 0] <= w - 1) & (px[:, 1] >= 0) & (px[:, 1] <= h - 1)
+    return ok, px
+
+
+def _longest_run(mask: npt.NDArray[np.bool_]) -> tuple[int, int] | None:
+    """The first and last index of the longest run of True."""
+    if not mask.any():
+        return None
+    d = np.diff(np.r_[0, mask.astype(np.int8), 0])
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
+    i = int(np.argmax(ends - starts))
+    return int(starts[i]), int(ends[i])
+
+
+def _visible_segment(
+    seg: F64, K: F64, dist: F64, R: F64, t: F64, size: tuple[int, int]
+) -> tuple[float, float] | None:
+    """The parameters (s0 < s1 in [0, 1]) of the visible part of the segment a + s (b - a)."""
+    a, b = seg[0], seg[1]
+    s = np.linspace(0.0, 1.0, _LINE_SAMPLES)
+
+    def seen(values: F64) -> npt.NDArray[np.bool_]:
+        return _visible_mask(a + values[:, None] * (b - a), K, dist, R, t, size)[0]
+
+    run = _longest_run(seen(s))
+    if run is None:
+        return None
+    i, j = run
+    # Each end lies between a seen sample and the unseen one next to it: refine it on a finer
+    # grid of that interval, three times (to about 1e-7 of the segment).
+    brackets = [(float(s[i]), float(s[i - 1]) if i > 0 else None)]
+    brackets.append((float(s[j]), float(s[j + 1]) if j + 1 < len(s) else None))
+    ends = []
+    for lo, hi in brackets:
+        if hi is not None:
+            for _ in range(_REFINEMENTS):
+                grid = np.linspace(lo, hi, _REFINE_SAMPLES)
+                ok = seen(grid)
+                k = int(np.argmin(ok)) if not ok.all() else len(grid) - 1
+                lo, hi = float(grid[max(k - 1, 0)]), float(grid[k])
+        ends.append(lo)
+    return ends[0], ends[1]
+
+
+def pitch_observations(
+    camera: PitchCamera,
+    pitch: Template,
+    rng: np.random.Generator,
+    *,
+    noise: float = 1.0,
+    interior: int = 3,
+    circle_points: int = 9,
+    min_length: float = 10.0,
+) -> PitchObservations:
+    """What a camera sees of a field's elements, as an annotator marks them: for each segment
+    (on the plane or off it) whose visible part (in front of the camera, where the distortion
+    is monotonic, inside the image) spans at least `min_length` px, the two ends of that part
+    then `interior` points evenly spaced between them; for each circle or arc seen along at
+    least `min_length` px, `circle_points` points evenly spaced along its visible part. Points
+    are projected with :func:`planecam.project_points` (so distortion bends lines) and get
+    Gaussian noise of std `noise` px per coordinate from `rng`. ``truth`` is `camera`."""
+    K, R, t, dist, size = camera.K, camera.R, camera.t, camera.dist, camera.image_size
+    lines: list[tuple[str, F64, F64]] = []
+    circles: list[tuple[str, F64, float, F64]] = []
+    for name, seg in pitch.segments.items():
+        part = _visible_segment(seg, K, dist, R, t, size)
+        if part is None:
+            continue
+        s0, s1 = part
+        params = np.r_[s0, s1, s0 + (s1 - s0) * np.arange(1, interior + 1) / (interior + 1)]
+        pts = seg[0] + params[:, None] * (seg[1] - seg[0])
+        px = project_points(pts, K, dist, R, t)
+        if float(np.hypot(*(px[1] - px[0]))) < min_length:
+            continue
+        planar = not seg[:, 2].any()
+        lines.append(
+            (
+                name,
+                seg[:, :2].copy() if planar else seg.copy(),
+                px + noise * rng.normal(0, 1, px.shape),
+            )
+        )
+    for name, arc in pitch.arcs.items():
+        pts = arc.points(_CIRCLE_SAMPLES)
+        seen, px_all = _visible_mask(pts, K, dist, R, t, size)
+        idx = np.flatnonzero(seen)
+        if len(idx) < 3:
+            continue
+        pick = np.unique(np.round(np.linspace(0, len(idx) - 1, circle_points)).astype(int))
+        px = px_all[idx[pick]]
+        if len(px) < 3 or float(np.ptp(px, axis=0).max()) < min_length:
+            continue
+        circles.append(
+            (
+                name,
+                arc.centre[:2].copy(),
+                float(arc.radius),
+                px + noise * rng.normal(0, 1, px.shape),
+            )
+        )
+    return PitchObservations(tuple(lines), tuple(circles), size, truth=camera)
+
+
+def simulate_pitch_frames(
+    seed: int,
+    n_frames: int = 1,
+    *,
+    image_size: tuple[int, int] = (1280, 720),
+    noise: float = 1.0,
+    distortion: bool = True,
+    principal_point: PrincipalPoint = "prior",
+    alpha: float = 1.0,
+    pitch: Template | None = None,
+    interior: int = 3,
+    circle_points: int = 9,
+    min_length: float = 10.0,
+) -> list[PitchObservations]:
+    """Simulated broadcast frames as line, circle and goal observations: the cameras of
+    :func:`simulate_broadcast` with the same `seed` and options (so frame i has the camera of
+    its frame i), and per frame what :func:`pitch_observations` sees of the `pitch` (default:
+    the FIFA pitch): each visible segment's visible ends plus `interior` points between them
+    (goal posts and crossbars as 3-D segments), `circle_points` points along each visible
+    circle or arc, with Gaussian noise of std `noise` px; the true camera in ``truth``.
+    Deterministic per seed: the element noise comes from ``numpy.random.default_rng([seed,
+    18])``, frame after frame.
+
+    Measured on 1000 frames of seed 0 at 1280 x 720 (``tests/test_pitch_frames.py``): 2 to
+    13 visible lines per frame (goal posts and crossbars included), median 10 (5th-95th
+    percentile 5-12); on the pitch plane median 8, and 99.5 % of the frames show at least 4;
+    95 % show a circle or arc (63 % one, 31 % two).
+
+    Raises InvalidInputError as :func:`simulate_broadcast`, and for a negative `interior`,
+    `circle_points` below 3 or a negative `min_length`.
+    """
+    interior_ = _int(interior, "interior", 0, None, "an integer >= 0")
+    circle_ = _int(circle_points, "circle_points", 3, None, "an integer >= 3")
+    min_len = _real(min_length, "min_length", positive=False)
+    sigma = _real(noise, "noise", positive=False)
+    if pitch is None:
+        pitch = soccer_pitch()
+    frames = simulate_broadcast(
+        seed,
+        n_frames,
+        image_size=image_size,
+        noise=noise,
+        distortion=distortion,
+        principal_point=principal_point,
+        alpha=alpha,
+        pitch=pitch,
+    )
+    rng = np.random.default_rng([int(seed), 18])
+    return [
+        pitch_observations(
+            PitchCamera(fr.K, fr.R, fr.t, fr.dist, fr.image_size),
+            pitch,
+            rng,
+            noise=sigma,
+            interior=interior_,
+            circle_points=circle_,
+            min_length=min_len,
+        )
+        for fr in frames
+    ]
