@@ -1,6 +1,7 @@
 """The ``planecam`` command line tool: the argument parser, one sub-command per module
-(:mod:`.solve`, :mod:`.experiment`, :mod:`.calibrate`, :mod:`.ui`, each with ``add_parser`` and
-``run``), and :func:`main`, which maps the library's errors to exit codes (:mod:`._common`)."""
+(:mod:`.solve`, :mod:`.experiment`, :mod:`.calibrate`, :mod:`.pitch`, :mod:`.ui`, each with
+``add_parser`` and ``run``), and :func:`main`, which maps the library's errors to exit codes
+(:mod:`._common`)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from collections.abc import Sequence
 from .._errors import DegenerateError, NoRealSolutionError, PlanecamError
 from .._planecam import __version__
 from .._serialize import Result, solution_to_dict
-from . import calibrate, experiment, solve, ui
+from . import calibrate, experiment, pitch, solve, ui
 from ._common import (
     EXIT_DEGENERATE,
     EXIT_INPUT,
@@ -35,7 +36,7 @@ __all__ = [
 ]
 
 #: The sub-commands, in the order ``planecam --help`` lists them.
-COMMANDS = (solve, experiment, calibrate, ui)
+COMMANDS = (solve, experiment, calibrate, pitch, ui)
 
 
 def build_parser() -> argparse.ArgumentParser:

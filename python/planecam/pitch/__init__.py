@@ -33,6 +33,7 @@ from ._soccernet import (
     read_soccernet_camera,
     soccernet_camera,
 )
+from ._solve import FrameSolution, has_line_observations, solve_frame
 from ._template import Arc, Template
 from .basketball import basketball_court
 from .soccer import soccer_pitch
@@ -41,6 +42,7 @@ from .tennis import tennis_court
 __all__ = [
     "EVAL_SIZE",
     "Arc",
+    "FrameSolution",
     "JacResult",
     "JacSummary",
     "PitchCamera",
@@ -49,6 +51,7 @@ __all__ = [
     "Template",
     "basketball_court",
     "fit_image_line",
+    "has_line_observations",
     "jac",
     "jac_summary",
     "pan_tilt_roll",
@@ -56,5 +59,6 @@ __all__ = [
     "read_soccernet_camera",
     "soccer_pitch",
     "soccernet_camera",
+    "solve_frame",
     "tennis_court",
 ]

@@ -1,0 +1,192 @@
+"""``planecam pitch``: reading annotation folders, writing SoccerNet cameras, the CSV and the
+overlays; solving waits for the core's line observations (issue 18)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import planecam as pc
+import pytest
+from planecam.cli import main
+from planecam.cli.pitch import run_frames, write_overlay
+from planecam.pitch import (
+    FrameSolution,
+    PitchObservations,
+    has_line_observations,
+    jac,
+    read_soccernet_camera,
+    soccer_pitch,
+    solve_frame,
+)
+
+has_lines = has_line_observations()
+needs_lines = pytest.mark.skipif(
+    not has_lines, reason="planecam.estimate has no lines=/circles= yet (issue 18)"
+)
+
+
+@pytest.fixture(scope="module")
+def frames() -> list[PitchObservations]:
+    return pc.simulate_pitch_frames(11, 6, image_size=(960, 540), distortion=False)
+
+
+def write_folder(folder: Path, frames: list[PitchObservations]) -> list[Path]:
+    folder.mkdir(exist_ok=True)
+    paths = []
+    for i, o in enumerate(frames):
+        p = folder / f"{i:05d}.json"
+        p.write_text(json.dumps(o.to_soccernet()))
+        paths.append(p)
+    return paths
+
+
+def truth_solver(frames: list[PitchObservations]) -> object:
+    """A stand-in for solve_frame: the true camera of the frame with the same lines."""
+
+    def solve(obs: PitchObservations) -> FrameSolution:
+        for o in frames:
+            same = o.names == obs.names and all(
+                np.allclose(a[2], b[2], atol=1e-6) for a, b in zip(o.lines, obs.lines)
+            )
+            if same:
+                assert o.truth is not None
+                return FrameSolution(o.truth, 1.5, None)
+        raise pc.InvalidInputError("unknown frame")
+
+    return solve
+
+
+def test_without_line_support_every_frame_fails_clearly(
+    tmp_path: Path, frames: list[PitchObservations], capsys: pytest.CaptureFixture[str]
+) -> None:
+    if has_lines:
+        pytest.skip("this planecam solves lines")
+    with pytest.raises(pc.InvalidInputError, match="no line observations yet"):
+        solve_frame(frames[0])
+    write_folder(tmp_path / "ann", frames[:3])
+    code = main(["pitch", str(tmp_path / "ann"), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "3 of 3 frames failed" in err and err.count("no line observations yet") == 3
+    rows = list(csv.DictReader(open(tmp_path / "out" / "cameras.csv")))
+    assert [r["frame"] for r in rows] == ["00000", "00001", "00002"]
+    assert all(r["status"] == "failed" and "line observations" in r["error"] for r in rows)
+
+
+def test_writer_paths(tmp_path: Path, frames: list[PitchObservations]) -> None:
+    files = write_folder(tmp_path / "ann", frames)
+    bad = tmp_path / "ann" / "00099.json"
+    bad.write_text(json.dumps({"Middle line": [{"x": 0.5, "y": 0.5}]}))
+    (tmp_path / "ann" / "00100.json").write_text(json.dumps({"Stand roof": []}))
+    out, stdout, stderr = tmp_path / "out", io.StringIO(), io.StringIO()
+    code = run_frames(
+        sorted((tmp_path / "ann").glob("*.json")),
+        (960, 540),
+        soccer_pitch(),
+        out,
+        None,
+        solver=truth_solver(frames),  # type: ignore[arg-type]
+        stdout=stdout,
+        stderr=stderr,
+    )
+    assert code == 0
+    err = stderr.getvalue()
+    assert "2 of 8 frames failed" in err and "00099.json: InvalidInputError" in err
+    assert "'Middle line' has 1 point(s)" in err and "Stand roof" in err
+    assert stdout.getvalue().count("f = ") == len(files)
+    rows = {r["frame"]: r for r in csv.DictReader(open(out / "cameras.csv"))}
+    assert len(rows) == 8 and rows["00099"]["status"] == "failed"
+    for i, o in enumerate(frames):
+        tr = o.truth
+        assert tr is not None
+        cam = json.loads((out / f"camera_{i:05d}.json").read_text())
+        K, R, t, d = read_soccernet_camera(cam, (960, 540))
+        np.testing.assert_allclose(K, tr.K, atol=1e-9)
+        np.testing.assert_allclose(t, tr.t, atol=1e-9)
+        # What the official evaluator would score on this output: the truth's JaC.
+        ann = json.loads(files[i].read_text())
+        assert jac(ann, K, R, t, d, (960, 540), 5).value == jac(o, tr.K, tr.R, tr.t).value
+        assert float(rows[f"{i:05d}"]["f"]) == pytest.approx(tr.K[0, 0], rel=1e-5)
+        assert rows[f"{i:05d}"]["f_std"] == "1.5"
+    assert not (out / "camera_00099.json").exists()
+
+
+def test_overlay(tmp_path: Path, frames: list[PitchObservations]) -> None:
+    cv2 = pytest.importorskip("cv2")
+    o = frames[0]
+    assert o.truth is not None
+    image = np.zeros((540, 960, 3), np.uint8)
+    cv2.imwrite(str(tmp_path / "00000.png"), image)
+    write_overlay(tmp_path / "00000.png", o.truth, soccer_pitch(), tmp_path / "o.png")
+    drawn = cv2.imread(str(tmp_path / "o.png"))
+    assert drawn.shape == image.shape
+    # The template is drawn where the annotated lines are.
+    for _, _, px in o.lines:
+        for u, v in np.round(px[:2]).astype(int):
+            patch = drawn[max(v - 3, 0) : v + 4, max(u - 3, 0) : u + 4]
+            assert patch.any()
+    assert 0.005 < (drawn.sum(axis=2) > 0).mean() < 0.2
+    # Through the command's writer, with images found by stem.
+    write_folder(tmp_path / "ann", frames[:1])
+    run_frames(
+        [tmp_path / "ann" / "00000.json"],
+        (960, 540),
+        soccer_pitch(),
+        tmp_path / "out",
+        tmp_path,
+        solver=truth_solver(frames),  # type: ignore[arg-type]
+        stdout=io.StringIO(),
+        stderr=io.StringIO(),
+    )
+    assert (tmp_path / "out" / "overlay_00000.png").is_file()
+
+
+def test_bad_input_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "empty").mkdir()
+    assert main(["pitch", str(tmp_path / "empty")]) == 2
+    assert "no *.json" in capsys.readouterr().err
+    assert main(["pitch", str(tmp_path / "missing.json")]) == 2
+    assert main(["pitch", str(tmp_path / "empty"), "--template", "curling"]) == 2
+    assert "--template must be one of soccer, basketball, tennis" in capsys.readouterr().err
+    f = tmp_path / "a.json"
+    f.write_text("{}")
+    assert main(["pitch", str(f), "--image-size", "960.5", "540"]) == 2
+    assert main(["pitch", str(f), "--images", str(tmp_path)]) == 2
+    assert "give --out DIR too" in capsys.readouterr().err
+
+
+def test_custom_template_file(tmp_path: Path) -> None:
+    from planecam.cli.pitch import load_template
+
+    tpl = tmp_path / "court.json"
+    tpl.write_text(json.dumps(pc.pitch.tennis_court().to_dict()))
+    assert load_template(str(tpl)).to_dict() == pc.pitch.tennis_court().to_dict()
+    assert load_template("basketball").name.startswith("basketball")
+
+
+@needs_lines
+def test_solve_simulated_frames(tmp_path: Path, frames: list[PitchObservations]) -> None:
+    good = 0
+    for o in frames:
+        tr = o.truth
+        assert tr is not None
+        s = solve_frame(o)
+        good += jac(o, s.camera.K, s.camera.R, s.camera.t, s.camera.dist, o.image_size).value > 0.9
+    assert good >= len(frames) - 1
+    write_folder(tmp_path / "ann", frames)
+    assert main(["pitch", str(tmp_path / "ann"), "--out", str(tmp_path / "out")]) == 0
+    assert len(list((tmp_path / "out").glob("camera_*.json"))) == len(frames)
+
+
+def test_images_without_opencv_names_the_extra(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(__import__("sys").modules, "cv2", None)  # import cv2 -> ImportError
+    f = tmp_path / "a.json"
+    f.write_text("{}")
+    code = main(["pitch", str(f), "--images", str(tmp_path), "--out", str(tmp_path / "o")])
+    assert code == 2 and "pip install 'planecam[detect]'" in capsys.readouterr().err
