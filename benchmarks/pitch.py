@@ -28,6 +28,8 @@ Methods:
   the image centre; at least 4 intersections.
 - `planecam_fit`: `planecam.pitch.solve_frame`, the planned `pc.estimate(..., lines=,
   circles=)`; skipped with a note while `pc.estimate` has no `lines` parameter.
+- `true camera (reference)`: the frame's true camera, the ceiling of the JaC columns (1 px
+  noise, and the evaluator's own edge effects, see docs/pitch.md).
 
 Reported per method and configuration: the pitch re-projection error (per frame the RMS
 distance between the true and the estimated projection of the pitch points on a 1 m grid that
@@ -348,7 +350,13 @@ def evaluate(fit: Fit, frames: list[PitchObservations]) -> dict[str, Any]:
     return out
 
 
+def true_camera(obs: PitchObservations) -> PitchCamera | None:
+    """The reference: the frame's true camera (the metric's ceiling at this noise)."""
+    return obs.truth
+
+
 METHODS: dict[str, Fit] = {
+    "true camera (reference)": true_camera,
     "SoccerNet baseline (line DLT + IAC)": sn_baseline,
     "cv2.calibrateCamera on intersections": cv_intersections,
     "planecam_fit (lines + circles)": planecam_fit,

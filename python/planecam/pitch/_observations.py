@@ -14,7 +14,7 @@ import json
 import math
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Union
 
@@ -41,7 +41,7 @@ class PitchWarning(UserWarning):
     know (the element is skipped and listed in ``PitchObservations.skipped``)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PitchCamera:
     """A camera in planecam's conventions: X_cam = R X + t for X in the field frame; K =
     [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] in pixels of an image of ``image_size`` (origin at the
@@ -61,7 +61,7 @@ class PitchCamera:
         return c
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PitchObservations:
     """One frame's observed field elements, in pixels of an image of ``image_size``.
 
@@ -72,6 +72,8 @@ class PitchObservations:
     - ``keypoints``: (name, point (3,), pixel (2,)): named points, when the source has any;
     - ``skipped``: the names in the source that the template does not know;
     - ``truth``: the true camera of a simulated frame, else None.
+
+    Instances compare by identity (their fields are arrays).
     """
 
     lines: tuple[tuple[str, F64, F64], ...]
@@ -79,7 +81,7 @@ class PitchObservations:
     image_size: tuple[int, int]
     keypoints: tuple[tuple[str, F64, F64], ...] = ()
     skipped: tuple[str, ...] = ()
-    truth: PitchCamera | None = field(default=None, compare=False)
+    truth: PitchCamera | None = None
 
     @property
     def names(self) -> tuple[str, ...]:
