@@ -172,6 +172,11 @@ def test_bad_frames_are_failed_rows(serial: pd.DataFrame) -> None:
     assert bad.loc[5, "f"] == good["f"]
 
 
+def test_empty_observations_give_an_empty_table(observations: pd.DataFrame) -> None:
+    empty = pcd.estimate_frames_serial(observations.head(0))
+    pd.testing.assert_frame_equal(empty, pcd.result_meta())
+
+
 def test_estimate_options_reach_estimate(observations: pd.DataFrame) -> None:
     few = observations[observations["match"] == "sim-001"]
     few = few[few["frame"] < 20]

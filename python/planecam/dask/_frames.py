@@ -82,11 +82,22 @@ class _Partition:
             return
         new = np.ones(n, dtype=bool)
         new[1:] = (self.match[1:] != self.match[:-1]) | (self.frame[1:] != self.frame[:-1])
-        self.bounds = np.r_[np.flatnonzero(new), n]
+        starts = np.flatnonzero(new)
+        self.bounds = np.r_[starts, n]
+        # Frames of plain points and nothing to complain about take the fast path: their
+        # arguments are slices. Any other frame goes through _frame_observations' checks.
+        self.xy = np.ascontiguousarray(self.geometry[:, :2])
+        z = self.geometry[:, 4]
+        odd = (self.kind != "point") | ~(np.isnan(z) | (z == 0.0))
+        odd[1:] |= ~new[1:] & (self.element[1:] == self.element[:-1])  # a point twice
+        frame_of = np.cumsum(new) - 1
+        odd |= (self.size != self.size[starts][frame_of]).any(axis=1)
+        self.plain = ~np.logical_or.reduceat(odd, starts)
 
-    def frames(self) -> Iterator[tuple[str, int, slice]]:
-        for a, b in zip(self.bounds[:-1], self.bounds[1:]):
-            yield str(self.match[a]), int(self.frame[a]), slice(int(a), int(b))
+    def frames(self) -> Iterator[tuple[int, str, int]]:
+        """Each frame's index in the partition, match and frame number."""
+        for i, a in enumerate(self.bounds[:-1]):
+            yield i, str(self.match[a]), int(self.frame[a])
 
 
 def _same_rows(values: F64) -> bool:
@@ -105,10 +116,16 @@ def _elements(element: npt.NDArray[Any]) -> list[slice]:
     return [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])]
 
 
-def _frame_observations(
-    part: _Partition, rows: slice, params: frozenset[str] | None
-) -> dict[str, Any]:
-    """The keyword arguments of :func:`planecam.estimate` for the frame at `rows`."""
+def _frame_observations(part: _Partition, i: int, params: frozenset[str] | None) -> dict[str, Any]:
+    """The keyword arguments of :func:`planecam.estimate` for the partition's frame `i`."""
+    rows = slice(int(part.bounds[i]), int(part.bounds[i + 1]))
+    if part.plain[i]:
+        size = part.size[rows.start]
+        return {
+            "image_size": (int(size[0]), int(size[1])),
+            "object_points": part.xy[rows],
+            "image_points": part.pixels[rows],
+        }
     kind = part.kind[rows]
     element = part.element[rows]
     geometry = part.geometry[rows]
@@ -210,9 +227,9 @@ def frames_to_observations(df_partition: pd.DataFrame) -> list[tuple[str, int, d
     part = _Partition(check_frame(df_partition))
     params = estimate_parameters()
     out = []
-    for match, frame, rows in part.frames():
+    for i, match, frame in part.frames():
         try:
-            out.append((match, frame, _frame_observations(part, rows, params)))
+            out.append((match, frame, _frame_observations(part, i, params)))
         except PlanecamError as err:
             raise _context(match, frame, err) from None
     return out
@@ -236,11 +253,11 @@ def estimate_partition(df_partition: pd.DataFrame, options: Mapping[str, Any]) -
     iterations = np.zeros(n, dtype=np.int64)
     converged = np.zeros(n, dtype=bool)
     ok = np.zeros(n, dtype=bool)
-    for i, (match, frame, rows) in enumerate(part.frames()):
+    for i, match, frame in part.frames():
         matches.append(match)
         frames[i] = frame
         try:
-            e = estimate(**_frame_observations(part, rows, params), **options)
+            e = estimate(**_frame_observations(part, i, params), **options)
         except PlanecamError as err:
             s, m = _failed(err)
             status.append(s)
