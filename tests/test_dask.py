@@ -299,6 +299,20 @@ def test_parquet_round_trip(observations: pd.DataFrame, dataset: Path) -> None:
         pcd.write_observations(observations, dataset)
 
 
+def test_parquet_through_an_fsspec_url(observations: pd.DataFrame) -> None:
+    """Any fsspec URL (here an in-memory filesystem, so one process: the sync scheduler)."""
+    import dask
+
+    few = observations[observations["frame"] < 3]
+    files = pcd.write_observations(few, "memory://planecam-test/obs")
+    assert len(files) == N_MATCHES + 1 and files[0].endswith("obs/part-000000.parquet")
+    ddf = pcd.read_observations("memory://planecam-test/obs")
+    assert pcd.partitioned_by_match(ddf)
+    with dask.config.set(scheduler="sync"):
+        out = pcd.estimate_frames(ddf).compute()
+    pd.testing.assert_frame_equal(by_frame(out), pcd.estimate_frames_serial(few), check_exact=True)
+
+
 # --------------------------------------------------------------------------------------------
 # On the local cluster
 
