@@ -28,7 +28,9 @@ writes benchmarks/dask_scale.json and benchmarks/dask_scale.md and prints the ta
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import json
+import multiprocessing
 import os
 import statistics
 import tempfile
@@ -74,6 +76,19 @@ def cluster_timed(client: Client, fn: Any) -> tuple[float, float, float, Any]:
     out = fn()
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     return wall, worker_cpu(client) - w, cpu, out
+
+
+def process_pool_time(df: pd.DataFrame, workers: int) -> float:
+    """Wall time of the serial table in `workers` plain processes at once, each on its share of
+    the matches (no Dask): what this machine gives `workers` processes right now."""
+    matches = sorted(df["match"].unique())
+    parts = [df[df["match"].isin(matches[i::workers])] for i in range(workers)]
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+        list(pool.map(pcd.estimate_frames_serial, [p.head(50) for p in parts]))  # imports
+        t = time.perf_counter()
+        list(pool.map(pcd.estimate_frames_serial, parts))
+        return time.perf_counter() - t
 
 
 def by_frame(df: pd.DataFrame) -> pd.DataFrame:
@@ -124,6 +139,7 @@ def main() -> None:
     obs = pcd.frames_to_observations(df)
     t_core = min(timed(lambda: [pc.estimate(**kw) for _, _, kw in obs])[0] for _ in range(2))
     n_ok = int((serial["status"] == "ok").sum())
+    t_pool = process_pool_time(df, args.workers)
     print(f"serial: {n_frames / t_serial:.0f} frames/s (core alone {n_frames / t_core:.0f})")
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -138,6 +154,9 @@ def main() -> None:
                 return lambda: pcd.estimate_frames(pcd.read_observations(where)).compute()
 
             t_first, _ = timed(run(path))
+            cpu0 = worker_cpu(client)
+            time.sleep(2.0)
+            idle_cpu = (worker_cpu(client) - cpu0) / 2.0  # heartbeats and the event loops
             runs = []  # (wall, worker CPU, client CPU)
             for _ in range(args.repeats):
                 wall, cpu, client_cpu, out = cluster_timed(client, run(path))
@@ -191,11 +210,14 @@ def main() -> None:
             "core_estimate_only_s": t_core,
             "core_frames_per_s": n_frames / t_core,
             "rows_to_arguments_and_table_us_per_frame": (t_serial - t_core) / n_frames * 1e6,
+            "process_pool_s": t_pool,
+            "process_pool_speedup": t_serial / t_pool,
         },
         "dask": {
             "cluster_start_s": t_start,
             "cluster_stop_s": t_stop,
             "first_run_s": t_first,
+            "idle_workers_cpu_s_per_s": idle_cpu,
             "runs_s": [r[0] for r in runs],
             "runs_worker_cpu_s": [r[1] for r in runs],
             "runs_client_cpu_s": [r[2] for r in runs],
@@ -235,7 +257,10 @@ def markdown(r: dict[str, Any]) -> str:
         f"machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average_at_start']:.2f}"
         f" at the start and {m['load_average_at_end']:.2f} at the end. The machine is shared "
         "with other jobs, so wall-clock rates here are floors and noisy; the CPU time each "
-        "process used (all its threads) is what a dedicated core would give.",
+        "process used (all its threads) is what a dedicated core would give. The row of plain "
+        "processes (no Dask) shows how much of the machine several processes of this run get "
+        "at once; a speed-up near 1 or below there means the cores are taken by other jobs, "
+        "and no scheduler can do better than that row.",
         "",
         "| path | wall | frames/s (wall) | CPU | frames per CPU second | note |",
         "|---|---|---|---|---|---|",
@@ -252,6 +277,10 @@ def markdown(r: dict[str, Any]) -> str:
         f"{d['frames_per_worker_cpu_s']:.0f} | wall speed-up "
         f"{d['speedup_over_serial']:.2f} ({d['parallel_efficiency']:.0%} of {w}); "
         "identical to the serial table on every run |",
+        f"| `estimate_frames_serial` in {w} plain processes at once (no Dask) | "
+        f"{s['process_pool_s']:.2f} s | {c['frames'] / s['process_pool_s']:.0f} | | | "
+        f"speed-up {s['process_pool_speedup']:.2f}: what this machine gives {w} processes "
+        "now |",
         f"| the same from `dd.from_pandas` (shuffle on match) | {t_shuffle:.2f} s | "
         f"{c['frames'] / t_shuffle:.0f} | | | |",
         "",
@@ -259,6 +288,8 @@ def markdown(r: dict[str, Any]) -> str:
         "",
         f"- start (`LocalCluster` of {w} worker processes and the `Client`): "
         f"{d['cluster_start_s']:.1f} s; stop {d['cluster_stop_s']:.1f} s;",
+        f"- idle, the {w} workers use {d['idle_workers_cpu_s_per_s'] * 1e3:.0f} ms of CPU per "
+        "second together (heartbeats, event loops), counted in their CPU time above;",
         f"- the first run {d['first_run_s']:.2f} s against {d['best_s']:.2f} s for the next "
         "ones (the workers import planecam, pandas and pyarrow, the client Dask's DataFrame);",
         f"- per partition (task): {d['per_partition_overhead_ms']:.0f} ms of wall time "
