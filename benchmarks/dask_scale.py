@@ -14,6 +14,12 @@ Observations from `planecam.dask.simulate_observations` (independent broadcast f
   and pyarrow), then `--repeats` runs of `estimate_frames(read_observations(path)).compute()`
   (read the Parquet files, solve, gather the table), each checked equal to the serial table
   bit for bit; the same from an unpartitioned frame (`dd.from_pandas`), which shuffles on match;
+- `estimate_frames_serial` in `--workers` plain processes at once, each on its share of the
+  matches (no Dask): what the machine gives that many processes at the time (on a shared
+  machine it may be no more than one);
+- the serial table, the plain processes and the cluster run in `--repeats` interleaved rounds
+  (the best of each reported), as the load of a shared machine changes; wall and CPU time (of
+  this process, and of the worker processes, all their threads);
 - the cost per partition: the same on `--tiny` matches of one frame each (one task per
   partition, nearly no work in it);
 - a season, 380 matches x 135 000 frames (51.3 million), at the measured rate per worker core
@@ -78,17 +84,14 @@ def cluster_timed(client: Client, fn: Any) -> tuple[float, float, float, Any]:
     return wall, worker_cpu(client) - w, cpu, out
 
 
-def process_pool_time(df: pd.DataFrame, workers: int) -> float:
-    """Wall time of the serial table in `workers` plain processes at once, each on its share of
-    the matches (no Dask): what this machine gives `workers` processes right now."""
+def process_pool(df: pd.DataFrame, workers: int) -> tuple[Any, list[pd.DataFrame]]:
+    """`workers` plain processes (no Dask), warmed up, and each one's share of the matches."""
     matches = sorted(df["match"].unique())
     parts = [df[df["match"].isin(matches[i::workers])] for i in range(workers)]
     ctx = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-        list(pool.map(pcd.estimate_frames_serial, [p.head(50) for p in parts]))  # imports
-        t = time.perf_counter()
-        list(pool.map(pcd.estimate_frames_serial, parts))
-        return time.perf_counter() - t
+    pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx)
+    list(pool.map(pcd.estimate_frames_serial, [p.head(50) for p in parts]))  # the imports
+    return pool, parts
 
 
 def by_frame(df: pd.DataFrame) -> pd.DataFrame:
@@ -101,6 +104,19 @@ def hours(seconds: float) -> str:
     if seconds < 2 * 3600:
         return f"{seconds / 60:.0f} min"
     return f"{seconds / 3600:.1f} h"
+
+
+def versions() -> dict[str, str]:
+    import dask
+    import distributed
+    import pyarrow
+
+    return {
+        "dask": dask.__version__,
+        "distributed": distributed.__version__,
+        "pandas": pd.__version__,
+        "pyarrow": pyarrow.__version__,
+    }
 
 
 def start_cluster(workers: int) -> tuple[LocalCluster, Client]:
@@ -133,14 +149,11 @@ def main() -> None:
     tiny = pcd.simulate_observations(args.tiny, 1, seed=args.seed + 10_000)
     print(f"simulated {n_frames} frames ({len(df)} rows) in {t_sim:.1f} s")
 
-    serial_runs = [cpu_timed(lambda: pcd.estimate_frames_serial(df)) for _ in range(2)]
-    serial = serial_runs[0][2]
-    t_serial, cpu_serial = min(r[0] for r in serial_runs), min(r[1] for r in serial_runs)
+    serial = pcd.estimate_frames_serial(df)
     obs = pcd.frames_to_observations(df)
     t_core = min(timed(lambda: [pc.estimate(**kw) for _, _, kw in obs])[0] for _ in range(2))
     n_ok = int((serial["status"] == "ok").sum())
-    t_pool = process_pool_time(df, args.workers)
-    print(f"serial: {n_frames / t_serial:.0f} frames/s (core alone {n_frames / t_core:.0f})")
+    pool, pool_parts = process_pool(df, args.workers)
 
     with tempfile.TemporaryDirectory() as tmp:
         path, tiny_path = Path(tmp) / "obs", Path(tmp) / "tiny"
@@ -157,16 +170,29 @@ def main() -> None:
             cpu0 = worker_cpu(client)
             time.sleep(2.0)
             idle_cpu = (worker_cpu(client) - cpu0) / 2.0  # heartbeats and the event loops
+            # Rounds of the three, interleaved, as the load of the machine changes.
             runs = []  # (wall, worker CPU, client CPU)
+            serial_runs = []  # (wall, CPU)
+            pool_runs = []
             for _ in range(args.repeats):
+                t, cpu, out = cpu_timed(lambda: pcd.estimate_frames_serial(df))
+                serial_runs.append((t, cpu))
+                pool_runs.append(
+                    timed(lambda: list(pool.map(pcd.estimate_frames_serial, pool_parts)))[0]
+                )
                 wall, cpu, client_cpu, out = cluster_timed(client, run(path))
                 runs.append((wall, cpu, client_cpu))
                 pd.testing.assert_frame_equal(by_frame(out), serial, check_exact=True)
+            t_serial = min(r[0] for r in serial_runs)
+            cpu_serial = min(r[1] for r in serial_runs)
+            t_pool = min(pool_runs)
+            print(f"serial {t_serial:.2f} s, plain processes {t_pool:.2f} s")
             unpartitioned = dd.from_pandas(df, npartitions=args.matches, sort=False)
             t_shuffle, out = timed(lambda: pcd.estimate_frames(unpartitioned).compute())
             pd.testing.assert_frame_equal(by_frame(out), serial, check_exact=True)
             tiny_runs = [cluster_timed(client, run(tiny_path))[:3] for _ in range(args.repeats)]
         finally:
+            pool.shutdown()
             t_stop, _ = timed(lambda: (client.close(), cluster.close()))
 
     t_dask, cpu_dask = min(r[0] for r in runs), min(r[1] for r in runs)
@@ -211,6 +237,7 @@ def main() -> None:
             "core_frames_per_s": n_frames / t_core,
             "rows_to_arguments_and_table_us_per_frame": (t_serial - t_core) / n_frames * 1e6,
             "process_pool_s": t_pool,
+            "process_pool_runs_s": pool_runs,
             "process_pool_speedup": t_serial / t_pool,
         },
         "dask": {
@@ -236,7 +263,7 @@ def main() -> None:
             "per_partition_overhead_worker_cpu_ms": per_partition_cpu * 1e3,
         },
         "season": {"frames": SEASON_FRAMES, "cores": season},
-        "machine": {**info, "load_average_at_end": load_end},
+        "machine": {**info, **versions(), "load_average_at_end": load_end},
     }
     (args.out / "dask_scale.json").write_text(json.dumps(record, indent=2) + "\n")
     md = markdown(record)
@@ -254,6 +281,7 @@ def markdown(r: dict[str, Any]) -> str:
         f"`python benchmarks/dask_scale.py` ({c['frames']} frames: {c['matches']} matches x "
         f"{c['frames_per_match']} frames of `simulate_observations`, seed {c['seed']}, "
         f"{c['rows']} rows, {r['frames_ok']} frames solved); planecam {m['planecam']}, "
+        f"dask {m['dask']}, pandas {m['pandas']}, pyarrow {m['pyarrow']}, "
         f"machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average_at_start']:.2f}"
         f" at the start and {m['load_average_at_end']:.2f} at the end. The machine is shared "
         "with other jobs, so wall-clock rates here are floors and noisy; the CPU time each "
