@@ -132,7 +132,7 @@ def test_serial_table(observations: pd.DataFrame, serial: pd.DataFrame) -> None:
     assert (ok["status"] == "ok").all()
     assert ok["converged"].all() and (ok["iterations"] > 0).all()
     # Against the single call on the same frame, and the broadcast generator's truth.
-    frames = pc.simulate_broadcast(2, FRAMES_PER_MATCH)
+    frames = pc.simulate_broadcast(2, 8)  # the first 8 frames of match sim-002
     row = ok[(ok["match"] == "sim-002") & (ok["frame"] == 7)].iloc[0]
     fr = frames[7]
     # The rows in their canonical order (by element for points): the same numbers exactly.
