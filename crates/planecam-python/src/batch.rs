@@ -183,8 +183,7 @@ fn batch<'py>(
         };
         // Ctrl-C is honoured between chunks of 1024 problems (planecam::interrupt).
         let signals = Signals::default();
-        let result =
-            py.detach(|| planecam::batch::solve_batch_with(&problems, &opts, out, &signals));
+        let result = py.detach(|| planecam::batch::solve_batch(&problems, &opts, out, &signals));
         finish(py, &signals, result)?;
     }
     PyTuple::new(

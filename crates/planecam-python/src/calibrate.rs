@@ -13,22 +13,22 @@ use crate::{read_image_points, read_object_points, read_pair, solve_options, to_
 
 /// The core's views, borrowing the points read from Python.
 fn borrow_views<'a>(
-    objs: &'a [crate::ObjectPoints],
+    objs: &'a [crate::ObjectArray],
     imgs: &'a [Vec<nalgebra::Vector2<f64>>],
 ) -> Vec<View<'a>> {
     objs.iter()
         .zip(imgs)
         .map(|(o, q)| View {
             object: match o {
-                crate::ObjectPoints::Plane(p) => ObjectPoints::Plane(p),
-                crate::ObjectPoints::Space(p) => ObjectPoints::Space(p),
+                crate::ObjectArray::Plane(p) => ObjectPoints::Plane(p),
+                crate::ObjectArray::Space(p) => ObjectPoints::Space(p),
             },
             image: q,
         })
         .collect()
 }
 /// Per view its object points and pixels.
-type Views = (Vec<crate::ObjectPoints>, Vec<Vec<Vector2<f64>>>);
+type Views = (Vec<crate::ObjectArray>, Vec<Vec<Vector2<f64>>>);
 
 /// Reads the per-view arrays; an unreadable array is an error naming its view.
 fn read_views(

@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use crate::estimate::read_distortion;
 use crate::options::guard;
 use crate::{
-    read_array, read_image_points, read_object_points, shape_error, to_py_err, ObjectPoints,
+    read_array, read_image_points, read_object_points, shape_error, to_py_err, ObjectArray,
 };
 
 /// A (3, 3) array argument.
@@ -76,8 +76,8 @@ fn project_points<'py>(
         let v: Vec<f64> = ta.iter().copied().collect();
         let translation = Vector3::new(v[0], v[1], v[2]);
         let object: Vec<Vector3<f64>> = match read_object_points(py, object_points)? {
-            ObjectPoints::Plane(o) => o.iter().map(|p| Vector3::new(p.x, p.y, 0.0)).collect(),
-            ObjectPoints::Space(o) => o,
+            ObjectArray::Plane(o) => o.iter().map(|p| Vector3::new(p.x, p.y, 0.0)).collect(),
+            ObjectArray::Space(o) => o,
         };
         let out = py
             .detach(|| planecam::camera::project_points(&camera, &rotation, &translation, &object))

@@ -14,7 +14,7 @@ use crate::options::{detached, finish, flag, optional_number, whole, Given, Sign
 use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
 use crate::{
     fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, solve_options,
-    to_py_err, ObjectPoints,
+    to_py_err, ObjectArray,
 };
 
 /// The modes of the intrinsics by name, as the Python results show them.
@@ -243,10 +243,10 @@ fn estimate(
     // Ctrl-C is honoured between refinement steps (planecam::interrupt).
     let signals = Signals::default();
     let result = run(py, image.len(), || match &object {
-        ObjectPoints::Plane(o) => {
+        ObjectArray::Plane(o) => {
             planecam::estimate::estimate_interruptible(o, &image, pp, &opts, &signals)
         }
-        ObjectPoints::Space(o) => {
+        ObjectArray::Space(o) => {
             planecam::estimate::estimate_3d_interruptible(o, &image, pp, &opts, &signals)
         }
     })?;
@@ -287,8 +287,8 @@ fn estimate_pose(
         ..EstimateOptions::default()
     };
     let result = run(py, image.len(), || match &object {
-        ObjectPoints::Plane(o) => planecam::estimate_pose(o, &image, &camera, &opts),
-        ObjectPoints::Space(o) => planecam::estimate_pose_3d(o, &image, &camera, &opts),
+        ObjectArray::Plane(o) => planecam::estimate_pose(o, &image, &camera, &opts),
+        ObjectArray::Space(o) => planecam::estimate_pose_3d(o, &image, &camera, &opts),
     })?;
     result
         .map(|inner| PyEstimate { inner })

@@ -22,6 +22,7 @@ use numpy::{
     PyUntypedArray, PyUntypedArrayMethods,
 };
 use options::{guard, type_error, Given};
+use planecam::interrupt::Never;
 use planecam::{Arg, Degeneracy, Error, SolveOptions};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -214,9 +215,20 @@ pub(crate) fn read_array<'py>(
         })
 }
 
-pub(crate) enum ObjectPoints {
+/// Object points read from Python (owned): 2-D plane coordinates or 3-D points.
+pub(crate) enum ObjectArray {
     Plane(Vec<Vector2<f64>>),
     Space(Vec<Vector3<f64>>),
+}
+
+impl ObjectArray {
+    /// The core's view of these points.
+    pub(crate) fn points(&self) -> planecam::ObjectPoints<'_> {
+        match self {
+            ObjectArray::Plane(p) => planecam::ObjectPoints::Plane(p),
+            ObjectArray::Space(p) => planecam::ObjectPoints::Space(p),
+        }
+    }
 }
 
 /// The rows of a 2-D array through `f`: straight from the buffer when it is C-contiguous (the
@@ -244,16 +256,16 @@ fn rows_of<T>(a: &numpy::ndarray::ArrayViewD<'_, f64>, f: impl Fn(&[f64]) -> T) 
     }
 }
 
-pub(crate) fn read_object_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<ObjectPoints> {
+pub(crate) fn read_object_points(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<ObjectArray> {
     const EXPECTED: &str =
         "an (N, 2) array of plane coordinates or an (N, 3) array of coplanar points";
     let arr = read_array(py, Arg::ObjectPoints, obj, EXPECTED)?;
     let a = arr.as_array();
     match a.shape() {
-        [_, 2] => Ok(ObjectPoints::Plane(rows(py, &a, |r| {
+        [_, 2] => Ok(ObjectArray::Plane(rows(py, &a, |r| {
             Vector2::new(r[0], r[1])
         }))),
-        [_, 3] => Ok(ObjectPoints::Space(rows(py, &a, |r| {
+        [_, 3] => Ok(ObjectArray::Space(rows(py, &a, |r| {
             Vector3::new(r[0], r[1], r[2])
         }))),
         shape => Err(to_py_err(
@@ -433,10 +445,7 @@ fn solve_p4p(
         let object = read_object_points(py, object_points)?;
         let image = read_image_points(py, image_points)?;
         let pp = self::principal_point(py, principal_point, image_size)?;
-        let run = || match &object {
-            ObjectPoints::Plane(o) => planecam::solve_p4p(o, &image, pp, &opts),
-            ObjectPoints::Space(o) => planecam::solve_p4p_3d(o, &image, pp, &opts),
-        };
+        let run = || planecam::solve_p4p(object.points(), &image, pp, &opts, &Never);
         let result = if image.len() >= DETACH_MIN_POINTS {
             py.detach(run)
         } else {
@@ -482,8 +491,8 @@ fn homography<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     guard(py, "homography", || {
         let object = match read_object_points(py, object_points)? {
-            ObjectPoints::Plane(o) => o,
-            ObjectPoints::Space(_) => {
+            ObjectArray::Plane(o) => o,
+            ObjectArray::Space(_) => {
                 return Err(to_py_err(
                     py,
                     Error::Shape {

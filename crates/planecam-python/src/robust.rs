@@ -15,7 +15,7 @@ use crate::options::{detached, finish, flag, optional_number, whole, Given, Sign
 use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
 use crate::{
     fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, shape_error,
-    solve_options, to_py_err, ObjectPoints,
+    solve_options, to_py_err, ObjectArray,
 };
 
 /// The most samples `estimate_robust` may draw (`max_iterations`): about 10 s of sampling.
@@ -261,10 +261,10 @@ fn estimate_robust(
     // Ctrl-C is honoured during the sampling and the final refinement (planecam::interrupt).
     let signals = Signals::default();
     let result = detached(py, "estimate_robust", || match &object {
-        ObjectPoints::Plane(o) => {
+        ObjectArray::Plane(o) => {
             planecam::robust::estimate_robust_interruptible(o, &image, pp, scores, &opts, &signals)
         }
-        ObjectPoints::Space(o) => planecam::robust::estimate_robust_3d_interruptible(
+        ObjectArray::Space(o) => planecam::robust::estimate_robust_3d_interruptible(
             o, &image, pp, scores, &opts, &signals,
         ),
     })?;

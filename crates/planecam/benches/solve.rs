@@ -7,6 +7,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector2;
 use planecam::camera::Intrinsics;
+use planecam::interrupt::Never;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng, Scene};
 use planecam::{
     estimate, estimate_robust, homography, solve_p4p, solvers, DistortionModel, EstimateOptions,
@@ -56,7 +57,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % SCENES;
             let (s, pp) = &four[k];
-            solve_p4p(black_box(&s.object), black_box(&s.image), *pp, &opts)
+            solve_p4p(
+                black_box(&s.object),
+                black_box(&s.image),
+                *pp,
+                &opts,
+                &Never,
+            )
         })
     });
     // What the 150 ns target names: H, f, alpha, R, t (no input checks, no
@@ -82,7 +89,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % SCENES;
             let (s, pp) = &fifty[k];
-            solve_p4p(black_box(&s.object), black_box(&s.image), *pp, &opts)
+            solve_p4p(
+                black_box(&s.object),
+                black_box(&s.image),
+                *pp,
+                &opts,
+                &Never,
+            )
         })
     });
     // The maximum-likelihood estimate iterates only on noisy data: 0.5 px Gaussian noise.

@@ -10,6 +10,7 @@ mod common;
 
 use nalgebra::Vector2;
 use planecam::camera::Intrinsics;
+use planecam::interrupt::Never;
 use planecam::sim::Rng;
 use planecam::{solve_p4p, SolveOptions};
 
@@ -38,6 +39,7 @@ fn main() {
                 &s.image,
                 Vector2::new(intr.cx, intr.cy),
                 &SolveOptions::default(),
+                &Never,
             )
             .expect("well-posed scenes solve");
             let errs = [

@@ -4,6 +4,7 @@
 
 use nalgebra::Vector2;
 use planecam::camera::Intrinsics;
+use planecam::interrupt::Never;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng};
 use planecam::{homography, solve_p4p, solvers, SolveOptions};
 use std::hint::black_box;
@@ -47,7 +48,7 @@ fn main() {
                     .f
             }
             "homography" => homography::homography_4pt(o, im).unwrap()[(0, 0)],
-            _ => solve_p4p(o, im, pp, &opts).unwrap().intrinsics.f,
+            _ => solve_p4p(o, im, pp, &opts, &Never).unwrap().intrinsics.f,
         };
     }
     println!("{what}: {count} solves, checksum {sum:.6e}");

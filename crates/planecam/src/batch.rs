@@ -2,14 +2,14 @@
 //! written into caller-provided arrays (so a front end can hand in its own buffers), and all
 //! cores used for large batches (feature `parallel`, on by default).
 //!
-//! Every problem is solved by [`crate::solve_p4p`] or [`crate::solve_p4p_3d`], the same code as
+//! Every problem is solved by [`crate::solve::solve_p4p`], the same code as
 //! a single call, so a batch row equals the single solve of that row bit for bit.
 
 use nalgebra::{Vector2, Vector3};
 
 use crate::error::{Arg, Error, ErrorKind, Result};
 use crate::interrupt::{Interrupt, Never, Throttle};
-use crate::{solve_p4p, solve_p4p_3d, Solution, SolveOptions};
+use crate::solve::{solve_p4p, Solution, SolveOptions};
 
 /// Problems per chunk of work: large enough that the scratch buffers and the scheduling are
 /// amortized, small enough to balance the load between threads.
@@ -102,7 +102,7 @@ pub struct Problems<'a> {
     pub points: usize,
     /// Object points: N x `object_dim` numbers, shared or per problem.
     pub object: PerProblem<'a>,
-    /// 2 (plane coordinates, [`solve_p4p`]) or 3 (coplanar points, [`solve_p4p_3d`]).
+    /// 2 (plane coordinates) or 3 (coplanar points), as [`solve_p4p`] takes them.
     pub object_dim: usize,
     /// Image points: B x N x 2 numbers.
     pub image: &'a [f64],
@@ -172,7 +172,7 @@ impl<'a> Problems<'a> {
             scratch
                 .plane
                 .extend(object.chunks_exact(2).map(|p| Vector2::new(p[0], p[1])));
-            solve_p4p(&scratch.plane, &scratch.image, pp, opts)
+            solve_p4p(&scratch.plane, &scratch.image, pp, opts, &Never)
         } else {
             scratch.space.clear();
             scratch.space.extend(
@@ -180,7 +180,7 @@ impl<'a> Problems<'a> {
                     .chunks_exact(3)
                     .map(|p| Vector3::new(p[0], p[1], p[2])),
             );
-            solve_p4p_3d(&scratch.space, &scratch.image, pp, opts)
+            solve_p4p(&scratch.space, &scratch.image, pp, opts, &Never)
         }
     }
 }
@@ -274,24 +274,22 @@ impl<'a> Outputs<'a> {
     }
 }
 
-/// Solves every problem of the batch into `out`; one problem's failure only sets its status
-/// (and NaN results). Returns an error only for invalid options or arrays that do not have the
-/// lengths the counts imply. Uses all cores (rayon's global pool) from [`PARALLEL_MIN_PROBLEMS`] problems on, if
-/// the `parallel` feature is on.
-pub fn solve_batch(problems: &Problems<'_>, opts: &SolveOptions, out: Outputs<'_>) -> Result<()> {
-    solve_batch_with(problems, opts, out, &Never)
-}
-
 /// Chunks solved between two questions to the interrupt, per thread of the pool.
 #[cfg(feature = "parallel")]
 const CHUNKS_PER_ROUND_PER_THREAD: usize = 4;
 
-/// [`solve_batch`] that stops with [`Error::Interrupted`] when `interrupt` says so: it is asked
+/// Solves every problem of the batch into `out`; one problem's failure only sets its status
+/// (and NaN results). Returns an error only for invalid options or arrays that do not have the
+/// lengths the counts imply. Uses all cores (rayon's global pool) from [`PARALLEL_MIN_PROBLEMS`] problems on, if
+/// the `parallel` feature is on.
+///
+/// Stops with [`Error::Interrupted`] when `interrupt` says so (pass
+/// [`crate::interrupt::Never`] when there is no way to stop): it is asked
 /// on the calling thread between chunks of problems (up to 1024 problems, fewer when they have
 /// many points; between rounds of chunks when
 /// the pool works on them), at most once per [`crate::interrupt::CHECK_INTERVAL`]. The rows
 /// not reached by then keep whatever `out` held.
-pub fn solve_batch_with(
+pub fn solve_batch(
     problems: &Problems<'_>,
     opts: &SolveOptions,
     out: Outputs<'_>,

@@ -341,7 +341,7 @@ pub enum Error {
         best_inliers: usize,
         min_inliers: usize,
         threshold: f64,
-        rejections: crate::robust::Rejections,
+        rejections: Rejections,
     },
     /// Too few usable views for a multi-view calibration ([`crate::calibrate`]).
     #[error("{got} usable view(s); at least {needed} are needed {why}")]
@@ -389,6 +389,51 @@ impl Error {
 
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// How many samples were refused, by cause, and how many were scored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Rejections {
+    /// A triangle of the sample too thin, in the plane or the image.
+    pub collinear: usize,
+    /// No camera sees the four points in front (orientation test, or the sign of eq. 9).
+    pub behind_camera: usize,
+    /// The eq. (11) conditioning below `degeneracy_tol` (or no homography).
+    pub degenerate: usize,
+    /// Eq. (10) without a real solution.
+    pub no_real_solution: usize,
+    /// f outside the plausible range.
+    pub f_range: usize,
+    /// alpha outside the plausible range.
+    pub alpha_range: usize,
+    /// Hypotheses that passed every test and were scored.
+    pub scored: usize,
+}
+
+impl Rejections {
+    /// (name, count) pairs, the names as the Python API spells them.
+    pub fn named(&self) -> [(&'static str, usize); 7] {
+        [
+            ("collinear", self.collinear),
+            ("behind_camera", self.behind_camera),
+            ("degenerate", self.degenerate),
+            ("no_real_solution", self.no_real_solution),
+            ("f_range", self.f_range),
+            ("alpha_range", self.alpha_range),
+            ("scored", self.scored),
+        ]
+    }
+}
+
+impl fmt::Display for Rejections {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let parts: Vec<String> = self
+            .named()
+            .iter()
+            .map(|(name, n)| format!("{name} {n}"))
+            .collect();
+        f.write_str(&parts.join(", "))
+    }
+}
 
 #[cfg(test)]
 mod tests {

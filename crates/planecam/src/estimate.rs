@@ -26,15 +26,17 @@
 use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
 
 use crate::camera::{Camera, Distortion, Intrinsics};
-use crate::degeneracy::{classify, fixed_alpha_u};
+use crate::checks::{check_inputs, fmt_num};
+use crate::degeneracy::classify;
 use crate::error::{Arg, Degeneracy, Error, Result};
 use crate::homography::homography_about;
 use crate::interrupt::{Interrupt, Never};
 use crate::plane::PlaneFrame;
-use crate::pose::{flipped_pose, in_front, pose_from_homography};
 use crate::refine::{covariance, refine_interruptible, Mode, Modes, Pose, Problem, ViewData};
+use crate::solve::SolveOptions;
+use crate::solvers::eq10::fixed_alpha_u;
+use crate::solvers::planar_pose::{flipped_pose, in_front, pose_from_homography};
 use crate::solvers::solve_from_homography;
-use crate::{check_inputs, SolveOptions};
 
 /// Names of the estimate's parameters, in covariance order: the nine intrinsics of
 /// [`crate::camera::INTRINSIC_NAMES`], then the pose (rx, ry, rz, tx, ty, tz).
@@ -221,7 +223,7 @@ impl EstimateOptions {
                 if !(x > 0.0 && x >= lo && x <= hi) {
                     return Err(Error::InvalidOption {
                         option,
-                        problem: format!("must be {what}; got {}", crate::fmt_num(x)),
+                        problem: format!("must be {what}; got {}", fmt_num(x)),
                     });
                 }
             }
@@ -913,7 +915,8 @@ pub fn estimate_interruptible(
     opts: &EstimateOptions,
     interrupt: &dyn Interrupt,
 ) -> Result<Estimate> {
-    check_inputs(object, image, &pp, &opts.solve)?;
+    check_inputs(object, image, &pp)?;
+    opts.solve.check()?;
     opts.check()?;
     with_centred_origin(object, |local| {
         estimate_centred(local, image, pp, opts, interrupt)
@@ -930,7 +933,8 @@ pub fn estimate_pose(
     opts: &EstimateOptions,
 ) -> Result<Estimate> {
     let pp = camera.intrinsics.principal_point();
-    check_inputs(object, image, &pp, &opts.solve)?;
+    check_inputs(object, image, &pp)?;
+    opts.solve.check()?;
     opts.check()?;
     if !camera.distortion.to_array().iter().all(|k| k.is_finite()) {
         return Err(invalid(
@@ -986,7 +990,8 @@ fn lift_3d(
     opts: &EstimateOptions,
     run: impl FnOnce(&[Vector2<f64>]) -> Result<Estimate>,
 ) -> Result<Estimate> {
-    check_inputs(object, image, pp, &opts.solve)?;
+    check_inputs(object, image, pp)?;
+    opts.solve.check()?;
     let frame = PlaneFrame::fit(object, opts.solve.planarity_tol)?;
     let plane_points: Vec<Vector2<f64>> = object.iter().map(|p| frame.to_plane(p)).collect();
     let mut e = run(&plane_points)?;

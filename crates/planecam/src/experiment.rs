@@ -26,7 +26,7 @@ use crate::interrupt::{Interrupt, Never, CHECK_INTERVAL};
 use crate::sim::{
     check_noise_level, paper_scene, NoiseModel, PaperScene, PaperSceneSpec, Rng, MAX_NOISE_LEVEL,
 };
-use crate::{solve_p4p, SolveOptions};
+use crate::solve::{solve_p4p, SolveOptions};
 
 /// Trials per noise level in the paper (section 5).
 pub const PAPER_TRIALS: usize = 200;
@@ -43,7 +43,7 @@ pub fn paper_noise_levels() -> Vec<f64> {
 /// The estimator applied to each trial.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Method {
-    /// The paper's linear solver ([`crate::solve_p4p`]: homography, eq. 10, eq. 9).
+    /// The paper's linear solver ([`crate::solve::solve_p4p`]: homography, eq. 10, eq. 9).
     Linear,
     /// The maximum-likelihood estimator ([`crate::estimate`]): the linear solution (or the
     /// fallback start when eq. 10 has no real solution) refined by Levenberg-Marquardt.
@@ -84,13 +84,19 @@ impl Method {
         let s = &trial.scene.scene;
         let pp = s.intrinsics.principal_point();
         match self {
-            Method::Linear => solve_p4p(&s.object, &trial.image, pp, &SolveOptions::default())
-                .map(|r| (r.intrinsics, r.rotation, r.translation)),
-            Method::Refined => crate::estimate(
+            Method::Linear => solve_p4p(
                 &s.object,
                 &trial.image,
                 pp,
-                &crate::EstimateOptions::default(),
+                &SolveOptions::default(),
+                &Never,
+            )
+            .map(|r| (r.intrinsics, r.rotation, r.translation)),
+            Method::Refined => crate::estimate::estimate(
+                &s.object,
+                &trial.image,
+                pp,
+                &crate::estimate::EstimateOptions::default(),
             )
             .map(|r| (r.intrinsics, r.rotation, r.translation)),
         }

@@ -13,6 +13,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
+use crate::checks::check_counts;
 use crate::error::{Arg, Degeneracy, Error, Result};
 
 /// Relative tolerance below which a triangle of normalized points counts as degenerate
@@ -532,6 +533,13 @@ pub fn homography_about(
     } else {
         homography_dlt_about(object, image, image_origin).map(|fit| fit.h)
     }
+}
+
+/// The plane-to-image homography of N >= 4 correspondences, with the same input checks as
+/// [`crate::solve::solve_p4p`]: exact for N = 4, normalized DLT otherwise (see the module docs).
+pub fn find_homography(object: &[Vector2<f64>], image: &[Vector2<f64>]) -> Result<Matrix3<f64>> {
+    check_counts(object, image)?;
+    homography(object, image)
 }
 
 /// Applies a homography to a plane point; `None` for points mapped to infinity.

@@ -5,6 +5,7 @@ mod common;
 use nalgebra::Vector2;
 use planecam::batch::{Outputs, PerProblem, Problems, PARALLEL_MIN_PROBLEMS};
 use planecam::camera::Intrinsics;
+use planecam::interrupt::Never;
 use planecam::{solve_batch, solve_p4p, SolveOptions, Status};
 
 struct Flat {
@@ -68,6 +69,7 @@ fn run(p: &Problems<'_>) -> Out {
             conditioning: &mut o.kappa,
             status: &mut o.status,
         },
+        &Never,
     )
     .unwrap();
     o
@@ -94,7 +96,7 @@ fn assert_row_equals_single(flat: &Flat, out: &Out, i: usize) {
         .map(|p| Vector2::new(p[0], p[1]))
         .collect();
     let pp = Vector2::new(flat.pp[2 * i], flat.pp[2 * i + 1]);
-    let s = solve_p4p(&o, &q, pp, &SolveOptions::default()).unwrap();
+    let s = solve_p4p(&o, &q, pp, &SolveOptions::default(), &Never).unwrap();
     assert_eq!(out.status[i], Status::Ok as i8);
     assert_eq!(out.f[i].to_bits(), s.intrinsics.f.to_bits());
     assert_eq!(out.alpha[i].to_bits(), s.intrinsics.alpha.to_bits());

@@ -5,8 +5,9 @@ mod common;
 
 use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 use planecam::camera::Intrinsics;
+use planecam::interrupt::Never;
 use planecam::sim::{Rng, Scene};
-use planecam::{solve_p4p, solve_p4p_3d, Arg, Axis, Degeneracy, Error, ErrorKind, SolveOptions};
+use planecam::{solve_p4p, Arg, Axis, Degeneracy, Error, ErrorKind, SolveOptions};
 
 const CAM: Intrinsics = Intrinsics {
     f: 1000.0,
@@ -37,6 +38,7 @@ fn solve(s: &Scene) -> planecam::Result<planecam::Solution> {
         &s.image,
         CAM.principal_point(),
         &SolveOptions::default(),
+        &Never,
     )
 }
 
@@ -114,7 +116,7 @@ fn the_conditioning_threshold_is_scale_free_and_overridable() {
         degeneracy_tol: 1e-10,
         ..SolveOptions::default()
     };
-    let sol = solve_p4p(&s.object, &s.image, CAM.principal_point(), &loose).unwrap();
+    let sol = solve_p4p(&s.object, &s.image, CAM.principal_point(), &loose, &Never).unwrap();
     assert!((sol.conditioning - kappa).abs() < 1e-3 * kappa);
     // Rescaling the object points and the pixels (about the principal point) leaves kappa alone.
     let obj: Vec<_> = s.object.iter().map(|p| p * 37.0).collect();
@@ -123,7 +125,7 @@ fn the_conditioning_threshold_is_scale_free_and_overridable() {
         .iter()
         .map(|q| (q - CAM.principal_point()) * 3.0 + CAM.principal_point())
         .collect();
-    let sol2 = solve_p4p(&obj, &img, CAM.principal_point(), &loose).unwrap();
+    let sol2 = solve_p4p(&obj, &img, CAM.principal_point(), &loose, &Never).unwrap();
     assert!((sol2.conditioning - sol.conditioning).abs() < 1e-6 * kappa);
 }
 
@@ -193,6 +195,7 @@ fn swapped_correspondences_put_points_behind_the_camera() {
         &img,
         CAM.principal_point(),
         &SolveOptions::default(),
+        &Never,
     )
     .unwrap_err();
     assert!(
@@ -222,6 +225,7 @@ fn noise_can_leave_eq10_without_a_real_solution_and_the_error_says_so() {
             &img,
             CAM.principal_point(),
             &SolveOptions::default(),
+            &Never,
         ) {
             assert!(u <= 0.0 || w <= 0.0);
             assert_eq!(e.kind(), ErrorKind::NoRealSolution);
@@ -244,7 +248,7 @@ fn invalid_input_names_the_argument() {
     );
     let pp = CAM.principal_point();
     let o = SolveOptions::default();
-    let e = solve_p4p(&s.object[..3], &s.image[..3], pp, &o).unwrap_err();
+    let e = solve_p4p(&s.object[..3], &s.image[..3], pp, &o, &Never).unwrap_err();
     assert_eq!(
         e,
         Error::TooFewPoints {
@@ -253,7 +257,7 @@ fn invalid_input_names_the_argument() {
         }
     );
     assert!(e.to_string().contains("at least 4"));
-    let e = solve_p4p(&s.object, &s.image[..5], pp, &o).unwrap_err();
+    let e = solve_p4p(&s.object, &s.image[..5], pp, &o, &Never).unwrap_err();
     assert_eq!(
         e,
         Error::LengthMismatch {
@@ -263,15 +267,17 @@ fn invalid_input_names_the_argument() {
     );
     let mut img = s.image.clone();
     img[1].y = f64::NAN;
-    let e = solve_p4p(&s.object, &img, pp, &o).unwrap_err();
+    let e = solve_p4p(&s.object, &img, pp, &o, &Never).unwrap_err();
     assert_eq!(e.to_string(), "image_points[1] is NaN");
     let mut obj = s.object.clone();
     obj[4].x = f64::NEG_INFINITY;
     assert_eq!(
-        solve_p4p(&obj, &s.image, pp, &o).unwrap_err().to_string(),
+        solve_p4p(&obj, &s.image, pp, &o, &Never)
+            .unwrap_err()
+            .to_string(),
         "object_points[4] is infinite"
     );
-    let e = solve_p4p(&s.object, &s.image, Vector2::new(f64::NAN, 1.0), &o).unwrap_err();
+    let e = solve_p4p(&s.object, &s.image, Vector2::new(f64::NAN, 1.0), &o, &Never).unwrap_err();
     assert!(matches!(
         e,
         Error::InvalidValue {
@@ -284,7 +290,7 @@ fn invalid_input_names_the_argument() {
         degeneracy_tol: -1.0,
         ..o
     };
-    assert!(solve_p4p(&s.object, &s.image, pp, &bad)
+    assert!(solve_p4p(&s.object, &s.image, pp, &bad, &Never)
         .unwrap_err()
         .to_string()
         .contains("degeneracy_tol"));
@@ -303,11 +309,12 @@ fn non_coplanar_3d_points_are_refused_with_the_offending_point() {
         .map(|p| Vector3::new(p.x, p.y, 0.0))
         .collect();
     world[3].z = 0.05;
-    let e = solve_p4p_3d(
+    let e = solve_p4p(
         &world,
         &s.image,
         CAM.principal_point(),
         &SolveOptions::default(),
+        &Never,
     )
     .unwrap_err();
     match e {
@@ -326,15 +333,16 @@ fn non_coplanar_3d_points_are_refused_with_the_offending_point() {
         planarity_tol: 0.1,
         ..SolveOptions::default()
     };
-    assert!(solve_p4p_3d(&world, &s.image, CAM.principal_point(), &loose).is_ok());
+    assert!(solve_p4p(&world, &s.image, CAM.principal_point(), &loose, &Never).is_ok());
     let line: Vec<_> = (0..5)
         .map(|k| Vector3::new(k as f64, 2.0 * k as f64, 3.0))
         .collect();
-    let e = solve_p4p_3d(
+    let e = solve_p4p(
         &line,
         &s.image[..5],
         CAM.principal_point(),
         &SolveOptions::default(),
+        &Never,
     )
     .unwrap_err();
     assert!(matches!(

@@ -6,6 +6,7 @@ mod common;
 use common::{rel, rotation_angle, well_posed_scene};
 use nalgebra::{Matrix3, Rotation3, Unit, Vector2, Vector3};
 use planecam::camera::{Camera, Intrinsics};
+use planecam::interrupt::Never;
 use planecam::sim::{Rng, Scene};
 use planecam::{
     estimate, estimate_3d, estimate_pose, solve_p4p, Degeneracy, Error, EstimateOptions,
@@ -40,7 +41,7 @@ fn exact_data_gives_the_truth_and_the_linear_solution() {
         let s = well_posed_scene(k, intr, n);
         let pp = intr.principal_point();
         let e = estimate(&s.object, &s.image, pp, &EstimateOptions::default()).unwrap();
-        let l = solve_p4p(&s.object, &s.image, pp, &SolveOptions::default()).unwrap();
+        let l = solve_p4p(&s.object, &s.image, pp, &SolveOptions::default(), &Never).unwrap();
         assert!(rel(e.intrinsics.f, intr.f) < 1e-9 && rel(e.intrinsics.alpha, intr.alpha) < 1e-9);
         assert!(rotation_angle(&e.rotation, &s.rotation) < 1e-8);
         assert!((e.translation - s.translation).norm() < 1e-8 * s.translation.norm());
@@ -65,7 +66,7 @@ fn fix_alpha_recovers_f_where_the_plane_is_parallel_to_the_x_axis() {
     let s = tilted_about_x(8);
     let pp = CAM.principal_point();
     assert!(matches!(
-        solve_p4p(&s.object, &s.image, pp, &SolveOptions::default()),
+        solve_p4p(&s.object, &s.image, pp, &SolveOptions::default(), &Never),
         Err(Error::Degenerate(Degeneracy::ParallelToAxis { .. }))
     ));
     let e = estimate(&s.object, &s.image, pp, &EstimateOptions::default()).unwrap_err();
@@ -173,7 +174,7 @@ fn without_a_real_linear_solution_the_fallback_still_answers() {
             .collect();
         let pp = CAM.principal_point();
         if let Err(Error::NoRealSolution { .. }) =
-            solve_p4p(&s.object, &img, pp, &SolveOptions::default())
+            solve_p4p(&s.object, &img, pp, &SolveOptions::default(), &Never)
         {
             failed_linear += 1;
             let e = estimate(&s.object, &img, pp, &EstimateOptions::default()).unwrap();

@@ -7,8 +7,9 @@ use common::{rel, rotation_angle, well_posed_scene};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use planecam::camera::Intrinsics;
 use planecam::homography::{homography_4pt, homography_dlt};
+use planecam::interrupt::Never;
 use planecam::sim::{Rng, Scene};
-use planecam::{solve_p4p, solve_p4p_3d, SolveOptions};
+use planecam::{solve_p4p, SolveOptions};
 use proptest::prelude::*;
 
 fn scene(seed: u64, f: f64, alpha: f64, cx: f64, cy: f64, points: usize) -> Scene {
@@ -53,7 +54,7 @@ proptest! {
     #[test]
     fn exact_recovery_plane_coordinates((seed, f, alpha, cx, cy) in params(), n in prop_oneof![Just(4usize), 5usize..40]) {
         let s = scene(seed, f, alpha, cx, cy, n);
-        let sol = solve_p4p(&s.object, &s.image, Vector2::new(cx, cy), &SolveOptions::default()).unwrap();
+        let sol = solve_p4p(&s.object, &s.image, Vector2::new(cx, cy), &SolveOptions::default(), &Never).unwrap();
         check_exact(&s, sol.intrinsics.f, sol.intrinsics.alpha, &sol.rotation, &sol.translation)?;
         prop_assert!(sol.reprojection_rms < 1e-6 * f.max(cx.abs()).max(cy.abs()) * 1e-3);
         prop_assert!(rel(sol.conditioning, s.true_conditioning()) < 1e-6);
@@ -73,7 +74,7 @@ proptest! {
         let world: Vec<Vector3<f64>> = s.object.iter().map(|p| q * Vector3::new(p.x, p.y, 0.0) + o).collect();
         let r_world = s.rotation * q.transpose();
         let t_world = s.translation - r_world * o;
-        let sol = solve_p4p_3d(&world, &s.image, Vector2::new(cx, cy), &SolveOptions::default()).unwrap();
+        let sol = solve_p4p(&world, &s.image, Vector2::new(cx, cy), &SolveOptions::default(), &Never).unwrap();
         prop_assert!(rel(sol.intrinsics.f, f) < 1e-9);
         prop_assert!(rel(sol.intrinsics.alpha, alpha) < 1e-9);
         prop_assert!(rotation_angle(&sol.rotation, &r_world) < 1e-8);
@@ -110,6 +111,7 @@ fn the_pose_is_world_to_camera_with_points_in_front() {
         &s.image,
         Vector2::new(320.0, 240.0),
         &SolveOptions::default(),
+        &Never,
     )
     .unwrap();
     for p in &s.object {

@@ -29,16 +29,17 @@
 //! ([`crate::degeneracy`]).
 //!
 //! Then each view's pose from its homography and the intrinsics (the paper's eq. 9,
-//! [`crate::pose::pose_from_homography`]). Distortion is not part of this start (it is zero).
+//! [`crate::solvers::planar_pose::pose_from_homography`]). Distortion is not part of this start (it is zero).
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector2, Vector3};
 
 use super::PlaneView;
 use crate::camera::{principal_point_from_image_size, Intrinsics};
-use crate::degeneracy::{classify, eq10_system};
+use crate::degeneracy::classify;
 use crate::error::{Arg, Degeneracy, Error, Result};
 use crate::homography::homography_about;
-use crate::pose::pose_from_homography;
+use crate::solvers::eq10::eq10_system;
+use crate::solvers::planar_pose::pose_from_homography;
 
 /// Options of [`linear_start`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -648,11 +649,12 @@ mod tests {
         // One view: the same answer as the paper's single-view solver.
         let v = views(&k, &p[..1]);
         let one = linear_start(&v, SIZE, &opts).unwrap();
-        let paper = crate::solve_p4p(
+        let paper = crate::solve::solve_p4p(
             &v[0].object,
             &v[0].image,
             k.principal_point(),
             &Default::default(),
+            &crate::interrupt::Never,
         )
         .unwrap();
         assert!((one.intrinsics.f - paper.intrinsics.f).abs() < 1e-9 * k.f);

@@ -9,7 +9,7 @@
 //!    principal point is known, and with three or more views the image of the absolute conic
 //!    with the principal point free (Zhang 2000, "A flexible new technique for camera
 //!    calibration", IEEE TPAMI 22(11), eqs. 8-9 and appendix B, with zero skew);
-//! 3. each view's pose from its homography (the paper's eq. 9, [`crate::pose`]).
+//! 3. each view's pose from its homography (the paper's eq. 9, [`crate::solvers::planar_pose`]).
 //!
 //! A view whose homography or pose cannot be found (collinear points, an inconsistent order)
 //! does not stop the others: it is listed in [`Start::failed`] with its error. Input that is
@@ -20,7 +20,9 @@ pub mod linear;
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
+use crate::checks::check_counts;
 use crate::error::{Arg, Error, Result};
+pub use crate::observations::{ObjectPoints, View};
 use crate::plane::PlaneFrame;
 
 pub mod solve;
@@ -29,33 +31,6 @@ pub use linear::{linear_start, Start, StartMethod, StartOptions};
 pub use solve::{
     calibrate, calibrate_interruptible, CalibrateOptions, Calibration, Model, Uncertainty,
 };
-
-/// The object points of one view: plane coordinates, or coplanar 3-D points in any frame.
-#[derive(Debug, Clone, Copy)]
-pub enum ObjectPoints<'a> {
-    Plane(&'a [Vector2<f64>]),
-    Space(&'a [Vector3<f64>]),
-}
-
-impl ObjectPoints<'_> {
-    pub fn len(&self) -> usize {
-        match self {
-            ObjectPoints::Plane(p) => p.len(),
-            ObjectPoints::Space(p) => p.len(),
-        }
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-}
-
-/// One view as given: its object points and their pixels, in the same order.
-#[derive(Debug, Clone, Copy)]
-pub struct View<'a> {
-    pub object: ObjectPoints<'a>,
-    pub image: &'a [Vector2<f64>],
-}
 
 /// One view ready for the solvers: plane coordinates (for 3-D input, those of the view's fitted
 /// plane frame), pixels, and that frame.
@@ -108,7 +83,7 @@ pub fn prepare_views(views: &[View<'_>], planarity_tol: f64) -> Result<Vec<Plane
 fn prepare_view(v: &View<'_>, planarity_tol: f64) -> Result<PlaneView> {
     match v.object {
         ObjectPoints::Plane(object) => {
-            crate::check_counts(object, v.image)?;
+            check_counts(object, v.image)?;
             Ok(PlaneView {
                 object: object.to_vec(),
                 image: v.image.to_vec(),
@@ -116,7 +91,7 @@ fn prepare_view(v: &View<'_>, planarity_tol: f64) -> Result<PlaneView> {
             })
         }
         ObjectPoints::Space(object) => {
-            crate::check_counts(object, v.image)?;
+            check_counts(object, v.image)?;
             let frame = PlaneFrame::fit(object, planarity_tol)?;
             Ok(PlaneView {
                 object: object.iter().map(|p| frame.to_plane(p)).collect(),

@@ -31,11 +31,10 @@ pub mod model;
 pub mod sampler;
 pub mod scoring;
 
-use std::fmt;
-
 use nalgebra::{Vector2, Vector3};
 
-use crate::check_inputs;
+use crate::checks::check_inputs;
+pub use crate::error::Rejections;
 use crate::error::{Arg, Error, Result};
 use crate::estimate::{
     estimate_3d_interruptible, estimate_interruptible, Estimate, EstimateOptions,
@@ -187,25 +186,7 @@ impl RobustOptions {
     }
 }
 
-/// How many samples were refused, by cause, and how many were scored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Rejections {
-    /// A triangle of the sample too thin, in the plane or the image.
-    pub collinear: usize,
-    /// No camera sees the four points in front (orientation test, or the sign of eq. 9).
-    pub behind_camera: usize,
-    /// The eq. (11) conditioning below `degeneracy_tol` (or no homography).
-    pub degenerate: usize,
-    /// Eq. (10) without a real solution.
-    pub no_real_solution: usize,
-    /// f outside the plausible range.
-    pub f_range: usize,
-    /// alpha outside the plausible range.
-    pub alpha_range: usize,
-    /// Hypotheses that passed every test and were scored.
-    pub scored: usize,
-}
-
+/// Counts one refused sample by its cause.
 impl Rejections {
     fn count(&mut self, r: Rejection) {
         match r {
@@ -216,30 +197,6 @@ impl Rejections {
             Rejection::FocalRange => self.f_range += 1,
             Rejection::AspectRange => self.alpha_range += 1,
         }
-    }
-
-    /// (name, count) pairs, the names as the Python API spells them.
-    pub fn named(&self) -> [(&'static str, usize); 7] {
-        [
-            ("collinear", self.collinear),
-            ("behind_camera", self.behind_camera),
-            ("degenerate", self.degenerate),
-            ("no_real_solution", self.no_real_solution),
-            ("f_range", self.f_range),
-            ("alpha_range", self.alpha_range),
-            ("scored", self.scored),
-        ]
-    }
-}
-
-impl fmt::Display for Rejections {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let parts: Vec<String> = self
-            .named()
-            .iter()
-            .map(|(name, n)| format!("{name} {n}"))
-            .collect();
-        f.write_str(&parts.join(", "))
     }
 }
 
@@ -459,7 +416,8 @@ pub fn estimate_robust_interruptible(
     opts: &RobustOptions,
     interrupt: &dyn Interrupt,
 ) -> Result<RobustEstimate> {
-    check_inputs(object, image, &pp, &opts.estimate.solve)?;
+    check_inputs(object, image, &pp)?;
+    opts.estimate.solve.check()?;
     opts.check(object.len(), scores)?;
     let world = |p: &Vector2<f64>| Vector3::new(p.x, p.y, 0.0);
     sample_and_finish(
@@ -497,7 +455,8 @@ pub fn estimate_robust_3d_interruptible(
     opts: &RobustOptions,
     interrupt: &dyn Interrupt,
 ) -> Result<RobustEstimate> {
-    check_inputs(object, image, &pp, &opts.estimate.solve)?;
+    check_inputs(object, image, &pp)?;
+    opts.estimate.solve.check()?;
     opts.check(object.len(), scores)?;
     let frame = PlaneFrame::fit(object, opts.estimate.solve.planarity_tol)?;
     let plane: Vec<Vector2<f64>> = object.iter().map(|p| frame.to_plane(p)).collect();

@@ -22,11 +22,11 @@
 use nalgebra::{Matrix3, Vector2};
 
 use crate::camera::Intrinsics;
-use crate::degeneracy::{eq10_system, fixed_alpha_u};
 use crate::error::Error;
 use crate::homography::{homography_4pt_about, homography_dlt_weighted_about};
-use crate::pose::pose_from_homography;
 use crate::robust::scoring::Hypothesis;
+use crate::solvers::eq10::{eq10_system, fixed_alpha_u};
+use crate::solvers::planar_pose::pose_from_homography;
 use crate::solvers::solve_from_homography;
 
 /// Relative area below which a triangle of a sample counts as collinear (twice the area over

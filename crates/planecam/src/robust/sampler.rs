@@ -2,10 +2,10 @@
 //! progressive (PROSAC, Chum & Matas, "Matching with PROSAC - progressive sample consensus",
 //! CVPR 2005) when the caller ranks the points by a quality score.
 //!
-//! Both draw from the crate's portable generator ([`crate::sim::Rng`]), so a seed gives the
+//! Both draw from the crate's portable generator ([`crate::rng::Rng`]), so a seed gives the
 //! same samples on every platform.
 
-use crate::sim::Rng;
+use crate::rng::Rng;
 
 /// The size of a minimal sample: four points fix the plane's homography (paper eq. 8).
 pub const SAMPLE_SIZE: usize = 4;

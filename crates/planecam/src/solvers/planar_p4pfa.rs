@@ -26,8 +26,9 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
+use super::eq10::eq10_system;
 use crate::camera::Intrinsics;
-use crate::degeneracy::{classify, eq10_system, system_conditioning};
+use crate::degeneracy::{classify, system_conditioning};
 use crate::error::{Degeneracy, Error, Result};
 use crate::rotation::nearest_rotation;
 

@@ -6,6 +6,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 use planecam::batch::{Outputs, PerProblem, Problems};
 use planecam::camera::Intrinsics;
+use planecam::interrupt::Never;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng};
 use planecam::{Camera, Distortion, DistortionModel, EstimateOptions, SolveOptions};
 
@@ -253,7 +254,7 @@ pub fn fuzz_one(data: &[u8]) {
     let lift = |o: &[Vector2<f64>]| -> Vec<Vector3<f64>> {
         o.iter().map(|q| Vector3::new(q.x, q.y, 0.0)).collect()
     };
-    if let Ok(s) = planecam::solve_p4p(&p.object, &p.image, p.pp, &p.solve) {
+    if let Ok(s) = planecam::solve_p4p(&p.object, &p.image, p.pp, &p.solve, &Never) {
         let k = &s.intrinsics;
         check_camera(
             "solve_p4p",
@@ -266,7 +267,7 @@ pub fn fuzz_one(data: &[u8]) {
         );
         assert!((0.0..=1.0).contains(&s.conditioning));
     }
-    if let Ok(s) = planecam::solve_p4p_3d(&lift(&p.object), &p.image, p.pp, &p.solve) {
+    if let Ok(s) = planecam::solve_p4p(&lift(&p.object), &p.image, p.pp, &p.solve, &Never) {
         let k = &s.intrinsics;
         check_camera(
             "solve_p4p_3d",
@@ -342,8 +343,8 @@ pub fn fuzz_one(data: &[u8]) {
             conditioning: &mut kappa,
             status: &mut status,
         };
-        if planecam::solve_batch(&problems, &p.solve, out).is_ok() {
-            let single = planecam::solve_p4p(&p.object, &p.image, p.pp, &p.solve);
+        if planecam::solve_batch(&problems, &p.solve, out, &Never).is_ok() {
+            let single = planecam::solve_p4p(&p.object, &p.image, p.pp, &p.solve, &Never);
             for i in 0..3 {
                 match &single {
                     Ok(s) => assert_eq!(f[i].to_bits(), s.intrinsics.f.to_bits(), "batch row {i}"),

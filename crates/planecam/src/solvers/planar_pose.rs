@@ -1,5 +1,6 @@
 //! Planar pose from a homography when the intrinsics are known (the second half of the paper's
-//! eq. 9, used on its own), and the two-fold ambiguity of planar pose.
+//! eq. 9, used on its own), and the two-fold ambiguity of planar pose. One solver of
+//! [`crate::solvers`], beside the paper's full solver ([`super::planar_p4pfa`]).
 
 use nalgebra::{Matrix3, Rotation3, Unit, Vector2, Vector3};
 
