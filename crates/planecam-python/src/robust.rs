@@ -15,7 +15,7 @@ use crate::options::{detached, finish, flag, optional_number, whole, Given, Sign
 use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
 use crate::{
     fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, shape_error,
-    solve_options, to_py_err, ObjectArray,
+    solve_options, to_py_err,
 };
 
 /// The most samples `estimate_robust` may draw (`max_iterations`): about 10 s of sampling.
@@ -91,8 +91,22 @@ estimate_result_class!(PyRobustEstimate, {
     }
     /// Samples drawn.
     #[getter]
-    fn iterations(&self) -> usize {
-        self.inner.iterations
+    fn samples(&self) -> usize {
+        self.inner.samples
+    }
+    /// Deprecated alias of `samples` (it counts samples, not iterations): emits a
+    /// `DeprecationWarning`.
+    #[getter]
+    fn iterations(&self, py: Python<'_>) -> PyResult<usize> {
+        let category = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+        PyErr::warn(
+            py,
+            &category,
+            c"RobustEstimate.iterations is deprecated: use RobustEstimate.samples (it counts \
+              samples drawn)",
+            1,
+        )?;
+        Ok(self.inner.samples)
     }
     /// Samples refused before scoring, by cause ("collinear", "behind_camera",
     /// "degenerate", "no_real_solution", "f_range", "alpha_range"), and "scored".
@@ -121,7 +135,7 @@ estimate_result_class!(PyRobustEstimate, {
         let sd = e.std();
         format!(
             "RobustEstimate(f={} ± {}, alpha={} ± {}, principal_point=({}, {}), rvec={}, t={}, \
-             reprojection_error={}, n_inliers={} of {}, iterations={})",
+             reprojection_error={}, n_inliers={} of {}, samples={})",
             g(e.intrinsics.f),
             g(sd[0]),
             g(e.intrinsics.alpha),
@@ -133,7 +147,7 @@ estimate_result_class!(PyRobustEstimate, {
             g(e.reprojection_rms),
             r.n_inliers,
             r.inliers.len(),
-            r.iterations,
+            r.samples,
         )
     }
 });
@@ -260,13 +274,8 @@ fn estimate_robust(
     let scores = scores.as_deref();
     // Ctrl-C is honoured during the sampling and the final refinement (planecam::interrupt).
     let signals = Signals::default();
-    let result = detached(py, "estimate_robust", || match &object {
-        ObjectArray::Plane(o) => {
-            planecam::robust::estimate_robust_interruptible(o, &image, pp, scores, &opts, &signals)
-        }
-        ObjectArray::Space(o) => planecam::robust::estimate_robust_3d_interruptible(
-            o, &image, pp, scores, &opts, &signals,
-        ),
+    let result = detached(py, "estimate_robust", || {
+        planecam::estimate_robust(object.points(), &image, pp, scores, &opts, &signals)
     })?;
     match result {
         Err(Error::Interrupted) => {

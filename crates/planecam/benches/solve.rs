@@ -173,9 +173,18 @@ fn bench(c: &mut Criterion) {
         threshold: 4.0,
         ..RobustOptions::default()
     };
-    let r = estimate_robust(&s.object, &image, pp, None, &ropts).expect("solvable");
+    let r = estimate_robust(&s.object, &image, pp, None, &ropts, &Never).expect("solvable");
     c.bench_function("estimate_robust 1000 points, 50 % outliers, 1 px", |b| {
-        b.iter(|| estimate_robust(black_box(&s.object), black_box(&image), pp, None, &ropts))
+        b.iter(|| {
+            estimate_robust(
+                black_box(&s.object),
+                black_box(&image),
+                pp,
+                None,
+                &ropts,
+                &Never,
+            )
+        })
     });
     let (io, ii): (Vec<_>, Vec<_>) = s
         .object

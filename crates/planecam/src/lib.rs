@@ -60,5 +60,5 @@ pub use estimate::{
 pub use homography::find_homography;
 pub use observations::{ObjectPoints, View};
 pub use plane::{PlaneFrame, DEFAULT_PLANARITY_TOL};
-pub use robust::{estimate_robust, estimate_robust_3d, RobustEstimate, RobustOptions};
+pub use robust::{estimate_robust, RobustEstimate, RobustOptions};
 pub use solve::{solve_p4p, Solution, SolveOptions};

@@ -6,8 +6,9 @@ mod common;
 use common::rel;
 use nalgebra::{Vector2, Vector3};
 use planecam::camera::Intrinsics;
+use planecam::interrupt::Never;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng, Scene};
-use planecam::{estimate_robust, estimate_robust_3d, Arg, Error, RobustOptions};
+use planecam::{estimate_robust, Arg, Error, RobustOptions};
 
 /// A scene of `n` points with a fraction `outliers` of them replaced by pixels 15 to 300 px
 /// away from their true image (never within 10 px of any model near the truth), plus Gaussian
@@ -71,8 +72,15 @@ fn pp(s: &Scene) -> Vector2<f64> {
 fn exact_recovery_with_outliers_on_noise_free_data() {
     for (seed, ratio) in [(1u64, 0.2), (2, 0.5), (3, 0.5), (4, 0.7)] {
         let (s, image, truth) = outlier_scene(seed, 200, ratio, 0.0);
-        let r =
-            estimate_robust(&s.object, &image, pp(&s), None, &RobustOptions::default()).unwrap();
+        let r = estimate_robust(
+            &s.object,
+            &image,
+            pp(&s),
+            None,
+            &RobustOptions::default(),
+            &Never,
+        )
+        .unwrap();
         assert_eq!(r.inliers, truth, "seed {seed}");
         assert_eq!(r.n_inliers, truth.iter().filter(|&&b| b).count());
         let e = &r.estimate;
@@ -85,7 +93,7 @@ fn exact_recovery_with_outliers_on_noise_free_data() {
         assert!(rel(e.intrinsics.alpha, s.intrinsics.alpha) < 1e-9);
         assert!(common::rotation_angle(&e.rotation, &s.rotation) < 1e-9);
         assert!((e.translation - s.translation).norm() < 1e-9 * s.translation.norm());
-        assert!(r.iterations < RobustOptions::default().max_iterations);
+        assert!(r.samples < RobustOptions::default().max_iterations);
         assert!(r.rejections.scored >= 1);
     }
 }
@@ -101,7 +109,7 @@ fn recall_and_precision_with_noise_over_fixed_seeds() {
     let mut f_err = Vec::new();
     for seed in 0..20u64 {
         let (s, image, truth) = outlier_scene(100 + seed, 500, 0.5, 1.0);
-        let r = estimate_robust(&s.object, &image, pp(&s), None, &opts).unwrap();
+        let r = estimate_robust(&s.object, &image, pp(&s), None, &opts, &Never).unwrap();
         for (&got, &want) in r.inliers.iter().zip(&truth) {
             tp += usize::from(got && want);
             fp += usize::from(got && !want);
@@ -125,7 +133,7 @@ fn ninety_per_cent_outliers_still_solve() {
         threshold: 2.0,
         ..RobustOptions::default()
     };
-    let r = estimate_robust(&s.object, &image, pp(&s), None, &opts).unwrap();
+    let r = estimate_robust(&s.object, &image, pp(&s), None, &opts, &Never).unwrap();
     let tp = r
         .inliers
         .iter()
@@ -135,19 +143,15 @@ fn ninety_per_cent_outliers_still_solve() {
     assert!(tp as f64 >= 0.95 * 100.0, "{tp} of 100 inliers");
     assert!(rel(r.estimate.intrinsics.f, s.intrinsics.f) < 0.05);
     // Most samples are refused before scoring.
-    assert!(
-        r.rejections.scored * 10 < r.iterations,
-        "{:?}",
-        r.rejections
-    );
+    assert!(r.rejections.scored * 10 < r.samples, "{:?}", r.rejections);
 }
 
 #[test]
 fn the_same_seed_gives_the_same_bits_and_another_seed_the_same_answer() {
     let (s, image, _) = outlier_scene(11, 300, 0.5, 1.0);
     let opts = RobustOptions::default();
-    let a = estimate_robust(&s.object, &image, pp(&s), None, &opts).unwrap();
-    let b = estimate_robust(&s.object, &image, pp(&s), None, &opts).unwrap();
+    let a = estimate_robust(&s.object, &image, pp(&s), None, &opts, &Never).unwrap();
+    let b = estimate_robust(&s.object, &image, pp(&s), None, &opts, &Never).unwrap();
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
     assert_eq!(
         a.estimate.intrinsics.f.to_bits(),
@@ -159,6 +163,7 @@ fn the_same_seed_gives_the_same_bits_and_another_seed_the_same_answer() {
         pp(&s),
         None,
         &RobustOptions { seed: 5, ..opts },
+        &Never,
     )
     .unwrap();
     assert!(rel(c.estimate.intrinsics.f, a.estimate.intrinsics.f) < 1e-6);
@@ -171,8 +176,8 @@ fn a_mirrored_plane_frame_gives_the_same_camera_and_inliers() {
         let mirrored: Vec<Vector2<f64>> =
             s.object.iter().map(|p| Vector2::new(-p.x, p.y)).collect();
         let opts = RobustOptions::default();
-        let a = estimate_robust(&s.object, &image, pp(&s), None, &opts).unwrap();
-        let b = estimate_robust(&mirrored, &image, pp(&s), None, &opts).unwrap();
+        let a = estimate_robust(&s.object, &image, pp(&s), None, &opts, &Never).unwrap();
+        let b = estimate_robust(&mirrored, &image, pp(&s), None, &opts, &Never).unwrap();
         assert_eq!(a.inliers, b.inliers, "seed {seed}");
         assert_eq!(a.inliers, truth, "seed {seed}");
         assert!(rel(a.estimate.intrinsics.f, b.estimate.intrinsics.f) < 1e-8);
@@ -191,7 +196,15 @@ fn three_d_points_in_a_random_frame() {
         .iter()
         .map(|p| q * Vector3::new(p.x, p.y, 0.0) + o)
         .collect();
-    let r = estimate_robust_3d(&world, &image, pp(&s), None, &RobustOptions::default()).unwrap();
+    let r = estimate_robust(
+        &world,
+        &image,
+        pp(&s),
+        None,
+        &RobustOptions::default(),
+        &Never,
+    )
+    .unwrap();
     assert_eq!(r.inliers, truth);
     assert!(rel(r.estimate.intrinsics.f, s.intrinsics.f) < 1e-9);
     let r_world = s.rotation * q.transpose();
@@ -211,14 +224,14 @@ fn prosac_scores_find_the_model_in_fewer_samples() {
         threshold: 2.0,
         ..RobustOptions::default()
     };
-    let plain = estimate_robust(&s.object, &image, pp(&s), None, &opts).unwrap();
-    let ranked = estimate_robust(&s.object, &image, pp(&s), Some(&scores), &opts).unwrap();
+    let plain = estimate_robust(&s.object, &image, pp(&s), None, &opts, &Never).unwrap();
+    let ranked = estimate_robust(&s.object, &image, pp(&s), Some(&scores), &opts, &Never).unwrap();
     assert_eq!(plain.inliers, ranked.inliers);
     assert!(
-        ranked.iterations * 5 < plain.iterations,
+        ranked.samples * 5 < plain.samples,
         "{} vs {} samples",
-        ranked.iterations,
-        plain.iterations
+        ranked.samples,
+        plain.samples
     );
 }
 
@@ -242,7 +255,14 @@ fn fixed_alpha_solves_a_plane_parallel_to_a_camera_axis() {
     for q in image.iter_mut().step_by(3) {
         *q += Vector2::new(rng.uniform(30.0, 200.0), rng.uniform(-200.0, -30.0));
     }
-    let free = estimate_robust(&s.object, &image, pp(&s), None, &RobustOptions::default());
+    let free = estimate_robust(
+        &s.object,
+        &image,
+        pp(&s),
+        None,
+        &RobustOptions::default(),
+        &Never,
+    );
     assert!(
         matches!(
             free,
@@ -252,7 +272,7 @@ fn fixed_alpha_solves_a_plane_parallel_to_a_camera_axis() {
     );
     let mut opts = RobustOptions::default();
     opts.estimate.fix_alpha = Some(1.0);
-    let fixed = estimate_robust(&s.object, &image, pp(&s), None, &opts).unwrap();
+    let fixed = estimate_robust(&s.object, &image, pp(&s), None, &opts, &Never).unwrap();
     assert_eq!(fixed.n_inliers, 100);
     assert!(rel(fixed.estimate.intrinsics.f, 1200.0) < 1e-9);
 }
@@ -270,7 +290,14 @@ fn bad_input_gives_typed_errors() {
     let plane: Vec<Vector2<f64>> = (0..200)
         .map(|_| Vector2::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)))
         .collect();
-    match estimate_robust(&plane, &noise, Vector2::new(959.5, 539.5), None, &opts) {
+    match estimate_robust(
+        &plane,
+        &noise,
+        Vector2::new(959.5, 539.5),
+        None,
+        &opts,
+        &Never,
+    ) {
         Err(e @ Error::NoModelFound { .. }) => {
             let m = e.to_string();
             assert!(
@@ -283,12 +310,12 @@ fn bad_input_gives_typed_errors() {
         other => panic!("{other:?}"),
     }
     assert!(matches!(
-        estimate_robust(&s.object[..3], &image[..3], p, None, &opts),
+        estimate_robust(&s.object[..3], &image[..3], p, None, &opts, &Never),
         Err(Error::TooFewPoints { got: 3, .. })
     ));
     let mut nan = image.clone();
     nan[7].y = f64::NAN;
-    let e = estimate_robust(&s.object, &nan, p, None, &opts).unwrap_err();
+    let e = estimate_robust(&s.object, &nan, p, None, &opts, &Never).unwrap_err();
     assert_eq!(e.to_string(), "image_points[7] is NaN");
     for t in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         let e = estimate_robust(
@@ -300,6 +327,7 @@ fn bad_input_gives_typed_errors() {
                 threshold: t,
                 ..opts
             },
+            &Never,
         )
         .unwrap_err();
         assert!(
@@ -324,6 +352,7 @@ fn bad_input_gives_typed_errors() {
                 confidence: c,
                 ..opts
             },
+            &Never,
         )
         .unwrap_err();
         assert!(matches!(
@@ -334,7 +363,7 @@ fn bad_input_gives_typed_errors() {
             }
         ));
     }
-    let e = estimate_robust(&s.object, &image, p, Some(&[1.0; 3]), &opts).unwrap_err();
+    let e = estimate_robust(&s.object, &image, p, Some(&[1.0; 3]), &opts, &Never).unwrap_err();
     assert!(matches!(
         e,
         Error::InvalidValue {
@@ -344,7 +373,7 @@ fn bad_input_gives_typed_errors() {
     ));
     let mut sc = vec![1.0; 50];
     sc[4] = f64::NAN;
-    let e = estimate_robust(&s.object, &image, p, Some(&sc), &opts).unwrap_err();
+    let e = estimate_robust(&s.object, &image, p, Some(&sc), &opts, &Never).unwrap_err();
     assert_eq!(e.to_string(), "scores[4] is NaN");
     let e = estimate_robust(
         &s.object,
@@ -355,6 +384,7 @@ fn bad_input_gives_typed_errors() {
             f_range: Some((100.0, 10.0)),
             ..opts
         },
+        &Never,
     )
     .unwrap_err();
     assert!(matches!(
