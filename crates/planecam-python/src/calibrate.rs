@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::IntoPyArray;
-use planecam::calibrate::{linear_start, prepare_views, ObjectPoints, StartOptions, View};
+use planecam::calibrate::{calibration_start, prepare_views, ObjectPoints, StartOptions, View};
 use planecam::{Arg, Error};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -131,7 +131,7 @@ fn start<'py>(
     };
     let run = || {
         let pv = prepare_views(&views, planarity_tol)?;
-        let s = linear_start(&pv, size, &opts)?;
+        let s = calibration_start(&pv, size, &opts)?;
         let user: Vec<ViewPose> = s
             .poses
             .iter()
@@ -281,7 +281,7 @@ fn run_calibrate<'py>(
     uncertainty: &str,
     a: CalibrateArgs,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use planecam::calibrate::{calibrate_interruptible, CalibrateOptions, Model, Uncertainty};
+    use planecam::calibrate::{calibrate, CalibrateOptions, CalibrationModel, Uncertainty};
     let CalibrateArgs {
         fix_alpha,
         reject_outliers,
@@ -297,7 +297,7 @@ fn run_calibrate<'py>(
         .map(|p| read_pair(py, Arg::PrincipalPoint, p, "a pair (cx, cy)"))
         .transpose()?;
     let opts = CalibrateOptions {
-        model: Model::from_name(model).map_err(|e| to_py_err(py, e))?,
+        model: CalibrationModel::from_name(model).map_err(|e| to_py_err(py, e))?,
         principal_point: pp,
         fix_alpha,
         uncertainty: Uncertainty::from_name(uncertainty).map_err(|e| to_py_err(py, e))?,
@@ -311,7 +311,7 @@ fn run_calibrate<'py>(
     let views = borrow_views(&objs, &imgs);
     // Ctrl-C is honoured between refinement steps (planecam::interrupt).
     let signals = Signals::default();
-    let result = py.detach(|| calibrate_interruptible(&views, size, &opts, &signals));
+    let result = py.detach(|| calibrate(&views, size, &opts, &signals));
     let c = finish(py, &signals, result)?;
     let d = PyDict::new(py);
     let k = &c.camera.intrinsics;
