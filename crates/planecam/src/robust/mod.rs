@@ -113,7 +113,7 @@ fn finish(
     }
 }
 
-/// f, alpha (or f alone with `opts.estimate.fix_alpha`), R and t from N >= 4 correspondences,
+/// f, alpha (or f alone with `opts.estimate.alpha` fixed), R and t from N >= 4 correspondences,
 /// some of them outliers (see the module docs). `scores` (one per point, higher = more likely
 /// correct) switch on PROSAC ordering. `interrupt` is asked during the sampling and the final
 /// refinement (pass [`crate::interrupt::Never`] when there is no way to stop).

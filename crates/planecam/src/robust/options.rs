@@ -47,14 +47,15 @@ pub struct RobustOptions {
     /// Plausible focal lengths [lo, hi] in pixels; `None`: [`DEFAULT_F_RANGE_RADII`] times the
     /// RMS distance of the image points from the principal point.
     pub f_range: Option<(f64, f64)>,
-    /// Plausible aspect ratios (ignored with `estimate.fix_alpha`).
+    /// Plausible aspect ratios (ignored unless `estimate.alpha` is free).
     pub alpha_range: (f64, f64),
     /// The least number of inliers a model must have (capped at the number of points).
     pub min_inliers: usize,
     /// Local optimization of each so-far-the-best hypothesis.
     pub local_optimization: bool,
-    /// Options of the final maximum-likelihood estimate (fix_alpha, sigma, iterations,
-    /// tolerances); `fix_alpha` applies to the samples too.
+    /// Options of the final maximum-likelihood estimate (alpha, sigma, iterations,
+    /// tolerances); a fixed alpha, or alpha under the square-pixel prior (alpha = 1), applies
+    /// to the samples too.
     pub estimate: EstimateOptions,
 }
 

@@ -82,7 +82,7 @@ pub(crate) fn search(
         pp,
         f_range,
         alpha_range: opts.alpha_range,
-        fix_alpha: opts.estimate.fix_alpha,
+        fix_alpha: opts.estimate.alpha.known(),
         degeneracy_tol: opts.estimate.solve.degeneracy_tol,
     };
     let t2 = opts.threshold * opts.threshold;
