@@ -162,5 +162,4 @@ pub fn calibrate(
 }
 
 #[cfg(test)]
-#[path = "pipeline_tests.rs"]
 mod tests;

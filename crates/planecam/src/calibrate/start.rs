@@ -329,5 +329,4 @@ pub fn calibration_start(
 }
 
 #[cfg(test)]
-#[path = "start_tests.rs"]
 mod tests;

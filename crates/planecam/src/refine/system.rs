@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix6, SMatrix, SVector, Vector2, Vector3, Vector6};
 
-use super::{Pose, Problem};
+use super::types::{Mode, Pose, Problem};
 use crate::camera::{Camera, Intrinsics};
 
 pub(crate) type Mat9 = SMatrix<f64, 9, 9>;
@@ -384,12 +384,12 @@ pub(crate) fn prior_terms(problem: &Problem<'_>, camera: &Camera) -> (Vec9, Vec9
     let mut cost = 0.0;
     for (k, &index) in problem.free.indices().iter().enumerate() {
         let (rho, j) = match problem.modes.0[index] {
-            super::Mode::Prior { mean, sigma } => (
+            Mode::Prior { mean, sigma } => (
                 (params[index] - mean) / sigma,
                 if index < 2 { params[index] } else { 1.0 } / sigma,
             ),
             // Parameters under a log-normal prior are optimised in the log (f and alpha).
-            super::Mode::LogPrior { median, sigma_log } => {
+            Mode::LogPrior { median, sigma_log } => {
                 ((params[index] / median).ln() / sigma_log, 1.0 / sigma_log)
             }
             _ => continue,
