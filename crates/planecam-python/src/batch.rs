@@ -9,8 +9,10 @@ use planecam::{Arg, Error};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
+use crate::convert::read_array;
+use crate::errors::{shape_error, to_py_err};
+use crate::options::solve_options;
 use crate::options::{finish, guard, Given, Signals};
-use crate::{read_array, shape_error, solve_options, to_py_err};
 
 /// A copy of the array's numbers in C order (for input that is not contiguous float64).
 fn numbers(a: &ArrayViewD<'_, f64>) -> Vec<f64> {

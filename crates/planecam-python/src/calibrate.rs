@@ -8,27 +8,29 @@ use planecam::{Arg, Error};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use crate::convert::{read_image_points, read_object_points, read_pair};
+use crate::errors::to_py_err;
+use crate::options::solve_options;
 use crate::options::{choice, finish, flag, guard, optional_number, whole, Given, Signals};
-use crate::{read_image_points, read_object_points, read_pair, solve_options, to_py_err};
 
 /// The core's views, borrowing the points read from Python.
 fn borrow_views<'a>(
-    objs: &'a [crate::ObjectArray],
+    objs: &'a [crate::convert::ObjectArray],
     imgs: &'a [Vec<nalgebra::Vector2<f64>>],
 ) -> Vec<View<'a>> {
     objs.iter()
         .zip(imgs)
         .map(|(o, q)| View {
             object: match o {
-                crate::ObjectArray::Plane(p) => ObjectPoints::Plane(p),
-                crate::ObjectArray::Space(p) => ObjectPoints::Space(p),
+                crate::convert::ObjectArray::Plane(p) => ObjectPoints::Plane(p),
+                crate::convert::ObjectArray::Space(p) => ObjectPoints::Space(p),
             },
             image: q,
         })
         .collect()
 }
 /// Per view its object points and pixels.
-type Views = (Vec<crate::ObjectArray>, Vec<Vec<Vector2<f64>>>);
+type Views = (Vec<crate::convert::ObjectArray>, Vec<Vec<Vector2<f64>>>);
 
 /// Reads the per-view arrays; an unreadable array is an error naming its view.
 fn read_views(
@@ -370,5 +372,20 @@ fn run_calibrate<'py>(
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_calibration_start, m)?)?;
-    m.add_function(wrap_pyfunction!(_calibrate, m)?)
+    m.add_function(wrap_pyfunction!(_calibrate, m)?)?;
+    // The defaults the signature shows, from the core (tests/test_signature_defaults.py).
+    let defaults = planecam::calibrate::CalibrateOptions::default();
+    m.add("DEFAULT_CALIBRATE_MODEL", defaults.model.name())?;
+    m.add("DEFAULT_CALIBRATE_UNCERTAINTY", defaults.uncertainty.name())?;
+    m.add(
+        "DEFAULT_CALIBRATE_REJECT_OUTLIERS",
+        defaults.reject_outliers,
+    )?;
+    m.add(
+        "DEFAULT_CALIBRATE_OUTLIER_THRESHOLD",
+        defaults.outlier_threshold,
+    )?;
+    m.add("DEFAULT_CALIBRATE_VIEW_THRESHOLD", defaults.view_threshold)?;
+    m.add("DEFAULT_CALIBRATE_MAX_ITERATIONS", defaults.max_iterations)?;
+    Ok(())
 }

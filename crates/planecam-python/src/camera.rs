@@ -7,11 +7,11 @@ use planecam::camera::{Camera, Distortion, Intrinsics};
 use planecam::Arg;
 use pyo3::prelude::*;
 
-use crate::estimate::read_distortion;
-use crate::options::guard;
-use crate::{
-    read_array, read_image_points, read_object_points, shape_error, to_py_err, ObjectArray,
+use crate::convert::{
+    read_array, read_distortion, read_image_points, read_object_points, ObjectArray,
 };
+use crate::errors::{shape_error, to_py_err};
+use crate::options::guard;
 
 /// A (3, 3) array argument.
 fn read_mat3(

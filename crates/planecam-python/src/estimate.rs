@@ -3,33 +3,18 @@
 use nalgebra::Vector2;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use planecam::camera::{Distortion, INTRINSIC_NAMES};
 use planecam::estimate::principal_point_prior_sigma;
-use planecam::refine::{Mode, Modes};
 use planecam::{AlphaModel, Arg, DistortionModel, Error, EstimateOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
+use crate::convert::{
+    fmt_vec, g, read_distortion, read_image_points, read_object_points, read_pair, ObjectArray,
+};
+use crate::errors::to_py_err;
+use crate::options::solve_options;
 use crate::options::{detached, finish, flag, optional_number, whole, Given, Signals};
 use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
-use crate::{
-    fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, solve_options,
-    to_py_err, ObjectArray,
-};
-
-/// The modes of the intrinsics by name, as the Python results show them.
-pub(crate) fn modes_dict<'py>(py: Python<'py>, modes: &Modes) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (name, mode) in INTRINSIC_NAMES.iter().zip(modes.0) {
-        let m = match mode {
-            Mode::Fixed => "fixed",
-            Mode::Free => "free",
-            Mode::Prior { .. } | Mode::LogPrior { .. } => "prior",
-        };
-        d.set_item(*name, m)?;
-    }
-    Ok(d)
-}
 
 /// The result of `estimate` / `estimate_pose`: the maximum-likelihood intrinsics and pose
 /// with their uncertainty. Immutable; array attributes are fresh copies.
@@ -104,38 +89,6 @@ fn read_distortion_sigma(
     };
     let pair = read_pair(py, Arg::DistortionSigma, obj, "a pair (sigma_k1, sigma_k2)")?;
     Ok(Some([pair.x, pair.y]))
-}
-
-/// Five distortion coefficients (k1, k2, p1, p2, k3) from an array-like.
-pub(crate) fn read_distortion(
-    py: Python<'_>,
-    arg: Arg,
-    obj: &Bound<'_, PyAny>,
-) -> PyResult<Distortion> {
-    let arr = read_array(py, arg, obj, "five numbers (k1, k2, p1, p2, k3)")?;
-    let a = arr.as_array();
-    let values: Vec<f64> = a.iter().copied().collect();
-    match <[f64; 5]>::try_from(values.as_slice()) {
-        Ok(k) if a.ndim() <= 2 && k.iter().all(|v| v.is_finite()) => Ok(Distortion::from_array(k)),
-        Ok(k) if a.ndim() <= 2 => Err(to_py_err(
-            py,
-            Error::InvalidValue {
-                arg,
-                problem: format!("must be five finite numbers (k1, k2, p1, p2, k3); got {k:?}"),
-            },
-        )),
-        _ => Err(to_py_err(
-            py,
-            Error::InvalidValue {
-                arg,
-                problem: format!(
-                    "must be five numbers (k1, k2, p1, p2, k3, OpenCV's order); got {} number(s) in shape {:?}",
-                    values.len(),
-                    a.shape()
-                ),
-            },
-        )),
-    }
 }
 
 /// The `distortion=` option: a model name or five fixed coefficients.
@@ -366,6 +319,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEstimate>()?;
     m.add_function(wrap_pyfunction!(estimate, m)?)?;
     m.add_function(wrap_pyfunction!(estimate_pose, m)?)?;
+    // The defaults the signatures show, from the core (tests/test_signature_defaults.py).
+    let defaults = EstimateOptions::default();
+    m.add("DEFAULT_REFINE", defaults.refine)?;
+    m.add("DEFAULT_MAX_ITERATIONS", defaults.max_iterations)?;
     m.add(
         "PRINCIPAL_POINT_SIGMA_FRACTION",
         planecam::estimate::DEFAULT_PRINCIPAL_POINT_SIGMA_FRACTION,

@@ -10,8 +10,12 @@ use planecam::{Arg, Error};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
+use crate::convert::{mat3, vec3};
+use crate::errors::to_py_err;
 use crate::options::{callback, choice, detached, finish, guard, number, whole, Given, Signals};
-use crate::{mat3, to_py_err, vec3};
+
+/// The noise level of `simulate` when none is given: noise-free pixels.
+const DEFAULT_NOISE_LEVEL: f64 = 0.0;
 
 fn invalid(py: Python<'_>, arg: Arg, problem: String) -> PyErr {
     to_py_err(py, Error::InvalidValue { arg, problem })
@@ -139,7 +143,7 @@ fn simulate<'py>(
                 method: None,
             },
         )?;
-        let level = noise_level.number(py, "noise_level", 0.0)?;
+        let level = noise_level.number(py, "noise_level", DEFAULT_NOISE_LEVEL)?;
         let k: u64 = whole(
             py,
             "trial",
@@ -267,5 +271,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paper_setup, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run_experiment, m)?)?;
+    // The defaults the signatures show (tests/test_signature_defaults.py).
+    let defaults = ExperimentConfig::default();
+    m.add("DEFAULT_NOISE_LEVEL", DEFAULT_NOISE_LEVEL)?;
+    m.add("DEFAULT_NOISE", defaults.noise.name())?;
+    m.add("DEFAULT_METHOD", defaults.method.name())?;
     Ok(())
 }

@@ -7,7 +7,7 @@ use numpy::PyArray2;
 use planecam::camera::Distortion;
 use pyo3::prelude::*;
 
-use crate::mat3;
+use crate::convert::mat3;
 
 /// The rotation matrix (3, 3) of an axis-angle vector (Rodrigues' formula).
 #[pyfunction]

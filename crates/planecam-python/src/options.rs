@@ -18,14 +18,14 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
 
 use planecam::interrupt::Interrupt;
-use planecam::Error;
+use planecam::{Error, SolveOptions};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString, PyType};
 use pyo3::Borrowed;
 
-use crate::to_py_err;
+use crate::errors::to_py_err;
 
 static INVALID_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static INTERNAL: PyOnceLock<Py<PyType>> = PyOnceLock::new();
@@ -344,4 +344,28 @@ pub(crate) fn finish<T>(
             .unwrap_or_else(|| PyKeyboardInterrupt::new_err("interrupted"))),
         Err(e) => Err(to_py_err(py, e)),
     }
+}
+
+/// The tolerances of the linear solver from their keyword arguments (ranges: the core's
+/// `SolveOptions::check`).
+pub(crate) fn solve_options(
+    py: Python<'_>,
+    degeneracy_tol: &Given<'_>,
+    planarity_tol: &Given<'_>,
+) -> PyResult<SolveOptions> {
+    let opts = SolveOptions {
+        degeneracy_tol: degeneracy_tol.number(
+            py,
+            "degeneracy_tol",
+            planecam::DEFAULT_DEGENERACY_TOL,
+        )?,
+        planarity_tol: planarity_tol.number(
+            py,
+            "planarity_tol",
+            planecam::DEFAULT_PLANARITY_TOL,
+        )?,
+    };
+    // Checked here, before any work, for every binding (the calibration does not call it).
+    opts.check().map_err(|e| to_py_err(py, e))?;
+    Ok(opts)
 }

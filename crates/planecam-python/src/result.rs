@@ -2,7 +2,11 @@
 
 use nalgebra::{Matrix3, Vector3};
 use planecam::camera::Intrinsics;
+use planecam::camera::INTRINSIC_NAMES;
+use planecam::refine::{Mode, Modes};
 use planecam::PlaneFrame;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 /// A borrowed view of a result's camera and pose.
 pub(crate) struct CameraView<'a> {
@@ -53,22 +57,22 @@ macro_rules! camera_result_class {
             /// The calibration matrix [[f, 0, cx], [0, alpha f, cy], [0, 0, 1]].
             #[getter(K)]
             fn k<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-                crate::mat3(py, &self.camera().intrinsics.k())
+                crate::convert::mat3(py, &self.camera().intrinsics.k())
             }
             /// World-to-camera rotation (3, 3).
             #[getter(R)]
             fn r<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-                crate::mat3(py, self.camera().rotation)
+                crate::convert::mat3(py, self.camera().rotation)
             }
             /// World-to-camera translation (3,).
             #[getter]
             fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-                crate::vec3(py, self.camera().translation)
+                crate::convert::vec3(py, self.camera().translation)
             }
             /// The rotation as an axis-angle vector (OpenCV rvec).
             #[getter]
             fn rvec<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-                crate::vec3(py, &planecam::rotation::rotation_to_rvec(self.camera().rotation))
+                crate::convert::vec3(py, &planecam::rotation::rotation_to_rvec(self.camera().rotation))
             }
             /// RMS reprojection error over the input points, pixels.
             #[getter]
@@ -79,13 +83,13 @@ macro_rules! camera_result_class {
             /// None otherwise.
             #[getter]
             fn plane_origin<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-                self.camera().plane.map(|p| crate::vec3(py, &p.origin))
+                self.camera().plane.map(|p| crate::convert::vec3(py, &p.origin))
             }
             /// For (N, 3) object points: the plane frame's axes as columns (two in-plane axes,
             /// then the normal); plane coordinates are axes.T @ (X - origin). None otherwise.
             #[getter]
             fn plane_axes<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
-                self.camera().plane.map(|p| crate::mat3(py, &p.axes))
+                self.camera().plane.map(|p| crate::convert::mat3(py, &p.axes))
             }
 
             $($extra)*
@@ -126,7 +130,7 @@ macro_rules! estimate_result_class {
             /// How each intrinsic was treated: {"f": "free", "cx": "prior", "k3": "fixed", ...}.
             #[getter]
             fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-                $crate::estimate::modes_dict(py, &self.estimate().modes)
+                $crate::result::modes_dict(py, &self.estimate().modes)
             }
             /// The pixel noise (px per coordinate) behind the covariance: the given sigma, or
             /// the estimate from the residuals; NaN when it could not be estimated.
@@ -174,3 +178,17 @@ macro_rules! estimate_result_class {
 }
 
 pub(crate) use estimate_result_class;
+
+/// The modes of the intrinsics by name, as the Python results show them.
+pub(crate) fn modes_dict<'py>(py: Python<'py>, modes: &Modes) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, mode) in INTRINSIC_NAMES.iter().zip(modes.0) {
+        let m = match mode {
+            Mode::Fixed => "fixed",
+            Mode::Free => "free",
+            Mode::Prior { .. } | Mode::LogPrior { .. } => "prior",
+        };
+        d.set_item(*name, m)?;
+    }
+    Ok(d)
+}

@@ -11,12 +11,11 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
+use crate::convert::{fmt_vec, g, read_array, read_image_points, read_object_points, read_pair};
+use crate::errors::{shape_error, to_py_err};
+use crate::options::solve_options;
 use crate::options::{detached, finish, flag, optional_number, whole, Given, Signals};
 use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
-use crate::{
-    fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, shape_error,
-    solve_options, to_py_err,
-};
 
 /// The most samples `estimate_robust` may draw (`max_iterations`): about 10 s of sampling.
 pub const MAX_SAMPLES: usize = 10_000_000;
@@ -294,5 +293,20 @@ fn estimate_robust(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRobustEstimate>()?;
     m.add_function(wrap_pyfunction!(estimate_robust, m)?)?;
+    // The defaults the signature shows, from the core (tests/test_signature_defaults.py).
+    let defaults = RobustOptions::default();
+    m.add("DEFAULT_ROBUST_THRESHOLD", defaults.threshold)?;
+    m.add("DEFAULT_ROBUST_CONFIDENCE", defaults.confidence)?;
+    m.add("DEFAULT_ROBUST_MAX_ITERATIONS", defaults.max_iterations)?;
+    m.add("DEFAULT_ROBUST_ALPHA_RANGE", defaults.alpha_range)?;
+    m.add("DEFAULT_ROBUST_MIN_INLIERS", defaults.min_inliers)?;
+    m.add(
+        "DEFAULT_ROBUST_LOCAL_OPTIMIZATION",
+        defaults.local_optimization,
+    )?;
+    m.add(
+        "DEFAULT_ROBUST_REFINE_ITERATIONS",
+        defaults.estimate.max_iterations,
+    )?;
     Ok(())
 }
