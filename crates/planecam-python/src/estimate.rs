@@ -4,12 +4,13 @@ use nalgebra::Vector2;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use planecam::estimate::principal_point_prior_sigma;
+use planecam::interrupt::Never;
 use planecam::{AlphaModel, Arg, DistortionModel, Error, EstimateOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
 use crate::convert::{
-    fmt_vec, g, read_distortion, read_image_points, read_object_points, read_pair, ObjectArray,
+    fmt_vec, g, read_distortion, read_image_points, read_object_points, read_pair,
 };
 use crate::errors::to_py_err;
 use crate::options::solve_options;
@@ -261,13 +262,8 @@ fn estimate(
     .with_image_size(size);
     // Ctrl-C is honoured between refinement steps (planecam::interrupt).
     let signals = Signals::default();
-    let result = run(py, image.len(), || match &object {
-        ObjectArray::Plane(o) => {
-            planecam::estimate::estimate_interruptible(o, &image, pp, &opts, &signals)
-        }
-        ObjectArray::Space(o) => {
-            planecam::estimate::estimate_3d_interruptible(o, &image, pp, &opts, &signals)
-        }
+    let result = run(py, image.len(), || {
+        planecam::estimate(object.points(), &image, pp, &opts, &signals)
     })?;
     finish(py, &signals, result).map(|inner| PyEstimate { inner })
 }
@@ -305,9 +301,8 @@ fn estimate_pose(
         solve,
         ..EstimateOptions::default()
     };
-    let result = run(py, image.len(), || match &object {
-        ObjectArray::Plane(o) => planecam::estimate_pose(o, &image, &camera, &opts),
-        ObjectArray::Space(o) => planecam::estimate_pose_3d(o, &image, &camera, &opts),
+    let result = run(py, image.len(), || {
+        planecam::estimate_pose(object.points(), &image, &camera, &opts, &Never)
     })?;
     result
         .map(|inner| PyEstimate { inner })

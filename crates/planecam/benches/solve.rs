@@ -114,7 +114,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % SCENES;
             let (s, pp) = &fifty[k];
-            estimate(black_box(&s.object), black_box(&noisy[k]), *pp, &eopts)
+            estimate(
+                black_box(&s.object),
+                black_box(&noisy[k]),
+                *pp,
+                &eopts,
+                &Never,
+            )
         })
     });
     // Real-photo model: the principal point under a prior (24 px) and k1 under its prior, with
@@ -137,7 +143,13 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 k = (k + 1) % SCENES;
                 let (s, pp) = &fifty[k];
-                estimate(black_box(&s.object), black_box(&noisy[k]), *pp, &sizes[k])
+                estimate(
+                    black_box(&s.object),
+                    black_box(&noisy[k]),
+                    *pp,
+                    &sizes[k],
+                    &Never,
+                )
             })
         },
     );
@@ -195,7 +207,7 @@ fn bench(c: &mut Criterion) {
         .map(|((p, q), _)| (*p, *q))
         .unzip();
     c.bench_function("estimate (LM) on those 500 inliers", |b| {
-        b.iter(|| estimate(black_box(&io), black_box(&ii), pp, &eopts))
+        b.iter(|| estimate(black_box(&io), black_box(&ii), pp, &eopts, &Never))
     });
 }
 

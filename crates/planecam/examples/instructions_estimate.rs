@@ -3,6 +3,7 @@
 
 use nalgebra::Vector2;
 use planecam::camera::Intrinsics;
+use planecam::interrupt::Never;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng};
 use planecam::{estimate, EstimateOptions};
 use std::hint::black_box;
@@ -41,7 +42,7 @@ fn main() {
     let (mut sum, mut iterations) = (0.0, 0);
     for i in 0..count {
         let (o, im) = &scenes[i % 16];
-        let e = estimate(black_box(o), black_box(im), pp, &opts).unwrap();
+        let e = estimate(black_box(o), black_box(im), pp, &opts, &Never).unwrap();
         sum += e.intrinsics.f;
         iterations += e.iterations;
     }

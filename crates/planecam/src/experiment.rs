@@ -97,6 +97,7 @@ impl Method {
                 &trial.image,
                 pp,
                 &crate::estimate::EstimateOptions::default(),
+                &Never,
             )
             .map(|r| (r.intrinsics, r.rotation, r.translation)),
         }

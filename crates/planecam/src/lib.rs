@@ -54,8 +54,7 @@ pub use checks::{MAX_COORDINATE, MIN_SPAN};
 pub use degeneracy::DEFAULT_DEGENERACY_TOL;
 pub use error::{Arg, Axis, Degeneracy, Error, ErrorKind, Rejections, Result};
 pub use estimate::{
-    estimate, estimate_3d, estimate_pose, estimate_pose_3d, AlphaModel, DistortionModel, Estimate,
-    EstimateOptions, Start,
+    estimate, estimate_pose, AlphaModel, DistortionModel, Estimate, EstimateOptions, Start,
 };
 pub use homography::find_homography;
 pub use observations::{ObjectPoints, View};

@@ -9,8 +9,8 @@ use planecam::camera::{Camera, Intrinsics};
 use planecam::interrupt::Never;
 use planecam::sim::{Rng, Scene};
 use planecam::{
-    estimate, estimate_3d, estimate_pose, solve_p4p, AlphaModel, Degeneracy, Error,
-    EstimateOptions, SolveOptions, Start,
+    estimate, estimate_pose, solve_p4p, AlphaModel, Degeneracy, Error, EstimateOptions,
+    SolveOptions, Start,
 };
 
 const CAM: Intrinsics = Intrinsics {
@@ -40,7 +40,7 @@ fn exact_data_gives_the_truth_and_the_linear_solution() {
         let n = [4, 6, 20][k as usize % 3];
         let s = well_posed_scene(k, intr, n);
         let pp = intr.principal_point();
-        let e = estimate(&s.object, &s.image, pp, &EstimateOptions::default()).unwrap();
+        let e = estimate(&s.object, &s.image, pp, &EstimateOptions::default(), &Never).unwrap();
         let l = solve_p4p(&s.object, &s.image, pp, &SolveOptions::default(), &Never).unwrap();
         assert!(rel(e.intrinsics.f, intr.f) < 1e-9 && rel(e.intrinsics.alpha, intr.alpha) < 1e-9);
         assert!(rotation_angle(&e.rotation, &s.rotation) < 1e-8);
@@ -69,13 +69,13 @@ fn fix_alpha_recovers_f_where_the_plane_is_parallel_to_the_x_axis() {
         solve_p4p(&s.object, &s.image, pp, &SolveOptions::default(), &Never),
         Err(Error::Degenerate(Degeneracy::ParallelToAxis { .. }))
     ));
-    let e = estimate(&s.object, &s.image, pp, &EstimateOptions::default()).unwrap_err();
+    let e = estimate(&s.object, &s.image, pp, &EstimateOptions::default(), &Never).unwrap_err();
     assert!(e.to_string().contains("alpha=\"prior\""), "{e}");
     let opts = EstimateOptions {
         alpha: AlphaModel::Fixed(0.8),
         ..EstimateOptions::default()
     };
-    let e = estimate(&s.object, &s.image, pp, &opts).unwrap();
+    let e = estimate(&s.object, &s.image, pp, &opts, &Never).unwrap();
     assert!(rel(e.intrinsics.f, 1000.0) < 1e-9, "{}", e.intrinsics.f);
     assert_eq!(e.intrinsics.alpha, 0.8);
     assert_eq!(e.start, Start::FixedAlpha);
@@ -89,6 +89,7 @@ fn fix_alpha_recovers_f_where_the_plane_is_parallel_to_the_x_axis() {
             sigma: Some(0.5),
             ..opts
         },
+        &Never,
     )
     .unwrap();
     assert_eq!(e.std()[1], 0.0);
@@ -113,7 +114,7 @@ fn fronto_parallel_stays_degenerate_even_with_fixed_alpha() {
         alpha: AlphaModel::Fixed(0.8),
         ..EstimateOptions::default()
     };
-    let e = estimate(&s.object, &s.image, CAM.principal_point(), &opts).unwrap_err();
+    let e = estimate(&s.object, &s.image, CAM.principal_point(), &opts, &Never).unwrap_err();
     assert!(
         matches!(e, Error::Degenerate(Degeneracy::FrontoParallel { .. })),
         "{e:?}"
@@ -130,6 +131,7 @@ fn estimate_pose_recovers_the_pose_with_known_intrinsics() {
             &s.image,
             &Camera::pinhole(CAM),
             &EstimateOptions::default(),
+            &Never,
         )
         .unwrap();
         assert!(rotation_angle(&e.rotation, &s.rotation) < 1e-8, "{k}");
@@ -147,6 +149,7 @@ fn estimate_pose_recovers_the_pose_with_known_intrinsics() {
                 sigma: Some(0.3),
                 ..Default::default()
             },
+            &Never,
         )
         .unwrap();
         assert!(e.std()[..9].iter().all(|v| *v == 0.0));
@@ -177,7 +180,7 @@ fn without_a_real_linear_solution_the_fallback_still_answers() {
             solve_p4p(&s.object, &img, pp, &SolveOptions::default(), &Never)
         {
             failed_linear += 1;
-            let e = estimate(&s.object, &img, pp, &EstimateOptions::default()).unwrap();
+            let e = estimate(&s.object, &img, pp, &EstimateOptions::default(), &Never).unwrap();
             assert!(
                 e.intrinsics.f.is_finite() && e.intrinsics.f > 0.0 && e.intrinsics.alpha > 0.0,
                 "{k}"
@@ -202,6 +205,7 @@ fn four_points_have_no_noise_estimate_unless_sigma_is_given() {
         &s.image,
         CAM.principal_point(),
         &EstimateOptions::default(),
+        &Never,
     )
     .unwrap();
     assert!(e.std().iter().all(|v| v.is_nan()));
@@ -214,6 +218,7 @@ fn four_points_have_no_noise_estimate_unless_sigma_is_given() {
             sigma: Some(1.0),
             ..Default::default()
         },
+        &Never,
     )
     .unwrap();
     // f, alpha and the pose are estimated; the principal point and distortion are fixed.
@@ -231,10 +236,12 @@ fn four_points_have_no_noise_estimate_unless_sigma_is_given() {
         sigma: Some(-1.0),
         ..Default::default()
     };
-    assert!(estimate(&s.object, &s.image, CAM.principal_point(), &bad)
-        .unwrap_err()
-        .to_string()
-        .contains("sigma"));
+    assert!(
+        estimate(&s.object, &s.image, CAM.principal_point(), &bad, &Never)
+            .unwrap_err()
+            .to_string()
+            .contains("sigma")
+    );
 }
 
 #[test]
@@ -250,6 +257,7 @@ fn reported_std_matches_the_spread_of_estimates() {
             &img,
             CAM.principal_point(),
             &EstimateOptions::default(),
+            &Never,
         )
         .unwrap();
         se += (e.intrinsics.f - CAM.f).powi(2);
@@ -277,8 +285,8 @@ fn three_d_input_gives_the_same_intrinsics_and_a_consistent_covariance() {
         .map(|p| q * Vector3::new(p.x, p.y, 0.0) + o)
         .collect();
     let pp = CAM.principal_point();
-    let e2 = estimate(&s.object, &img, pp, &EstimateOptions::default()).unwrap();
-    let e3 = estimate_3d(&world, &img, pp, &EstimateOptions::default()).unwrap();
+    let e2 = estimate(&s.object, &img, pp, &EstimateOptions::default(), &Never).unwrap();
+    let e3 = estimate(&world, &img, pp, &EstimateOptions::default(), &Never).unwrap();
     assert!(rel(e3.intrinsics.f, e2.intrinsics.f) < 1e-8);
     assert!(rel(e3.std()[0], e2.std()[0]) < 1e-6);
     // Rotation angles are about camera axes: the same in both frames.
@@ -292,7 +300,7 @@ fn three_d_input_gives_the_same_intrinsics_and_a_consistent_covariance() {
     for _ in 0..200 {
         let img = noisy(&s, &mut rng, 0.5);
         tz.push(
-            estimate_3d(&world, &img, pp, &EstimateOptions::default())
+            estimate(&world, &img, pp, &EstimateOptions::default(), &Never)
                 .unwrap()
                 .translation,
         );

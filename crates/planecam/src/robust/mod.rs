@@ -38,9 +38,7 @@ use nalgebra::{Vector2, Vector3};
 use crate::checks::check_inputs;
 pub use crate::error::Rejections;
 use crate::error::Result;
-use crate::estimate::{
-    estimate_3d_interruptible, estimate_interruptible, Estimate, EstimateOptions,
-};
+use crate::estimate::{estimate, Estimate, EstimateOptions};
 use crate::interrupt::Interrupt;
 use crate::observations::ObjectPoints;
 use crate::plane::PlaneFrame;
@@ -145,7 +143,7 @@ pub fn estimate_robust<'a>(
                 opts,
                 interrupt,
                 world,
-                estimate_interruptible,
+                |o, i, pp, opts, interrupt| estimate(o, i, pp, opts, interrupt),
             )
         }
         ObjectPoints::Space(object) => {
@@ -164,7 +162,7 @@ pub fn estimate_robust<'a>(
                 opts,
                 interrupt,
                 world,
-                estimate_3d_interruptible,
+                |o, i, pp, opts, interrupt| estimate(o, i, pp, opts, interrupt),
             )
         }
     }

@@ -291,7 +291,7 @@ pub fn fuzz_one(data: &[u8]) {
     // `estimate` answers with a valid camera or a typed error everywhere, on correspondences
     // that fit no camera too (the corpus's found-*.bin inputs once returned alpha = 0, or
     // points behind the camera with alpha fixed).
-    if let Ok(e) = planecam::estimate(&p.object, &p.image, p.pp, &p.estimate) {
+    if let Ok(e) = planecam::estimate(&p.object, &p.image, p.pp, &p.estimate, &Never) {
         let k = &e.intrinsics;
         check_camera(
             "estimate",
@@ -309,7 +309,8 @@ pub fn fuzz_one(data: &[u8]) {
         intrinsics,
         distortion: Distortion::ZERO,
     });
-    if let Ok(e) = known.and_then(|c| planecam::estimate_pose(&p.object, &p.image, &c, &p.estimate))
+    if let Ok(e) =
+        known.and_then(|c| planecam::estimate_pose(&p.object, &p.image, &c, &p.estimate, &Never))
     {
         {
             let k = &e.intrinsics;
