@@ -23,9 +23,10 @@ use nalgebra::{Matrix3, Vector2};
 
 use crate::camera::Intrinsics;
 use crate::error::Error;
-use crate::homography::{homography_4pt_about, homography_dlt_weighted_about};
+use crate::homography::dlt::homography_dlt_weighted_about;
 use crate::robust::scoring::Hypothesis;
 use crate::solvers::eq10::{eq10_system, fixed_alpha_u};
+use crate::solvers::homography_4pt::homography_4pt_about;
 use crate::solvers::planar_pose::pose_from_homography;
 use crate::solvers::solve_from_homography;
 

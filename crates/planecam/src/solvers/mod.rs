@@ -8,6 +8,7 @@
 //!   two-fold ambiguity.
 
 pub mod eq10;
+pub mod homography_4pt;
 pub mod planar_p4pfa;
 pub mod planar_pose;
 
