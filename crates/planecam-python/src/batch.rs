@@ -202,6 +202,7 @@ fn batch<'py>(
     )
 }
 
+/// Registers this module's functions (and constants) in `_planecam`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_solve_p4p_batch, m)?)
 }

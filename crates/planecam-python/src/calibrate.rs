@@ -370,6 +370,7 @@ fn run_calibrate<'py>(
     Ok(d)
 }
 
+/// Registers this module's functions (and constants) in `_planecam`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_calibration_start, m)?)?;
     m.add_function(wrap_pyfunction!(_calibrate, m)?)?;

@@ -267,6 +267,7 @@ fn read_levels(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(levels)
 }
 
+/// Registers this module's functions (and constants) in `_planecam`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paper_setup, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

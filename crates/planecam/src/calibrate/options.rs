@@ -21,8 +21,10 @@ pub enum CalibrationModel {
 }
 
 impl CalibrationModel {
+    /// The models' names, as the Python API spells them, in the enum's order.
     pub const NAMES: [&'static str; 5] = ["none", "k1", "k1k2", "k1k2p1p2", "k1k2p1p2k3"];
 
+    /// The model of a name of [`CalibrationModel::NAMES`].
     pub fn from_name(name: &str) -> Result<CalibrationModel> {
         Ok(match name {
             "none" => CalibrationModel::None,
@@ -42,6 +44,7 @@ impl CalibrationModel {
         })
     }
 
+    /// The name as the Python API spells it.
     pub fn name(self) -> &'static str {
         CalibrationModel::NAMES[self as usize]
     }
@@ -72,6 +75,7 @@ pub enum Uncertainty {
 }
 
 impl Uncertainty {
+    /// The uncertainty of a name (noise, jackknife, larger).
     pub fn from_name(name: &str) -> Result<Uncertainty> {
         Ok(match name {
             "noise" => Uncertainty::Noise,
@@ -88,6 +92,7 @@ impl Uncertainty {
         })
     }
 
+    /// The name as the Python API spells it.
     pub fn name(self) -> &'static str {
         match self {
             Uncertainty::Noise => "noise",

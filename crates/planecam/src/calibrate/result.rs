@@ -53,6 +53,7 @@ pub struct Calibration {
 }
 
 impl Calibration {
+    /// The standard deviations of the intrinsics (the reported covariance's diagonal).
     pub fn std(&self) -> [f64; 9] {
         std::array::from_fn(|i| self.covariance[(i, i)].max(0.0).sqrt())
     }

@@ -27,6 +27,8 @@ pub const MAX_ITERATIONS_LIMIT: usize = 10_000;
 /// the principal point as a fraction of the image's half-diagonal, or, without an image size,
 /// as a normalized radius x / f), for which distortion is estimated rather than kept fixed.
 pub const DISTORTION_MIN_POINTS: [usize; 2] = [8, 12];
+/// The least spread of the points for which distortion is estimated (see
+/// [`DISTORTION_MIN_POINTS`]).
 pub const DISTORTION_MIN_SPREAD: f64 = 0.6;
 
 /// The default prior sigma of the principal point of a `width` x `height` image, pixels:

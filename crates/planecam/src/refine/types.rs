@@ -101,6 +101,7 @@ pub struct Problem<'a> {
 }
 
 impl<'a> Problem<'a> {
+    /// A problem over `views` with the intrinsics' `modes` and the pixel noise `pixel_sigma`.
     pub fn new(views: &'a [ViewData<'a>], modes: Modes, pixel_sigma: f64) -> Self {
         Problem {
             views,
