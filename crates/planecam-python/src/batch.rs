@@ -9,8 +9,10 @@ use planecam::{Arg, Error};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
+use crate::convert::read_array;
+use crate::errors::{shape_error, to_py_err};
+use crate::options::solve_options;
 use crate::options::{finish, guard, Given, Signals};
-use crate::{read_array, shape_error, solve_options, to_py_err};
 
 /// A copy of the array's numbers in C order (for input that is not contiguous float64).
 fn numbers(a: &ArrayViewD<'_, f64>) -> Vec<f64> {
@@ -183,8 +185,7 @@ fn batch<'py>(
         };
         // Ctrl-C is honoured between chunks of 1024 problems (planecam::interrupt).
         let signals = Signals::default();
-        let result =
-            py.detach(|| planecam::batch::solve_batch_with(&problems, &opts, out, &signals));
+        let result = py.detach(|| planecam::batch::solve_batch(&problems, &opts, out, &signals));
         finish(py, &signals, result)?;
     }
     PyTuple::new(
@@ -201,6 +202,7 @@ fn batch<'py>(
     )
 }
 
+/// Registers this module's functions (and constants) in `_planecam`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_solve_p4p_batch, m)?)
 }

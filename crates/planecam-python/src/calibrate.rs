@@ -3,32 +3,34 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::IntoPyArray;
-use planecam::calibrate::{linear_start, prepare_views, ObjectPoints, StartOptions, View};
+use planecam::calibrate::{calibration_start, prepare_views, ObjectPoints, StartOptions, View};
 use planecam::{Arg, Error};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use crate::convert::{read_image_points, read_object_points, read_pair};
+use crate::errors::to_py_err;
+use crate::options::solve_options;
 use crate::options::{choice, finish, flag, guard, optional_number, whole, Given, Signals};
-use crate::{read_image_points, read_object_points, read_pair, solve_options, to_py_err};
 
 /// The core's views, borrowing the points read from Python.
 fn borrow_views<'a>(
-    objs: &'a [crate::ObjectPoints],
+    objs: &'a [crate::convert::ObjectArray],
     imgs: &'a [Vec<nalgebra::Vector2<f64>>],
 ) -> Vec<View<'a>> {
     objs.iter()
         .zip(imgs)
         .map(|(o, q)| View {
             object: match o {
-                crate::ObjectPoints::Plane(p) => ObjectPoints::Plane(p),
-                crate::ObjectPoints::Space(p) => ObjectPoints::Space(p),
+                crate::convert::ObjectArray::Plane(p) => ObjectPoints::Plane(p),
+                crate::convert::ObjectArray::Space(p) => ObjectPoints::Space(p),
             },
             image: q,
         })
         .collect()
 }
 /// Per view its object points and pixels.
-type Views = (Vec<crate::ObjectPoints>, Vec<Vec<Vector2<f64>>>);
+type Views = (Vec<crate::convert::ObjectArray>, Vec<Vec<Vector2<f64>>>);
 
 /// Reads the per-view arrays; an unreadable array is an error naming its view.
 fn read_views(
@@ -131,7 +133,7 @@ fn start<'py>(
     };
     let run = || {
         let pv = prepare_views(&views, planarity_tol)?;
-        let s = linear_start(&pv, size, &opts)?;
+        let s = calibration_start(&pv, size, &opts)?;
         let user: Vec<ViewPose> = s
             .poses
             .iter()
@@ -281,7 +283,7 @@ fn run_calibrate<'py>(
     uncertainty: &str,
     a: CalibrateArgs,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use planecam::calibrate::{calibrate_interruptible, CalibrateOptions, Model, Uncertainty};
+    use planecam::calibrate::{calibrate, CalibrateOptions, CalibrationModel, Uncertainty};
     let CalibrateArgs {
         fix_alpha,
         reject_outliers,
@@ -297,7 +299,7 @@ fn run_calibrate<'py>(
         .map(|p| read_pair(py, Arg::PrincipalPoint, p, "a pair (cx, cy)"))
         .transpose()?;
     let opts = CalibrateOptions {
-        model: Model::from_name(model).map_err(|e| to_py_err(py, e))?,
+        model: CalibrationModel::from_name(model).map_err(|e| to_py_err(py, e))?,
         principal_point: pp,
         fix_alpha,
         uncertainty: Uncertainty::from_name(uncertainty).map_err(|e| to_py_err(py, e))?,
@@ -311,7 +313,7 @@ fn run_calibrate<'py>(
     let views = borrow_views(&objs, &imgs);
     // Ctrl-C is honoured between refinement steps (planecam::interrupt).
     let signals = Signals::default();
-    let result = py.detach(|| calibrate_interruptible(&views, size, &opts, &signals));
+    let result = py.detach(|| calibrate(&views, size, &opts, &signals));
     let c = finish(py, &signals, result)?;
     let d = PyDict::new(py);
     let k = &c.camera.intrinsics;
@@ -368,7 +370,23 @@ fn run_calibrate<'py>(
     Ok(d)
 }
 
+/// Registers this module's functions (and constants) in `_planecam`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_calibration_start, m)?)?;
-    m.add_function(wrap_pyfunction!(_calibrate, m)?)
+    m.add_function(wrap_pyfunction!(_calibrate, m)?)?;
+    // The defaults the signature shows, from the core (tests/test_signature_defaults.py).
+    let defaults = planecam::calibrate::CalibrateOptions::default();
+    m.add("DEFAULT_CALIBRATE_MODEL", defaults.model.name())?;
+    m.add("DEFAULT_CALIBRATE_UNCERTAINTY", defaults.uncertainty.name())?;
+    m.add(
+        "DEFAULT_CALIBRATE_REJECT_OUTLIERS",
+        defaults.reject_outliers,
+    )?;
+    m.add(
+        "DEFAULT_CALIBRATE_OUTLIER_THRESHOLD",
+        defaults.outlier_threshold,
+    )?;
+    m.add("DEFAULT_CALIBRATE_VIEW_THRESHOLD", defaults.view_threshold)?;
+    m.add("DEFAULT_CALIBRATE_MAX_ITERATIONS", defaults.max_iterations)?;
+    Ok(())
 }
