@@ -38,8 +38,9 @@ Python
     submodule ``P.name`` when that is a module file, otherwise to ``P``'s ``__init__.py``.
     Compiled modules (a ``.pyi`` stub with no ``.py``, or a ``.so``/``.pyd``) are leaves
     outside the graph. An *upward import* is an import of the ``__init__.py`` of the
-    importer's own package or of an ancestor package. Dynamic imports (``importlib``) are not
-    seen.
+    importer's own package or of an ancestor package, except from a ``__main__.py``: that is
+    the package's entry script (``python -m package``), which stands above the package and runs
+    it. Dynamic imports (``importlib``) are not seen.
 
 Usage: ``python3 scripts/check_imports.py [--root DIR] [--json] [--layer core|bindings|python]``.
 Exit status 0 when every checked layer is clean, 1 otherwise.
@@ -840,7 +841,8 @@ def check_python_package(pkg_dir: Path, name: str = "python") -> Layer:
             text = lines[line - 1].strip() if line - 1 < len(lines) else ""
             e = Edge(rel(path), rel(modules[resolved]), line, text, item)
             layer.edges.append(e)
-            if is_package(resolved) and mod.startswith(resolved + "."):
+            entry_script = mod.endswith(".__main__")
+            if is_package(resolved) and mod.startswith(resolved + ".") and not entry_script:
                 layer.upward.append(e)
     finish_graph(layer)
     return layer

@@ -277,6 +277,8 @@ def test_python_upward_version_import(tmp_path: Path) -> None:
                 "def f() -> str:\n    from .. import __version__\n    return __version__\n"
             ),
             "ui/server.py": "from . import api\nfrom planecam import ui\n",
+            # The entry script of `python -m planecam.ui` runs its package: not upward.
+            "ui/__main__.py": "from . import api\nimport planecam.ui\n",
         },
     )
     layer = ci.check_python_package(pkg)

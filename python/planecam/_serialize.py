@@ -46,13 +46,13 @@ def solution_to_dict(s: Result, n_points: int) -> dict[str, Any]:
         out["dist"] = s.dist.tolist()
         out["modes"] = s.modes
         out["pixel_sigma"] = s.pixel_sigma if math.isfinite(s.pixel_sigma) else None
-        out["iterations"] = s.iterations
+        out["iterations"] = s.refine_iterations if isinstance(s, RobustEstimate) else s.iterations
         out["converged"] = s.converged
         out["start"] = s.start
         out["warnings"] = list(s.warnings)
     if isinstance(s, RobustEstimate):
         out["method"] = "robust (LO-MSAC), then maximum likelihood on the inliers"
-        out.update(iterations=s.refine_iterations, samples=s.iterations, n_inliers=s.n_inliers)
+        out.update(iterations=s.refine_iterations, samples=s.samples, n_inliers=s.n_inliers)
         out.update(inliers=s.inliers.tolist(), rejections=s.rejections)
     if s.plane_origin is not None and s.plane_axes is not None:
         out["plane_origin"] = s.plane_origin.tolist()

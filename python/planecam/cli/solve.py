@@ -62,16 +62,15 @@ def format_solution(s: Result, problem: Problem) -> str:
     cx, cy = s.principal_point
     r = s.R
     sd: dict[str, float] = {} if isinstance(s, Solution) else s.std
-    method = (
-        "linear solver (Hu, Lei & Wu 2001)"
-        if isinstance(s, Solution)
-        else f"maximum likelihood, {s.iterations} iterations from the {s.start} start"
-    )
-    if isinstance(s, RobustEstimate):
+    if isinstance(s, Solution):
+        method = "linear solver (Hu, Lei & Wu 2001)"
+    elif isinstance(s, RobustEstimate):
         method = (
-            f"robust: {s.n_inliers} inliers after {s.iterations} samples, maximum likelihood "
+            f"robust: {s.n_inliers} inliers after {s.samples} samples, maximum likelihood "
             f"on them ({s.refine_iterations} iterations)"
         )
+    else:
+        method = f"maximum likelihood, {s.iterations} iterations from the {s.start} start"
     lines = [
         f"planecam {__version__}: {problem.name or 'input'}, {n} points, {method}",
         f"  f                 {plus_minus(s.f, '.3f', sd.get('f'))} px",
