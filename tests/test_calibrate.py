@@ -241,3 +241,26 @@ def test_a_start_without_real_conic_falls_back_and_still_calibrates():
     assert c.start["method"] == "eq10_centre" and any("Zhang" in w for w in c.warnings)
     fx = REFERENCE["left"][0]
     assert abs(c.f - fx) < 3 * c.std["f"], (c.f, c.std["f"])
+
+
+def test_alpha_free_by_default_and_the_square_pixel_prior_on_request(rng):
+    """calibrate keeps alpha free by default (as cv2.calibrateCamera); alpha="prior" puts it
+    under the square-pixel prior: on views of a camera with square pixels the answer is within
+    its std of the truth and the std of alpha is below the prior's (the views inform it), a
+    tight alpha_sigma gives alpha = 1 to that precision, and a fixed alpha is fixed."""
+    K = np.array([[810.0, 0, 324.0], [0, 810.0, 236.0], [0, 0, 1]])
+    views, _ = synthetic(6, rng, noise=0.3, K=K)
+    free = pc.calibrate(views, SIZE)
+    prior = pc.calibrate(views, SIZE, alpha="prior")
+    assert free.std["alpha"] > 0 and prior.std["alpha"] > 0
+    assert prior.std["alpha"] < pc.ALPHA_SIGMA
+    assert abs(prior.alpha - 1.0) < 3 * prior.std["alpha"]
+    assert abs(prior.f - 810) < 3 * prior.std["f"]
+    tight = pc.calibrate(views, SIZE, alpha="prior", alpha_sigma=1e-6)
+    assert abs(tight.alpha - 1.0) < 1e-5 and tight.std["alpha"] < 1e-5
+    fixed = pc.calibrate(views, SIZE, alpha=1.0)
+    assert fixed.alpha == 1.0 and fixed.std["alpha"] == 0.0
+    with pytest.raises(pc.InvalidInputError, match="alpha_sigma"):
+        pc.calibrate(views, SIZE, alpha="free", alpha_sigma=0.01)
+    with pytest.raises(pc.InvalidInputError, match="alpha"):
+        pc.calibrate(views, SIZE, alpha="square")

@@ -134,6 +134,8 @@ def calibrate(
     *,
     model: str = "k1k2p1p2",
     principal_point: Any = None,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
     fix_alpha: float | None = None,
     uncertainty: str = "larger",
     reject_outliers: bool = False,
@@ -149,12 +151,14 @@ def calibrate(
     ``views``: a list of ``(object_points, image_points)`` pairs, or one pair
     ``(object_points, [image_points, ...])`` of shared object points; object points ``(N, 2)``
     plane coordinates or ``(N, 3)`` coplanar points. ``image_size`` = (width, height).
-    ``model``: ``"none"``, ``"k1"``, ``"k1k2"``, ``"k1k2p1p2"`` (default, OpenCV's default
-    minus k3) or ``"k1k2p1p2k3"``. ``principal_point=(cx, cy)`` and ``fix_alpha=`` keep those
-    fixed. ``uncertainty``: which covariance ``std`` reports, ``"larger"`` (default: per
+    ``model``: ``"none"``, ``"k1"``, ``"k1k2"``, ``"k1k2p1p2"`` (default, OpenCV's default minus k3)
+    or ``"k1k2p1p2k3"``. ``principal_point=(cx, cy)`` keeps it fixed. ``alpha`` (fy / fx): free by
+    default (as ``cv2.calibrateCamera``), ``"prior"`` (square pixels: a log-normal prior of median 1
+    and std ``alpha_sigma`` in ln alpha, default 0.005) or a number (fixed; ``fix_alpha=`` is its
+    older spelling). ``uncertainty``: which covariance ``std`` reports, ``"larger"`` (default: per
     parameter the larger of the two below), ``"noise"`` (white pixel noise propagated) or
-    ``"jackknife"`` (over views). ``reject_outliers=True`` leaves out the flagged views and
-    corners and solves again. ``names`` labels the views in the output.
+    ``"jackknife"`` (over views). ``reject_outliers=True`` leaves out the flagged views and corners
+    and solves again. ``names`` labels the views in the output.
     """
     objs, imgs = normalize_views(views)
     size = image_size_pair(image_size)
@@ -172,6 +176,8 @@ def calibrate(
         size,
         model=model,
         principal_point=principal_point,
+        alpha=alpha,
+        alpha_sigma=alpha_sigma,
         fix_alpha=fix_alpha,
         uncertainty=uncertainty,
         reject_outliers=reject_outliers,

@@ -150,6 +150,8 @@ def _calibrate(
     *,
     model: str = "k1k2p1p2",
     principal_point: _Pair | None = None,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
     fix_alpha: float | None = None,
     uncertainty: str = "larger",
     reject_outliers: bool = False,

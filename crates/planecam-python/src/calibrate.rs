@@ -202,9 +202,9 @@ fn mat9<'py>(
 
 /// The calibration of one camera from several views (see `planecam.calibrate`).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, image_size, *, model=Given::ABSENT, principal_point=None, fix_alpha=None, uncertainty=Given::ABSENT, reject_outliers=Given::ABSENT, outlier_threshold=Given::ABSENT, view_threshold=Given::ABSENT, max_iterations=None, planarity_tol=Given::ABSENT, degeneracy_tol=Given::ABSENT))]
+#[pyo3(signature = (object_points, image_points, image_size, *, model=Given::ABSENT, principal_point=None, alpha=None, alpha_sigma=None, fix_alpha=None, uncertainty=Given::ABSENT, reject_outliers=Given::ABSENT, outlier_threshold=Given::ABSENT, view_threshold=Given::ABSENT, max_iterations=None, planarity_tol=Given::ABSENT, degeneracy_tol=Given::ABSENT))]
 #[pyo3(
-    text_signature = "(object_points, image_points, image_size, *, model='k1k2p1p2', principal_point=None, fix_alpha=None, uncertainty='larger', reject_outliers=False, outlier_threshold=5.0, view_threshold=2.5, max_iterations=100, planarity_tol=0.0001, degeneracy_tol=1e-06)"
+    text_signature = "(object_points, image_points, image_size, *, model='k1k2p1p2', principal_point=None, alpha=None, alpha_sigma=None, fix_alpha=None, uncertainty='larger', reject_outliers=False, outlier_threshold=5.0, view_threshold=2.5, max_iterations=100, planarity_tol=0.0001, degeneracy_tol=1e-06)"
 )]
 fn _calibrate<'py>(
     py: Python<'py>,
@@ -213,6 +213,8 @@ fn _calibrate<'py>(
     image_size: &Bound<'py, PyAny>,
     model: Given<'py>,
     principal_point: Option<&Bound<'py, PyAny>>,
+    alpha: Option<&Bound<'py, PyAny>>,
+    alpha_sigma: Option<&Bound<'py, PyAny>>,
     fix_alpha: Option<&Bound<'py, PyAny>>,
     uncertainty: Given<'py>,
     reject_outliers: Given<'py>,
@@ -234,7 +236,8 @@ fn _calibrate<'py>(
             None => "larger".into(),
         };
         let args = CalibrateArgs {
-            fix_alpha: optional_number(py, "fix_alpha", fix_alpha)?,
+            // Free unless asked (as cv2.calibrateCamera): "prior", "free" or a number.
+            alpha: crate::estimate::read_alpha(py, alpha, fix_alpha, alpha_sigma, true)?,
             reject_outliers: flag(py, "reject_outliers", &reject_outliers, false)?,
             outlier_threshold: outlier_threshold.number(py, "outlier_threshold", 5.0)?,
             view_threshold: view_threshold.number(py, "view_threshold", 2.5)?,
@@ -261,7 +264,7 @@ fn _calibrate<'py>(
 
 /// `_calibrate`'s options after conversion.
 struct CalibrateArgs {
-    fix_alpha: Option<f64>,
+    alpha: planecam::AlphaModel,
     reject_outliers: bool,
     outlier_threshold: f64,
     view_threshold: f64,
@@ -285,7 +288,7 @@ fn run_calibrate<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     use planecam::calibrate::{calibrate, CalibrateOptions, CalibrationModel, Uncertainty};
     let CalibrateArgs {
-        fix_alpha,
+        alpha,
         reject_outliers,
         outlier_threshold,
         view_threshold,
@@ -301,7 +304,7 @@ fn run_calibrate<'py>(
     let opts = CalibrateOptions {
         model: CalibrationModel::from_name(model).map_err(|e| to_py_err(py, e))?,
         principal_point: pp,
-        fix_alpha,
+        alpha,
         uncertainty: Uncertainty::from_name(uncertainty).map_err(|e| to_py_err(py, e))?,
         reject_outliers,
         outlier_threshold,

@@ -1,11 +1,13 @@
 """What the commands of ``planecam`` share: the exit codes, the arguments several commands take
-(``--principal-point``, ``--image-size``, ``--json``) and the formatting of a value with its
-standard deviation."""
+(``--principal-point``, ``--image-size``, ``--json``, ``--alpha``) and the formatting of a
+value with its standard deviation."""
 
 from __future__ import annotations
 
 import argparse
 import math
+
+from .._errors import InvalidInputError
 
 EXIT_INTERNAL = 1
 EXIT_INPUT = 2
@@ -38,3 +40,16 @@ def add_image_size(parser: argparse.ArgumentParser, text: str) -> None:
 def add_json(parser: argparse.ArgumentParser) -> None:
     """``--json``: print the result as JSON instead of text."""
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
+
+
+def alpha_option(text: str | None) -> str | float | None:
+    """--alpha: prior, free, or a number (alpha fixed there)."""
+    if text is None or text in ("prior", "free"):
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise InvalidInputError(
+            f"--alpha must be prior, free or a number (alpha = fy/fx fixed); got {text!r}",
+            argument="alpha",
+        ) from None

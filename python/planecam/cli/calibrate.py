@@ -11,7 +11,14 @@ from typing import Any
 
 from .._calibrate import INTRINSIC_NAMES, MODELS, Calibration, calibrate, write_opencv_yaml
 from .._errors import InvalidInputError
-from ._common import EXIT_INPUT, add_image_size, add_json, add_principal_point, plus_minus
+from ._common import (
+    EXIT_INPUT,
+    add_image_size,
+    add_json,
+    add_principal_point,
+    alpha_option,
+    plus_minus,
+)
 
 
 def format_calibration(c: Calibration, names: list[str], n_points: int) -> str:
@@ -125,6 +132,8 @@ def run(args: argparse.Namespace) -> int:
     kwargs: dict[str, Any] = {
         "model": args.model,
         "principal_point": tuple(args.principal_point) if args.principal_point else None,
+        "alpha": alpha_option(args.alpha),
+        "alpha_sigma": args.alpha_sigma,
         "fix_alpha": args.fix_alpha,
         "uncertainty": args.uncertainty,
         "reject_outliers": args.reject_outliers,
@@ -214,7 +223,18 @@ def add_parser(sub: Any) -> None:
         help="distortion model (default %(default)s)",
     )
     add_principal_point(p, "keep the principal point fixed at this value")
-    p.add_argument("--fix-alpha", type=float, metavar="A", help="keep alpha = fy/fx fixed")
+    p.add_argument(
+        "--alpha",
+        metavar="MODE",
+        help="alpha = fy/fx: free (default, as cv2.calibrateCamera), prior (square pixels under "
+        "a log-normal prior of median 1) or a number (fixed)",
+    )
+    p.add_argument(
+        "--alpha-sigma", type=float, metavar="S", help="std of ln alpha under --alpha prior"
+    )
+    p.add_argument(
+        "--fix-alpha", type=float, metavar="A", help="keep alpha = fy/fx fixed (as --alpha A)"
+    )
     add_image_size(p, "image size (overrides the file)")
     p.add_argument(
         "--uncertainty",

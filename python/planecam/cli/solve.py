@@ -25,7 +25,7 @@ from .._planecam import (
 )
 from .._serialize import Result, solution_to_dict
 from ..io import Problem, read_problem
-from ._common import add_image_size, add_json, add_principal_point, plus_minus
+from ._common import add_image_size, add_json, add_principal_point, alpha_option, plus_minus
 
 
 def _fmt_row(v: Iterable[float]) -> str:
@@ -118,19 +118,6 @@ def _distortion_option(text: str) -> str | list[float]:
         ) from None
 
 
-def _alpha_option(text: str | None) -> str | float | None:
-    """--alpha: prior, free, or a number (alpha fixed there)."""
-    if text is None or text in ("prior", "free"):
-        return text
-    try:
-        return float(text)
-    except ValueError:
-        raise InvalidInputError(
-            f"--alpha must be prior, free or a number (alpha = fy/fx fixed); got {text!r}",
-            argument="alpha",
-        ) from None
-
-
 def run(args: argparse.Namespace) -> int:
     problem = read_problem(Path(args.input), args.view)
     # The command line overrides the file. A principal point means it is known; an image size
@@ -181,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
             principal_point=pp,
             image_size=None if pp else size,
             threshold=args.threshold,
-            alpha=_alpha_option(args.alpha),
+            alpha=alpha_option(args.alpha),
             alpha_sigma=args.alpha_sigma,
             fix_alpha=args.fix_alpha,
             sigma=args.sigma,
@@ -194,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
             image_size=size,
             principal_point_sigma=args.principal_point_sigma,
             distortion=None if args.distortion is None else _distortion_option(args.distortion),
-            alpha=_alpha_option(args.alpha),
+            alpha=alpha_option(args.alpha),
             alpha_sigma=args.alpha_sigma,
             fix_alpha=args.fix_alpha,
             sigma=args.sigma,

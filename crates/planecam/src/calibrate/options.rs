@@ -6,6 +6,8 @@ use nalgebra::Vector2;
 use super::start::MIN_VIEWS_FREE_PRINCIPAL_POINT;
 use crate::degeneracy::DEFAULT_DEGENERACY_TOL;
 use crate::error::{Arg, Error, Result};
+pub use crate::estimate::options::AlphaModel;
+use crate::estimate::options::{check_alpha_value, ALPHA_SIGMA_RANGE};
 use crate::plane::DEFAULT_PLANARITY_TOL;
 use crate::refine::{Mode, Modes};
 
@@ -108,8 +110,10 @@ pub struct CalibrateOptions {
     pub model: CalibrationModel,
     /// A known principal point, kept fixed.
     pub principal_point: Option<Vector2<f64>>,
-    /// A known aspect ratio alpha = fy / fx, kept fixed.
-    pub fix_alpha: Option<f64>,
+    /// How alpha = fy / fx is treated: free by default (as `cv2.calibrateCamera`), fixed at a
+    /// known value, or under the square-pixel prior (the closed-form start then takes
+    /// alpha = 1, the prior's median).
+    pub alpha: AlphaModel,
     pub uncertainty: Uncertainty,
     /// Drop the flagged views and corners and solve again.
     pub reject_outliers: bool,
@@ -131,7 +135,7 @@ impl Default for CalibrateOptions {
         CalibrateOptions {
             model: CalibrationModel::K1K2P1P2,
             principal_point: None,
-            fix_alpha: None,
+            alpha: AlphaModel::Free,
             uncertainty: Uncertainty::Larger,
             reject_outliers: false,
             outlier_threshold: 5.0,
@@ -146,9 +150,14 @@ impl Default for CalibrateOptions {
 /// The free and fixed parameters the options imply.
 pub(crate) fn modes(opts: &CalibrateOptions) -> Modes {
     let mut m = [Mode::Free; 9];
-    if opts.fix_alpha.is_some() {
-        m[1] = Mode::Fixed;
-    }
+    m[1] = match opts.alpha {
+        AlphaModel::Free => Mode::Free,
+        AlphaModel::Fixed(_) => Mode::Fixed,
+        AlphaModel::Prior { sigma_log } => Mode::LogPrior {
+            median: 1.0,
+            sigma_log,
+        },
+    };
     if opts.principal_point.is_some() {
         m[2] = Mode::Fixed;
         m[3] = Mode::Fixed;
@@ -163,6 +172,19 @@ pub(crate) fn modes(opts: &CalibrateOptions) -> Modes {
 
 /// Checks the outlier thresholds.
 pub(crate) fn check(opts: &CalibrateOptions) -> Result<()> {
+    match opts.alpha {
+        AlphaModel::Fixed(a) => check_alpha_value("alpha", a)?,
+        AlphaModel::Prior { sigma_log } => {
+            let (lo, hi) = ALPHA_SIGMA_RANGE;
+            if !(sigma_log >= lo && sigma_log <= hi) {
+                return Err(Error::InvalidOption {
+                    option: "alpha_sigma",
+                    problem: format!("must be a number in [{lo:e}, {hi}]; got {sigma_log}"),
+                });
+            }
+        }
+        AlphaModel::Free => {}
+    }
     for (name, v) in [
         ("outlier_threshold", opts.outlier_threshold),
         ("view_threshold", opts.view_threshold),

@@ -51,14 +51,14 @@ pub fn calibrate(
         image_size,
         &StartOptions {
             principal_point: opts.principal_point,
-            fix_alpha: opts.fix_alpha,
+            fix_alpha: opts.alpha.known(),
             degeneracy_tol: opts.degeneracy_tol,
         },
     )?;
     let modes = modes(opts);
     let mut warnings = start.warnings.clone();
     let mut camera = Camera::pinhole(start.intrinsics);
-    if let Some(a) = opts.fix_alpha {
+    if let Some(a) = opts.alpha.known() {
         camera.intrinsics.alpha = a;
     }
     let poses: Vec<Option<Pose>> = start

@@ -133,8 +133,14 @@ pub(crate) fn spread(
     } else {
         f64::NAN
     };
-    let covariance_noise =
-        covariance(&problem, camera, pose_list).map(|c| c.intrinsics * (sigma * sigma));
+    // With a prior (alpha under the square-pixel prior) the data's information is weighed by
+    // the noise estimate and the prior's is not scaled; without one this is s^2 (J^T J)^-1.
+    let covariance_noise = if modes.0.iter().any(|m| m.has_prior()) {
+        let weighed = Problem::new(&data, modes, sigma);
+        covariance(&weighed, camera, pose_list).map(|c| c.intrinsics)
+    } else {
+        covariance(&problem, camera, pose_list).map(|c| c.intrinsics * (sigma * sigma))
+    };
     if covariance_noise.is_none() {
         warnings.push(
             "the intrinsics are not all determined by these views (singular information \

@@ -131,7 +131,7 @@ fn exact_on_noise_free_views_with_distortion_and_the_options_hold() {
     // the jackknife.
     let opts = CalibrateOptions {
         principal_point: Some(Vector2::new(324.0, 236.0)),
-        fix_alpha: Some(0.99),
+        alpha: crate::estimate::AlphaModel::Fixed(0.99),
         model: CalibrationModel::K1K2P1P2,
         uncertainty: Uncertainty::Noise,
         ..Default::default()
