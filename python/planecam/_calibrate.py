@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._calibrate_args import as_points, image_size_pair, normalize_views
+from ._calibrate_args import as_points, check_options, image_size_pair, normalize_views
 from ._calibration import (
     INTRINSIC_NAMES,
     Calibration,
@@ -103,12 +103,13 @@ def calibrate_start(
     view's pose (eq. 9). Exact on noise-free data; no distortion."""
     objs, imgs = normalize_views(views)
     size = image_size_pair(image_size)
+    alpha, pp = check_options(fix_alpha=fix_alpha, principal_point=principal_point)
     d = _calibration_start(
         objs,
         imgs,
         size,
-        principal_point=principal_point,
-        fix_alpha=fix_alpha,
+        principal_point=pp,
+        fix_alpha=alpha,
         planarity_tol=planarity_tol,
         degeneracy_tol=degeneracy_tol,
     )
@@ -158,10 +159,13 @@ def calibrate(
     """
     objs, imgs = normalize_views(views)
     size = image_size_pair(image_size)
-    if names is not None and len(names) != len(imgs):
-        raise InvalidInputError(
-            f"names has {len(names)} entries for {len(imgs)} views", argument="names"
-        )
+    alpha, pp = check_options(
+        fix_alpha=fix_alpha,
+        principal_point=principal_point,
+        model=model,
+        names=names,
+        n_views=len(imgs),
+    )
     if model not in MODELS:
         raise InvalidInputError(
             f"model must be one of {', '.join(MODELS)}; got {model!r}", argument="model"
@@ -171,8 +175,8 @@ def calibrate(
         imgs,
         size,
         model=model,
-        principal_point=principal_point,
-        fix_alpha=fix_alpha,
+        principal_point=pp,
+        fix_alpha=alpha,
         uncertainty=uncertainty,
         reject_outliers=reject_outliers,
         outlier_threshold=outlier_threshold,

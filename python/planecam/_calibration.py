@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._errors import InvalidInputError
+from ._errors import InvalidInputError, InvalidTypeError
 from ._serialize import finite_or_none
 
 F64 = npt.NDArray[np.float64]
@@ -67,6 +67,10 @@ class Calibration:
     def std_of(self, which: str) -> dict[str, float]:
         """The standard deviations of one uncertainty estimate: ``"noise"`` (white pixel
         noise propagated) or ``"jackknife"`` (over views); NaN where it is not available."""
+        if which not in ("noise", "jackknife"):
+            raise (InvalidInputError if isinstance(which, str) else InvalidTypeError)(
+                f"which must be 'noise' or 'jackknife'; got {which!r:.40}", argument="which"
+            )
         cov = {"noise": self.covariance_noise, "jackknife": self.covariance_jackknife}[which]
         if cov is None:
             return dict.fromkeys(INTRINSIC_NAMES, math.nan)
@@ -111,6 +115,20 @@ class Calibration:
 
 
 def colmap_line(c: Calibration, model: str | None = None, camera_id: int = 1) -> str:
+    if model is not None and not isinstance(model, str):
+        raise InvalidTypeError(
+            "model must be PINHOLE, SIMPLE_RADIAL, OPENCV or FULL_OPENCV (a string) or None; "
+            f"got {type(model).__name__}",
+            argument="model",
+        )
+    if isinstance(camera_id, bool) or not isinstance(camera_id, (int, np.integer)):
+        raise InvalidTypeError(
+            f"camera_id must be a whole number; got {type(camera_id).__name__}", "camera_id"
+        )
+    if not 1 <= camera_id < 2**31:
+        raise InvalidInputError(
+            f"camera_id must be in [1, 2^31 - 1]; got {camera_id}", argument="camera_id"
+        )
     k1, k2, p1, p2, k3 = (float(v) for v in c.dist)
     cx, cy = c.principal_point[0] + 0.5, c.principal_point[1] + 0.5
     if model is None:
@@ -208,6 +226,15 @@ def calibration_to_dict(c: Calibration) -> dict[str, Any]:
     }
 
 
+def _yaml_float(x: float) -> str:
+    """A float as OpenCV's YAML writes it (``.nan``, ``.inf`` when not finite)."""
+    if math.isnan(x):
+        return ".nan"
+    if math.isinf(x):
+        return ".inf" if x > 0 else "-.inf"
+    return repr(x)
+
+
 def write_opencv_yaml(c: Calibration, path: Any) -> None:
     """Writes the calibration as OpenCV's ``FileStorage`` YAML (readable by
     ``cv2.FileStorage(path, cv2.FILE_STORAGE_READ)``): ``image_width``, ``image_height``,
@@ -222,13 +249,25 @@ def write_opencv_yaml(c: Calibration, path: Any) -> None:
             f"   data: [ {data} ]\n"
         )
 
+    if isinstance(path, bool) or not (isinstance(path, (str, Path)) or hasattr(path, "__fspath__")):
+        raise InvalidTypeError(
+            f"path must be a file name (str or Path); got {type(path).__name__}", "path"
+        )
+    if "\x00" in str(path):
+        raise InvalidInputError("path holds a NUL character: not a file name", "path")
     k, d = c.to_opencv()
+    values = [*k.ravel(), *d.ravel(), c.rms]
+    if not all(math.isfinite(float(v)) for v in values[:-1]):
+        raise InvalidInputError(
+            "the calibration has non-finite intrinsics: OpenCV's YAML cannot hold them",
+            argument="calibration",
+        )
     w, h = (int(round(v)) for v in c.image_size)
     text = (
         "%YAML:1.0\n---\n"
         f"image_width: {w}\nimage_height: {h}\n"
         + matrix("camera_matrix", k)
         + matrix("distortion_coefficients", d)
-        + f"avg_reprojection_error: {float(c.rms)!r}\n"
+        + f"avg_reprojection_error: {_yaml_float(float(c.rms))}\n"
     )
     Path(path).write_text(text)

@@ -25,12 +25,78 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._errors import InvalidInputError
+from ._errors import InvalidInputError, InvalidTypeError
+from ._serialize import finite_or_none
 
 F64 = npt.NDArray[np.float64]
 
 #: The parameters compared by default: fx, and the principal point.
 PARAMS = ("f", "cx", "cy")
+
+#: The parameters a calibration reports a std of (the names of ``Calibration.std``).
+KNOWN_PARAMS = ("f", "alpha", "cx", "cy", "k1", "k2", "p1", "p2", "k3")
+
+#: The most splits per set size (each costs two calibrations), and the most set sizes.
+MAX_SPLITS = 10_000
+MAX_SIZES = 100
+
+
+def _whole(value: Any, name: str, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidTypeError(
+            f"{name} must be a whole number in [{low}, {high}]; got {_shown(value)}",
+            argument=name,
+        )
+    if not low <= int(value) <= high:
+        raise InvalidInputError(
+            f"{name} must be a whole number in [{low}, {high}]; got {_shown(value)}",
+            argument=name,
+        )
+    return int(value)
+
+
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _check_arguments(
+    sizes: Any, splits: Any, seed: Any, params: Any, label: Any, calibrate: Any
+) -> tuple[list[int], int, int, tuple[str, ...]]:
+    splits = _whole(splits, "splits", 1, MAX_SPLITS)
+    seed = _whole(seed, "seed", 0, 2**64 - 1)
+    if isinstance(sizes, (str, bytes)) or not isinstance(sizes, Sequence | np.ndarray):
+        raise InvalidTypeError(
+            f"sizes must be a list of set sizes (whole numbers >= 1); got {_shown(sizes)}",
+            argument="sizes",
+        )
+    if not 1 <= len(sizes) <= MAX_SIZES:
+        raise InvalidInputError(
+            f"sizes must list 1 to {MAX_SIZES} set sizes; got {len(sizes)}", argument="sizes"
+        )
+    checked = [_whole(s, "sizes", 1, 10**6) for s in sizes]
+    if isinstance(params, (str, bytes)) or not isinstance(params, Sequence):
+        raise InvalidTypeError(
+            f"params must be a list of parameter names ({', '.join(KNOWN_PARAMS)}); got "
+            f"{_shown(params)}",
+            argument="params",
+        )
+    if not params:
+        raise InvalidInputError("params must name at least one parameter", argument="params")
+    for p in params:
+        if not isinstance(p, str) or p not in KNOWN_PARAMS:
+            raise InvalidInputError(
+                f"params must be names among {', '.join(KNOWN_PARAMS)}; got {_shown(p)}",
+                argument="params",
+            )
+    if not isinstance(label, str):
+        raise InvalidTypeError(f"label must be a string; got {_shown(label)}", "label")
+    if calibrate is not None and not callable(calibrate):
+        raise InvalidTypeError(
+            f"calibrate must be a function (views, image_size, **kwargs); got {_shown(calibrate)}",
+            argument="calibrate",
+        )
+    return checked, splits, seed, tuple(params)
 
 
 def _value(result: Any, name: str) -> float:
@@ -97,8 +163,8 @@ class CrossValidation:
             )
             rows[key] = {
                 "splits": n,
-                "within_2": self.fraction_within(2.0, s),
-                "median_abs_z": self.median_abs(s),
+                "within_2": {p: finite_or_none(v) for p, v in self.fraction_within(2.0, s).items()},
+                "median_abs_z": {p: finite_or_none(v) for p, v in self.median_abs(s).items()},
             }
         return {
             "label": self.label,
@@ -120,8 +186,9 @@ class CrossValidation:
         for key, row in s["by_size"].items():
             cells = []
             for p in self.params:
-                cells.append(f"{100 * row['within_2'][p]:.0f} %")
-                cells.append(f"{row['median_abs_z'][p]:.2f}")
+                within, median = row["within_2"][p], row["median_abs_z"][p]
+                cells.append("n/a" if within is None else f"{100 * within:.0f} %")
+                cells.append("n/a" if median is None else f"{median:.2f}")
             lines.append(f"| {key} | {row['splits']} | " + " | ".join(cells) + " |")
         return "\n".join(lines)
 
@@ -146,23 +213,38 @@ def cross_validate(
     ``(object_points, image_points)`` pairs; ``calibrate(views, image_size, **kwargs)``
     defaults to :func:`planecam.calibrate` and must return an object with ``f``,
     ``principal_point`` and a ``std`` dict (keys ``f``, ``cx``, ``cy``). A calibration that
-    raises is counted in ``failures`` and its split left out (z = NaN)."""
+    raises is counted in ``failures`` and its split left out (z = NaN); when every calibration
+    fails, ``InvalidInputError`` says why (the first failure). ``splits`` is 1 to
+    :data:`MAX_SPLITS`, ``sizes`` 1 to :data:`MAX_SIZES` whole numbers, ``params`` names among
+    :data:`KNOWN_PARAMS`."""
+    sizes, splits, seed, params = _check_arguments(sizes, splits, seed, params, label, calibrate)
     if calibrate is None:
         from ._calibrate import calibrate as default
 
         calibrate = default
+    if isinstance(views, (str, bytes)) or not isinstance(views, Sequence):
+        raise InvalidTypeError(
+            "views must be a list of (object_points, image_points) pairs", argument="views"
+        )
     views = list(views)
+    fixed = {*kwargs, "image_size"}
     rng = np.random.default_rng(seed)
     z: dict[str, list[float]] = {p: [] for p in params}
     size_of: list[int] = []
     failures: dict[int, int] = {}
+    first_error: Exception | None = None
+    calls = 0
     for s in sizes:
         for a, b in split_indices(len(views), int(s), splits, rng):
             results = []
             for idx in (a, b):
+                calls += 1
                 try:
                     results.append(calibrate([views[i] for i in idx], image_size, **kwargs))
-                except (ValueError, ArithmeticError):
+                except (ValueError, ArithmeticError) as e:
+                    if isinstance(e, InvalidInputError) and e.argument in fixed:
+                        raise  # an option or the image size fails every split: say so once
+                    first_error = first_error or e
                     failures[int(s)] = failures.get(int(s), 0) + 1
                     results.append(None)
             size_of.append(int(s))
@@ -175,6 +257,12 @@ def cross_validate(
                 denom = math.sqrt(sa * sa + sb * sb)
                 diff = _value(ra, p) - _value(rb, p)
                 z[p].append(diff / denom if denom > 0 and math.isfinite(denom) else math.nan)
+    if calls and sum(failures.values()) == calls:
+        raise InvalidInputError(
+            f"every one of the {calls} calibrations of the cross-validation failed; the first: "
+            f"{first_error}",
+            argument="views",
+        )
     return CrossValidation(
         params=tuple(params),
         size=np.array(size_of, dtype=np.int64),

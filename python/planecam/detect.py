@@ -16,7 +16,10 @@ from __future__ import annotations
 
 import glob
 import json
+import math
+import os
 import sys
+import tempfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +28,7 @@ from typing import Any, TextIO
 import numpy as np
 import numpy.typing as npt
 
-from ._errors import InvalidInputError
+from ._errors import InvalidInputError, InvalidTypeError
 
 F64 = npt.NDArray[np.float64]
 
@@ -43,42 +46,109 @@ def _cv2() -> Any:
             'pip install "planecam[detect]" (or pip install opencv-python-headless); '
             "or give the corners as JSON (the layout of tests/data/corners.json)"
         ) from None
+    try:  # planecam reports what failed, one line per photo; OpenCV's own log stays quiet
+        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+    except AttributeError:
+        pass
     return cv2
 
 
+#: The most points a pattern may have (COLS x ROWS), e.g. 100 x 100: beyond any printed target,
+#: and a bound on the work of a typo (``--chessboard 100000x100000``).
+MAX_PATTERN_POINTS = 10_000
+
+#: The largest plane coordinate a pattern may reach (the coordinate range of the library).
+MAX_COORDINATE = 1e30
+
+
+def _check_pattern(cols: Any, rows: Any, shown: str) -> tuple[int, int]:
+    if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (cols, rows)):
+        raise InvalidTypeError(
+            f"pattern must be two whole numbers (cols, rows); got {shown}", argument="pattern"
+        )
+    cols, rows = int(cols), int(rows)
+    if cols < 2 or rows < 2 or cols * rows < 4:
+        raise InvalidInputError(
+            f"pattern size must have at least 2 columns, 2 rows and 4 points; got {shown}",
+            argument="pattern",
+        )
+    if cols * rows > MAX_PATTERN_POINTS:
+        raise InvalidInputError(
+            f"pattern size {shown} has {cols * rows} points; at most {MAX_PATTERN_POINTS} are "
+            "supported (check COLSxROWS: inner corners of a chessboard, circles of a grid)",
+            argument="pattern",
+        )
+    return cols, rows
+
+
 def parse_pattern(text: str) -> tuple[int, int]:
-    """``"COLSxROWS"`` (for example ``"6x5"``) -> (cols, rows)."""
+    """``"COLSxROWS"`` (for example ``"6x5"``) -> (cols, rows); at least 2 x 2 and at most
+    :data:`MAX_PATTERN_POINTS` points."""
+    if not isinstance(text, str):
+        raise InvalidTypeError(
+            f"pattern must be a string COLSxROWS, for example '6x5'; got {type(text).__name__}",
+            argument="pattern",
+        )
     parts = text.lower().replace("*", "x").split("x")
+    shown = repr(text) if len(text) <= 40 else repr(text[:37] + "...")
     try:
+        if len(parts) != 2 or not all(p.strip().isdigit() and len(p.strip()) <= 9 for p in parts):
+            raise ValueError
         cols, rows = (int(p) for p in parts)
     except ValueError:
         raise InvalidInputError(
             f"pattern size must be COLSxROWS, for example 6x5 (inner corners of a chessboard, "
-            f"circles of a grid); got {text!r}",
+            f"circles of a grid); got {shown}",
             argument="pattern",
         ) from None
-    if cols < 2 or rows < 2 or cols * rows < 4:
-        raise InvalidInputError(
-            f"pattern size must have at least 2 columns, 2 rows and 4 points; got {text!r}",
-            argument="pattern",
-        )
-    return cols, rows
+    return _check_pattern(cols, rows, shown)
 
 
 def board_points(pattern: tuple[int, int], square: float = 1.0, kind: str = "chessboard") -> F64:
     """Plane coordinates of the pattern's points in the order OpenCV's detectors return them:
     row by row, ``(col, row) * square`` for a chessboard or a symmetric grid, and
     ``((2 col + row % 2) * square, row * square)`` for an asymmetric circle grid (OpenCV's
-    calibration sample: ``square`` is half the distance between neighbours in a row)."""
-    cols, rows = pattern
-    if not (square > 0 and np.isfinite(square)):
+    calibration sample: ``square`` is half the distance between neighbours in a row).
+    ``pattern`` is (cols, rows) as :func:`parse_pattern` bounds it (or its string), ``square`` a
+    positive number whose board stays within 1e30, ``kind`` one of :data:`KINDS`."""
+    if isinstance(pattern, str):
+        pattern = parse_pattern(pattern)
+    if isinstance(pattern, (str, bytes)) or not isinstance(pattern, (tuple, list, np.ndarray)):
+        raise InvalidTypeError(
+            f"pattern must be (cols, rows) or 'COLSxROWS'; got {type(pattern).__name__}",
+            argument="pattern",
+        )
+    if len(pattern) != 2:
         raise InvalidInputError(
-            f"square must be a positive number; got {square}", argument="square"
+            f"pattern must be (cols, rows); got {len(pattern)} values", argument="pattern"
+        )
+    cols, rows = _check_pattern(pattern[0], pattern[1], f"({pattern[0]!r}, {pattern[1]!r})")
+    if isinstance(kind, bool) or not isinstance(kind, str):
+        raise InvalidTypeError(
+            f"kind must be one of {', '.join(KINDS)}; got {type(kind).__name__}", "kind"
+        )
+    if kind not in KINDS:
+        raise InvalidInputError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}", "kind")
+    if isinstance(square, bool) or not isinstance(square, (int, float, np.integer, np.floating)):
+        raise InvalidTypeError(
+            f"square must be a positive number; got {type(square).__name__}", argument="square"
+        )
+    try:
+        side = float(square)
+    except OverflowError:
+        side = math.inf
+    if not (side > 0 and math.isfinite(side)):
+        raise InvalidInputError(f"square must be a positive number; got {side:g}", "square")
+    if side * 2 * max(cols, rows) > MAX_COORDINATE:
+        raise InvalidInputError(
+            f"square {side:g} puts the board's points beyond {MAX_COORDINATE:g}, the "
+            "coordinate range planecam supports; give it in a smaller unit",
+            argument="square",
         )
     if kind == "circles":
-        pts = [((2 * c + r % 2) * square, r * square) for r in range(rows) for c in range(cols)]
+        pts = [((2 * c + r % 2) * side, r * side) for r in range(rows) for c in range(cols)]
     else:
-        pts = [(c * square, r * square) for r in range(rows) for c in range(cols)]
+        pts = [(c * side, r * side) for r in range(rows) for c in range(cols)]
     return np.array(pts, dtype=np.float64)
 
 
@@ -137,6 +207,131 @@ class Detections:
         }
 
 
+#: The most pixels of a photo :func:`detect` decodes (10^8, e.g. 12 000 x 8 000): larger ones,
+#: by the dimensions their header declares, are listed as not loaded without being decoded.
+MAX_IMAGE_PIXELS = 100_000_000
+
+
+def _u16(b: bytes, big: bool) -> int:
+    return int.from_bytes(b[:2], "big" if big else "little")
+
+
+def _u32(b: bytes, big: bool) -> int:
+    return int.from_bytes(b[:4], "big" if big else "little")
+
+
+def image_dimensions(path: str | Path) -> tuple[int, int] | None:
+    """(width, height) as the file's header declares them, for PNG, JPEG, BMP, WebP, TIFF and
+    PGM/PPM, without decoding the image; None for another format or a header that says
+    nothing usable (the decoder then decides)."""
+    with open(path, "rb") as fh:
+        head = fh.read(64)
+        if head.startswith(b"\x89PNG\r\n\x1a\n") and head[12:16] == b"IHDR":
+            return _u32(head[16:], True), _u32(head[20:], True)
+        if head[:2] == b"BM" and len(head) >= 26:
+            return _u32(head[18:], False), abs(int.from_bytes(head[22:26], "little", signed=True))
+        if head[:4] == b"RIFF" and head[8:12] == b"WEBP":
+            chunk = head[12:16]
+            if chunk == b"VP8 ":
+                return _u16(head[26:], False) & 0x3FFF, _u16(head[28:], False) & 0x3FFF
+            if chunk == b"VP8L":
+                bits = _u32(head[21:], False)
+                return (bits & 0x3FFF) + 1, ((bits >> 14) & 0x3FFF) + 1
+            if chunk == b"VP8X":
+                w = int.from_bytes(head[24:27], "little") + 1
+                return w, int.from_bytes(head[27:30], "little") + 1
+            return None
+        if head[:2] in (b"P2", b"P5", b"P3", b"P6"):
+            fields = head[2:].split()
+            nums = [f for f in fields if not f.startswith(b"#")][:2]
+            if len(nums) == 2 and all(n.isdigit() for n in nums):
+                return int(nums[0]), int(nums[1])
+            return None
+        if head[:4] in (b"II*\x00", b"MM\x00*"):
+            return _tiff_dimensions(fh, head[:2] == b"MM", _u32(head[4:], head[:2] == b"MM"))
+        if head[:2] == b"\xff\xd8":
+            return _jpeg_dimensions(fh)
+    return None
+
+
+def _jpeg_dimensions(fh: Any) -> tuple[int, int] | None:
+    fh.seek(2)
+    for _ in range(10_000):  # markers before the frame header; a bound for hostile files
+        b = fh.read(1)
+        while b == b"\xff":
+            b = fh.read(1)
+        if not b:
+            return None
+        marker = b[0]
+        if marker in (0x01, *range(0xD0, 0xD8)):
+            continue  # markers without a length
+        seg = fh.read(2)
+        if len(seg) < 2:
+            return None
+        length = _u16(seg, True)
+        if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):
+            frame = fh.read(5)
+            if len(frame) < 5:
+                return None
+            return _u16(frame[3:], True), _u16(frame[1:], True)
+        if length < 2:
+            return None
+        fh.seek(length - 2, 1)
+        if fh.read(1) != b"\xff":
+            return None
+        fh.seek(-1, 1)
+    return None
+
+
+def _tiff_dimensions(fh: Any, big: bool, offset: int) -> tuple[int, int] | None:
+    fh.seek(offset)
+    count = fh.read(2)
+    if len(count) < 2:
+        return None
+    dims: dict[int, int] = {}
+    for _ in range(min(_u16(count, big), 1000)):
+        entry = fh.read(12)
+        if len(entry) < 12:
+            break
+        tag, typ = _u16(entry, big), _u16(entry[2:], big)
+        if tag in (256, 257):
+            dims[tag] = _u16(entry[8:], big) if typ == 3 else _u32(entry[8:], big)
+    if 256 in dims and 257 in dims:
+        return dims[256], dims[257]
+    return None
+
+
+def _read_image(cv2: Any, path: Path) -> tuple[Any, str]:
+    """(grayscale image or None, the reason it is not loaded): refused by its header's
+    dimensions beyond :data:`MAX_IMAGE_PIXELS` before decoding; the decoder's warnings (OpenCV's,
+    libjpeg's) captured and dropped: planecam's own line says what failed."""
+    if not path.is_file():  # before opening: a named pipe would block
+        return None, "no such file" if not path.exists() else "is not a regular file"
+    try:
+        dims = image_dimensions(path)
+    except OSError as e:
+        return None, f"could not be read ({e.strerror or e})"
+    if dims is not None and dims[0] * dims[1] > MAX_IMAGE_PIXELS:
+        return None, (
+            f"is {dims[0]}x{dims[1]} pixels by its header, more than the {MAX_IMAGE_PIXELS:,} "
+            "pixels planecam decodes; not loaded"
+        )
+    with tempfile.TemporaryFile() as captured:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        os.dup2(captured.fileno(), 2)
+        try:
+            img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        except cv2.error:
+            img = None
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+    if img is None:
+        return None, "could not be read as an image"
+    return img, ""
+
+
 class _Progress:
     def __init__(self, total: int, stream: TextIO | None) -> None:
         self.total, self.stream, self.done = total, stream, 0
@@ -190,14 +385,14 @@ def detect(
     ``"auto"`` (sector-based, then classic), ``"sb"`` or ``"classic"``. ``progress=True`` draws
     a progress bar on stderr (or pass a stream)."""
     cv2 = _cv2()
-    if kind not in KINDS:
-        raise InvalidInputError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}", "kind")
     if method not in ("auto", "sb", "classic"):
         raise InvalidInputError(
             f"method must be auto, sb or classic; got {method!r}", argument="method"
         )
     if isinstance(pattern, str):
         pattern = parse_pattern(pattern)
+    object_points = board_points(pattern, square, kind)  # checks pattern and square first
+    pattern = (int(pattern[0]), int(pattern[1]))
     paths = image_paths(images if isinstance(images, (str, Path)) else list(images))
     if not paths:
         raise InvalidInputError(f"no images found in {images!r}", argument="images")
@@ -210,9 +405,9 @@ def detect(
     size: tuple[int, int] | None = None
     for p in paths:
         name = p.name if p.name not in found else str(p)
-        img = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
+        img, why = _read_image(cv2, p)
         if img is None:
-            failed.append((name, "could not be read as an image"))
+            failed.append((name, why))
         elif size is not None and (img.shape[1], img.shape[0]) != size:
             failed.append(
                 (
@@ -230,7 +425,7 @@ def detect(
                 found[name] = pts
         bar.step(name)
     return Detections(
-        object_points=board_points(pattern, square, kind),
+        object_points=object_points,
         image_points=found,
         image_size=size,
         failed=failed,
@@ -245,39 +440,65 @@ def read_corners_json(path: str | Path) -> tuple[list[str], list[F64], list[F64]
     names, object points and image points per view, and the image size (or None).
 
     A view may carry its own ``object_points`` (a partial board); otherwise the file's
-    top-level ``object_points`` are used."""
+    top-level ``object_points`` are used. Read by the rules and limits of ``planecam solve``'s
+    reader (:mod:`planecam.io`: a regular file of at most 16 MiB, UTF-8, a bounded depth, no
+    key given twice, every value of its JSON type); ``image_size`` (of a view, or
+    of the file) is two positive numbers, or null when unknown."""
+    from .io import load_json, pair, points
+
+    if isinstance(path, bool) or not isinstance(path, (str, Path)):
+        raise InvalidTypeError(
+            f"path must be a file name (str or Path); got {type(path).__name__}", "path"
+        )
     source = str(path)
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise InvalidInputError(f"{source}: cannot read it as JSON ({e})") from None
+    data = load_json(Path(path))
     views = data.get("views") if isinstance(data, dict) else None
     if not isinstance(views, dict) or not views:
         raise InvalidInputError(
             f"{source}: expected an object with 'views': {{name: {{'image_points': ...}}}}",
             argument="views",
         )
-    shared = data.get("object_points")
+
+    def size_of(value: Any, where: str) -> tuple[float, float] | None:
+        if value is None:
+            return None
+        w, h = pair(value, "image_size", source, where)
+        if not (0 < w < math.inf and 0 < h < math.inf):
+            raise InvalidInputError(
+                f"{source}: {where} must be two positive numbers [width, height]; got "
+                f"[{w:g}, {h:g}]",
+                argument="image_size",
+            )
+        return (w, h)
+
+    shared_raw = data.get("object_points")
+    shared = points(shared_raw, "object_points", source, (2, 3)) if shared_raw is not None else None
+    default_size = size_of(data.get("image_size"), "'image_size'")
     names, objs, imgs = [], [], []
     size = None
     for name, v in views.items():
+        at = f"views[{json.dumps(name)}]"
         if not isinstance(v, dict) or "image_points" not in v:
-            raise InvalidInputError(f"{source}: view {name!r} has no 'image_points'", "views")
-        obj = v.get("object_points", shared)
-        if obj is None:
             raise InvalidInputError(
-                f"{source}: view {name!r} has no 'object_points' and the file none shared",
+                f"{source}: {at} must be an object with 'image_points'", argument="views"
+            )
+        if v.get("object_points") is not None:
+            obj = points(v["object_points"], "object_points", source, (2, 3), f"{at}.object_points")
+        elif shared is not None:
+            obj = shared
+        else:
+            raise InvalidInputError(
+                f"{source}: {at} has no 'object_points' and the file none shared",
                 argument="object_points",
             )
         names.append(str(name))
-        objs.append(np.asarray(obj, dtype=np.float64))
-        imgs.append(np.asarray(v["image_points"], dtype=np.float64))
-        vs = v.get("image_size", data.get("image_size"))
+        objs.append(obj)
+        imgs.append(points(v["image_points"], "image_points", source, (2,), f"{at}.image_points"))
+        vs = size_of(v.get("image_size"), f"{at}.image_size") or default_size
         if vs is not None:
-            vs = (float(vs[0]), float(vs[1]))
             if size is not None and vs != size:
                 raise InvalidInputError(
-                    f"{source}: view {name!r} has image_size {vs}, others {size}: one "
+                    f"{source}: {at} has image_size {vs}, others {size}: one "
                     "calibration is for one image size",
                     argument="image_size",
                 )

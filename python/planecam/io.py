@@ -16,10 +16,17 @@ CSV: a header naming the columns ``x, y, u, v`` or ``x, y, z, u, v`` (any order)
 and 4 or 5 numeric columns in that order. The principal point or image size of a CSV comes from
 the command line.
 
-Hostile files are refused with ``InvalidInputError`` and a message saying what is wrong: files
-larger than :data:`MAX_INPUT_BYTES` (read no further), text that is not UTF-8 (a UTF-8
-byte-order mark is accepted), binary files, JSON nested too deeply for Python's parser,
-values of the wrong JSON type (``"image_size": "64"``), numbers beyond the float range.
+Hostile files are refused with ``InvalidInputError`` and a message saying what is wrong:
+anything but a regular file (a directory, a named pipe, a device: planecam sizes its input
+before reading it), files larger than :data:`MAX_INPUT_BYTES` (read no further), text that is
+not UTF-8 (a UTF-8 byte-order mark is accepted), binary files, JSON nested too deeply for
+Python's parser, integers of more digits than Python converts, a key given twice in one object
+(``{"views": {"a": ..., "a": ...}}`` would silently keep one), values of the wrong JSON type
+(``"image_size": "64"``), integers beyond the float range.
+
+The same functions read ``planecam calibrate``'s corners files
+(:func:`planecam.detect.read_corners_json`): :func:`load_json`, :func:`points` and
+:func:`pair` hold the rules and limits of both readers.
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ import csv
 import io
 import json
 import math
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -55,16 +63,40 @@ MAX_INPUT_BYTES = 16 * 1024 * 1024
 """The largest input file read (16 MiB, about 300 000 correspondences of JSON)."""
 
 
+def check_input_file(path: Path) -> None:
+    """Refuses what is not a regular file: missing, a directory, a named pipe, a socket or a
+    device (reading a pipe could block forever and has no size to check first)."""
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        raise InvalidInputError(f"{path}: no such file", argument="input") from None
+    except OSError as e:
+        raise InvalidInputError(
+            f"{path}: cannot read it ({e.strerror or e})", argument="input"
+        ) from None
+    if stat.S_ISDIR(mode):
+        raise InvalidInputError(f"{path}: is a directory, not a file", argument="input")
+    if not stat.S_ISREG(mode):
+        raise InvalidInputError(
+            f"{path}: is not a regular file (a named pipe, socket or device); planecam reads "
+            "its input from a file: save it to a file first",
+            argument="input",
+        )
+
+
 def read_text(path: Path) -> str:
-    """The file's text: at most :data:`MAX_INPUT_BYTES`, UTF-8 with or without a byte-order
-    mark; anything else is an ``InvalidInputError`` saying what the file is."""
+    """The file's text: a regular file of at most :data:`MAX_INPUT_BYTES`, UTF-8 with or
+    without a byte-order mark; anything else is an ``InvalidInputError`` saying what the file
+    is."""
     source = str(path)
+    check_input_file(path)
     with path.open("rb") as fh:
         data = fh.read(MAX_INPUT_BYTES + 1)
     if len(data) > MAX_INPUT_BYTES:
         raise InvalidInputError(
             f"{source}: larger than {MAX_INPUT_BYTES // (1024 * 1024)} MiB, the most planecam "
-            "reads; pass a smaller file of correspondences"
+            "reads; pass a smaller file of correspondences",
+            argument="input",
         )
     for bom, name in (
         (b"\xff\xfe\x00\x00", "UTF-32"),
@@ -73,19 +105,64 @@ def read_text(path: Path) -> str:
         (b"\xfe\xff", "UTF-16"),
     ):
         if data.startswith(bom):
-            raise InvalidInputError(f"{source}: is {name} text; save it as UTF-8")
+            raise InvalidInputError(f"{source}: is {name} text; save it as UTF-8", "input")
     if b"\x00" in data:
-        raise InvalidInputError(f"{source}: is a binary file, not a text file (JSON or CSV)")
+        raise InvalidInputError(
+            f"{source}: is a binary file, not a text file (JSON or CSV)", argument="input"
+        )
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         raise InvalidInputError(
             f"{source}: is not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start}); "
-            "save it as UTF-8"
+            "save it as UTF-8",
+            argument="input",
         ) from None
 
 
-def _number(value: Any, where: str, source: str, argument: str) -> float:
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise _DuplicateKey(k)
+        out[k] = v
+    return out
+
+
+def parse_json(text: str, source: str) -> Any:
+    """JSON text -> Python values, every failure an ``InvalidInputError`` naming ``source``:
+    not JSON, nested too deeply, an integer of more digits than Python converts, a key given
+    twice in one object."""
+    try:
+        return json.loads(text, object_pairs_hook=_unique_keys)
+    except _DuplicateKey as e:
+        raise InvalidInputError(
+            f"{source}: the key {_show(e.args[0])} appears twice in one object (JSON keeps "
+            "only the last); give every view and field once",
+            argument="input",
+        ) from None
+    except json.JSONDecodeError as e:
+        raise InvalidInputError(f"{source}: not valid JSON ({e})", argument="input") from None
+    except RecursionError:
+        raise InvalidInputError(
+            f"{source}: JSON nested too deeply to read (a view needs 4 levels)", "input"
+        ) from None
+    except ValueError as e:  # e.g. integers beyond Python's digit limit
+        raise InvalidInputError(f"{source}: not usable JSON ({e})", argument="input") from None
+
+
+def load_json(path: Path) -> Any:
+    """The JSON value of a file, read by :func:`read_text`'s rules and :func:`parse_json`."""
+    return parse_json(read_text(path), str(path))
+
+
+def number(value: Any, where: str, source: str, argument: str) -> float:
+    """A JSON number as a float (``where`` says which value, for the message); NaN and the
+    infinities (``NaN``, ``1e400``) are left to the library, which says which point holds them."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InvalidInputError(
             f"{source}: {where} must be a number; got {_show(value)}", argument=argument
@@ -100,57 +177,59 @@ def _number(value: Any, where: str, source: str, argument: str) -> float:
 
 
 def _show(value: Any) -> str:
-    text = (
-        json.dumps(value) if not isinstance(value, float) or math.isfinite(value) else repr(value)
-    )
+    try:
+        text = (
+            json.dumps(value)
+            if not isinstance(value, float) or math.isfinite(value)
+            else repr(value)
+        )
+    except (ValueError, RecursionError):
+        text = type(value).__name__
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def _pair(value: Any, key: str, source: str) -> tuple[float, float]:
+def pair(value: Any, key: str, source: str, where: str | None = None) -> tuple[float, float]:
+    """``[a, b]``, two numbers (``where`` names the value, default ``'key'``)."""
+    where = where or f"'{key}'"
     if not isinstance(value, list) or len(value) != 2:
         raise InvalidInputError(
-            f"{source}: '{key}' must be a pair of numbers [a, b]; got {_show(value)}",
+            f"{source}: {where} must be a pair of numbers [a, b]; got {_show(value)}",
             argument=key,
         )
-    a, b = (_number(v, f"'{key}'[{i}]", source, key) for i, v in enumerate(value))
+    a, b = (number(v, f"{where}[{i}]", source, key) for i, v in enumerate(value))
     return (a, b)
 
 
-def _points(value: Any, key: str, source: str, widths: tuple[int, ...]) -> F64:
+def points(
+    value: Any, key: str, source: str, widths: tuple[int, ...], where: str | None = None
+) -> F64:
+    """A list of points of one of ``widths`` coordinates, every one a number, as an
+    (N, width) array (``where`` names the value, default ``'key'``)."""
+    where = where or f"'{key}'"
     shape = "[x, y] or [x, y, z]" if widths == (2, 3) else "[u, v]"
     if not isinstance(value, list):
         raise InvalidInputError(
-            f"{source}: '{key}' must be a list of points {shape}; got {_show(value)}",
+            f"{source}: {where} must be a list of points {shape}; got {_show(value)}",
             argument=key,
         )
     rows: list[list[float]] = []
     for i, row in enumerate(value):
         if not isinstance(row, list) or len(row) not in widths:
             raise InvalidInputError(
-                f"{source}: '{key}'[{i}] must be a point {shape}; got {_show(row)}",
+                f"{source}: {where}[{i}] must be a point {shape}; got {_show(row)}",
                 argument=key,
             )
-        rows.append([_number(v, f"'{key}'[{i}][{j}]", source, key) for j, v in enumerate(row)])
+        rows.append([number(v, f"{where}[{i}][{j}]", source, key) for j, v in enumerate(row)])
     if len({len(r) for r in rows}) > 1:
         raise InvalidInputError(
-            f"{source}: '{key}' mixes points with 2 and 3 coordinates", argument=key
+            f"{source}: {where} mixes points with 2 and 3 coordinates", argument=key
         )
     return np.array(rows, dtype=np.float64).reshape(len(rows), len(rows[0]) if rows else 2)
 
 
 def read_json(path: Path, view: str | None = None) -> Problem:
     source = str(path)
-    text = read_text(path)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InvalidInputError(f"{source}: not valid JSON ({e})") from None
-    except RecursionError:
-        raise InvalidInputError(
-            f"{source}: JSON nested too deeply to read (a view needs 4 levels)"
-        ) from None
-    except ValueError as e:  # e.g. integers beyond Python's digit limit
-        raise InvalidInputError(f"{source}: not usable JSON ({e})") from None
+    data = load_json(path)
     if not isinstance(data, dict):
         raise InvalidInputError(f"{source}: expected a JSON object at the top level")
     entry: dict[str, Any] = data
@@ -184,12 +263,12 @@ def read_json(path: Path, view: str | None = None) -> Problem:
         if key not in entry:
             raise InvalidInputError(f"{source}: missing '{key}'", argument=key)
     return Problem(
-        object_points=_points(entry["object_points"], "object_points", source, (2, 3)),
-        image_points=_points(entry["image_points"], "image_points", source, (2,)),
-        image_size=_pair(entry["image_size"], "image_size", source)
+        object_points=points(entry["object_points"], "object_points", source, (2, 3)),
+        image_points=points(entry["image_points"], "image_points", source, (2,)),
+        image_size=pair(entry["image_size"], "image_size", source)
         if "image_size" in entry
         else None,
-        principal_point=_pair(entry["principal_point"], "principal_point", source)
+        principal_point=pair(entry["principal_point"], "principal_point", source)
         if "principal_point" in entry
         else None,
         name=name,
@@ -236,10 +315,7 @@ def read_csv(path: Path) -> Problem:
 
 def read_problem(path: Path, view: str | None = None) -> Problem:
     """Reads a JSON or CSV correspondence file (by its extension; JSON if unsure)."""
-    if not path.exists():
-        raise InvalidInputError(f"{path}: no such file")
-    if path.is_dir():
-        raise InvalidInputError(f"{path}: is a directory, not a file")
+    check_input_file(path)
     if path.suffix.lower() in (".csv", ".txt"):
         if view is not None:
             raise InvalidInputError(f"{path}: --view applies to JSON files with 'views'")

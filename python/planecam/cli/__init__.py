@@ -18,6 +18,7 @@ from ._common import (
     EXIT_INTERNAL,
     EXIT_INTERRUPTED,
     EXIT_NO_REAL_SOLUTION,
+    OutputError,
 )
 from .solve import format_solution
 
@@ -68,6 +69,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INPUT
     except BrokenPipeError:
         return 0
+    except OutputError as e:
+        print(f"planecam: {e}", file=sys.stderr)
+        return EXIT_INPUT
     except OSError as e:
         print(f"planecam: cannot read input: {e}", file=sys.stderr)
         return EXIT_INPUT

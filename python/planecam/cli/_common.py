@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
+from pathlib import Path
 
 EXIT_INTERNAL = 1
 EXIT_INPUT = 2
@@ -38,3 +40,36 @@ def add_image_size(parser: argparse.ArgumentParser, text: str) -> None:
 def add_json(parser: argparse.ArgumentParser) -> None:
     """``--json``: print the result as JSON instead of text."""
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
+
+
+class OutputError(Exception):
+    """An output file that could not be written (``--out``): reported as a write error, exit
+    code 2, not as unreadable input."""
+
+    def __init__(self, path: Path, error: OSError) -> None:
+        super().__init__(f"cannot write {path}: {error.strerror or error}")
+        self.path = path
+
+
+def write_output(path: Path, write: Callable[[Path], object]) -> None:
+    """``write(path)``, an OSError of it raised as :class:`OutputError`."""
+    try:
+        write(path)
+    except OSError as e:
+        raise OutputError(path, e) from None
+
+
+def bounded_int(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: a whole number in [low, high] (else argparse's usage error, exit 2)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number; got {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be in [{low}, {high}]; got {value}")
+        return value
+
+    parse.__name__ = "whole number"
+    return parse

@@ -11,7 +11,16 @@ from typing import Any
 
 from .._calibrate import INTRINSIC_NAMES, MODELS, Calibration, calibrate, write_opencv_yaml
 from .._errors import InvalidInputError
-from ._common import EXIT_INPUT, add_image_size, add_json, add_principal_point, plus_minus
+from ..crossval import MAX_SPLITS
+from ._common import (
+    EXIT_INPUT,
+    add_image_size,
+    add_json,
+    add_principal_point,
+    bounded_int,
+    plus_minus,
+    write_output,
+)
 
 
 def format_calibration(c: Calibration, names: list[str], n_points: int) -> str:
@@ -65,7 +74,7 @@ def format_calibration(c: Calibration, names: list[str], n_points: int) -> str:
 
 def _load(args: argparse.Namespace) -> tuple[list[str], list[Any], list[Any], Any, list[str]]:
     """(names, object points, image points, image size, notes on photos that failed)."""
-    from ..detect import detect, read_corners_json
+    from ..detect import board_points, parse_pattern, read_corners_json
 
     path = Path(args.input)
     is_json = path.suffix.lower() == ".json"
@@ -74,8 +83,6 @@ def _load(args: argparse.Namespace) -> tuple[list[str], list[Any], list[Any], An
             raise InvalidInputError(
                 f"{path} is a corners file: --chessboard and --circles apply to photos"
             )
-        if not path.exists():
-            raise InvalidInputError(f"{path}: no such file")
         names, objs, imgs, size = read_corners_json(path)
         return names, objs, imgs, size, []
     if bool(args.chessboard) == bool(args.circles):
@@ -85,9 +92,16 @@ def _load(args: argparse.Namespace) -> tuple[list[str], list[Any], list[Any], An
             argument="pattern",
         )
     kind = "chessboard" if args.chessboard else "circles"
+    pattern = parse_pattern(args.chessboard or args.circles)  # bounded before any work
+    board_points(pattern, args.square, kind)
+    if not any(ch in args.input for ch in "*?[") and not path.exists():
+        raise InvalidInputError(f"{path}: no such file or folder", argument="input")
+    from ..detect import detect
+
+    kind = "chessboard" if args.chessboard else "circles"
     d = detect(
         args.input,
-        args.chessboard or args.circles,
+        pattern,
         kind=kind,
         square=args.square,
         method=args.detector,
@@ -102,8 +116,10 @@ def _load(args: argparse.Namespace) -> tuple[list[str], list[Any], list[Any], An
             argument="pattern",
         )
     if args.out:
-        Path(args.out).mkdir(parents=True, exist_ok=True)
-        (Path(args.out) / "corners.json").write_text(json.dumps(d.to_corners_json()))
+        out = Path(args.out)
+        write_output(out, lambda p: p.mkdir(parents=True, exist_ok=True))
+        corners = json.dumps(d.to_corners_json(), allow_nan=False)
+        write_output(out / "corners.json", lambda p: p.write_text(corners))
     obj, imgs = d.views()
     return d.names, [obj] * len(imgs), imgs, d.image_size, notes
 
@@ -151,22 +167,22 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.out:
         d = Path(args.out)
-        d.mkdir(parents=True, exist_ok=True)
-        (d / "calibration.json").write_text(json.dumps(out, indent=2))
-        write_opencv_yaml(c, d / "calibration.yaml")
+        write_output(d, lambda p: p.mkdir(parents=True, exist_ok=True))
+        text = json.dumps(out, indent=2, allow_nan=False)
+        write_output(d / "calibration.json", lambda p: p.write_text(text))
+        write_output(d / "calibration.yaml", lambda p: write_opencv_yaml(c, p))
         try:
-            (d / "cameras.txt").write_text(
-                "# COLMAP camera list: CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
-                + c.colmap()
-                + "\n"
-            )
+            line = c.colmap()
         except InvalidInputError:
-            pass
+            line = None
+        if line is not None:
+            header = "# COLMAP camera list: CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+            write_output(d / "cameras.txt", lambda p: p.write_text(header + line + "\n"))
         from .._report import report_figure
 
-        report_figure(c, imgs, d / "report.png", names=names)
+        write_output(d / "report.png", lambda p: report_figure(c, imgs, p, names=names))
     if args.json:
-        print(json.dumps(out, indent=2))
+        print(json.dumps(out, indent=2, allow_nan=False))
     else:
         print(format_calibration(c, names, n_points))
         for n in notes:
@@ -190,8 +206,14 @@ def add_parser(sub: Any) -> None:
         '--circles (finding the pattern needs OpenCV: pip install "planecam[detect]").',
     )
     p.add_argument("input", metavar="INPUT", help="corners JSON, or a folder / glob of photos")
-    p.add_argument("--chessboard", metavar="COLSxROWS", help="chessboard, inner corners")
-    p.add_argument("--circles", metavar="COLSxROWS", help="asymmetric circle grid")
+    p.add_argument(
+        "--chessboard",
+        metavar="COLSxROWS",
+        help="chessboard, inner corners (at most 10 000 points)",
+    )
+    p.add_argument(
+        "--circles", metavar="COLSxROWS", help="asymmetric circle grid (at most 10 000 points)"
+    )
     p.add_argument(
         "--square",
         type=float,
@@ -229,10 +251,10 @@ def add_parser(sub: Any) -> None:
     )
     p.add_argument(
         "--cross-validate",
-        type=int,
+        type=bounded_int(0, MAX_SPLITS),
         default=0,
         metavar="N",
-        help="also check the std by N random disjoint splits per set size",
+        help=f"also check the std by N random disjoint splits per set size (0 to {MAX_SPLITS})",
     )
     p.add_argument(
         "--out",
