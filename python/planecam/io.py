@@ -133,7 +133,7 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def parse_json(text: str, source: str) -> Any:
+def parse_json(text: str, source: str, argument: str = "input") -> Any:
     """JSON text -> Python values, every failure an ``InvalidInputError`` naming ``source``:
     not JSON, nested too deeply, an integer of more digits than Python converts, a key given
     twice in one object."""
@@ -143,16 +143,16 @@ def parse_json(text: str, source: str) -> Any:
         raise InvalidInputError(
             f"{source}: the key {_show(e.args[0])} appears twice in one object (JSON keeps "
             "only the last); give every view and field once",
-            argument="input",
+            argument=argument,
         ) from None
     except json.JSONDecodeError as e:
-        raise InvalidInputError(f"{source}: not valid JSON ({e})", argument="input") from None
+        raise InvalidInputError(f"{source}: not valid JSON ({e})", argument=argument) from None
     except RecursionError:
         raise InvalidInputError(
-            f"{source}: JSON nested too deeply to read (a view needs 4 levels)", "input"
+            f"{source}: JSON nested too deeply to read (a view needs 4 levels)", argument
         ) from None
     except ValueError as e:  # e.g. integers beyond Python's digit limit
-        raise InvalidInputError(f"{source}: not usable JSON ({e})", argument="input") from None
+        raise InvalidInputError(f"{source}: not usable JSON ({e})", argument=argument) from None
 
 
 def load_json(path: Path) -> Any:

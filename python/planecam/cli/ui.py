@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from ._common import bounded_int
+
 
 def run(args: argparse.Namespace) -> int:
     from ..ui import run as serve  # only this command needs the server
@@ -22,6 +24,11 @@ def add_parser(sub: Any) -> None:
         "or points of known plane coordinates, and read f, alpha and the pose. Ctrl-C stops it.",
     )
     ui.add_argument("photo", nargs="?", metavar="PHOTO", help="a JPEG or PNG photo to open")
-    ui.add_argument("--port", type=int, default=0, help="port (default: a free one)")
+    ui.add_argument(
+        "--port",
+        type=bounded_int(0, 65535),
+        default=0,
+        help="port, 0 to 65535 (default 0: a free one)",
+    )
     ui.add_argument("--no-browser", action="store_true", help="do not open a browser")
     ui.set_defaults(func=run)

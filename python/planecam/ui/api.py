@@ -21,7 +21,7 @@ from .quantities import (
     plane_grid,
     propagate_std,
 )
-from .request import MAX_POINTS, estimate_kwargs, number, object_points, pairs
+from .request import MAX_POINTS, estimate_kwargs, number, object_points, pairs, shown, text
 
 #: The camera of the page's quantities, by its former name.
 Camera = PageCamera
@@ -81,8 +81,8 @@ def solve(request: Any) -> dict[str, Any]:
     options = request.get("options") or {}
     if not isinstance(options, dict):
         raise InvalidInputError("options must be an object", argument="options")
-    units = str(request.get("units") or "")
-    photo = str(request.get("photo") or "")
+    units = text(request.get("units"), "units")
+    photo = text(request.get("photo"), "photo")
     kw = estimate_kwargs(options, image_size)
     solver = options.get("solver", "estimate")
     s: Solution | Estimate
@@ -104,7 +104,7 @@ def solve(request: Any) -> dict[str, Any]:
         s = estimate(obj, img, **kw)
     else:
         raise InvalidInputError(
-            f"solver must be 'estimate' or 'linear'; got {solver!r}", argument="solver"
+            f"solver must be 'estimate' or 'linear'; got {shown(solver)}", argument="solver"
         )
     dist = s.dist if isinstance(s, Estimate) else None
     cam = PageCamera(s.f, s.alpha, s.principal_point, s.R, s.t, image_size, dist)
@@ -156,7 +156,12 @@ def solve(request: Any) -> dict[str, Any]:
         k: {"value": finite_or_none(v), "std": finite_or_none(std.get(k))}
         for k, v in values.items()
     }
-    summary["reprojection_error"] = {"value": s.reprojection_error, "std": None}
+    summary["reprojection_error"] = {"value": finite_or_none(s.reprojection_error), "std": None}
+    try:
+        blender: str | None = blender_script(cam, obj, units, photo, __version__)
+    except InvalidInputError as e:
+        blender = None
+        warnings.append(f"no Blender export: {e}")
     return {
         "ok": True,
         "result": result,
@@ -170,7 +175,7 @@ def solve(request: Any) -> dict[str, Any]:
         **plane_grid(cam, obj),
         "exports": {
             "solve_input": solve_input(obj, img, image_size, kw, photo, solver == "linear"),
-            "blender": blender_script(cam, obj, units, photo, __version__),
+            "blender": blender,
         },
     }
 

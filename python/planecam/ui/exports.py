@@ -1,13 +1,21 @@
 """The exports of ``planecam ui``: the ``planecam solve`` input file of the clicked points
-(:func:`solve_input`) and a Blender script building the solved camera (:func:`blender_script`)."""
+(:func:`solve_input`) and a Blender script building the solved camera (:func:`blender_script`).
+
+What the exports embed comes from the request, so it is escaped or refused: every string the
+Blender script holds is a Python literal (``repr``, which escapes newlines, quotes, backslashes
+and NUL), even in comments, and every number is checked finite (a camera with NaN or inf gives
+no script, with the reason); the solve input is a JSON value (the page writes it with
+``JSON.stringify``)."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from .._errors import InvalidInputError
 from .quantities import PageCamera
 
 F64 = npt.NDArray[np.float64]
@@ -56,9 +64,12 @@ def solve_input(
 
 
 BLENDER_TEMPLATE = """\
-# Blender camera reproducing the view solved by planecam {version}{photo}.
+# Blender camera reproducing the view solved by planecam (PLANECAM_VERSION below) on the
+# photo PHOTO below (empty when the page had no name for it).
 # Run in Blender's Python console or Text Editor (Blender >= 2.8).
 # World frame: the plane's frame (z = x cross y){flip}, in metres{unit_note}.{dist_note}
+PLANECAM_VERSION = {version}
+PHOTO = {photo}
 import bpy
 from mathutils import Matrix
 
@@ -100,6 +111,14 @@ def blender_script(cam: PageCamera, obj: F64, units: str, photo: str, version: s
     pixel_aspect_x / pixel_aspect_y = alpha. When the camera is on the plane's -z side, the
     world is turned half a turn about x (y -> -y, z -> -z) so that the camera is above it.
     """
+    numbers = [cam.f, cam.alpha, cam.w, cam.h, *cam.pp, *np.ravel(cam.R), *np.ravel(cam.t)]
+    numbers += [*np.ravel(obj), *np.ravel(cam.dist)]
+    if not all(math.isfinite(float(v)) for v in numbers):
+        raise InvalidInputError(
+            "the camera or the points hold NaN or inf: a Blender script would not reproduce "
+            "them; fix the clicks first",
+            argument="camera",
+        )
     scale = METRES_PER_UNIT.get(units, 1.0)
     flip = np.diag([1.0, 1.0, 1.0])
     c = -cam.R.T @ cam.t
@@ -115,10 +134,10 @@ def blender_script(cam: PageCamera, obj: F64, units: str, photo: str, version: s
     cx, cy = cam.pp
     ax, ay = (cam.alpha, 1.0) if cam.alpha >= 1 else (1.0, 1 / cam.alpha)
     return BLENDER_TEMPLATE.format(
-        version=version,
-        photo=f" on {photo}" if photo else "",
+        version=repr(str(version)),
+        photo=repr(str(photo)),
         flip=", turned half a turn about x so that the camera is above it" if c[2] < 0 else "",
-        unit_note=f" (1 {units} = {scale} m)"
+        unit_note=f" (1 {units} = {scale!r} m)"
         if units in METRES_PER_UNIT
         else f" (the unit {units!r} taken as 1 m)",
         w=w,

@@ -30,30 +30,69 @@ F64 = npt.NDArray[np.float64]
 
 MAX_POINTS = 10_000
 
+#: The most columns (or rows) of a grid.
+MAX_GRID = 10_000
+
+#: The longest text field (``units``, ``photo``), characters.
+MAX_TEXT = 1000
+
+
+def shown(value: Any) -> str:
+    """``repr(value)``, cut to 40 characters (a 5000-digit integer is not echoed back)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**30:
+        return f"an integer of {len(str(abs(value)))} digits"
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
 
 def number(value: Any, name: str, *, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InvalidInputError(f"{name} must be a number; got {value!r}", argument=name)
-    x = float(value)
+        raise InvalidInputError(f"{name} must be a number; got {shown(value)}", argument=name)
+    try:
+        x = float(value)
+    except OverflowError:
+        x = math.inf
     if not math.isfinite(x) or (positive and x <= 0):
         kind = "a positive number" if positive else "a finite number"
-        raise InvalidInputError(f"{name} must be {kind}; got {value!r}", argument=name)
+        raise InvalidInputError(f"{name} must be {kind}; got {shown(value)}", argument=name)
     return x
 
 
-def count(value: Any, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise InvalidInputError(f"{name} must be a whole number >= 1; got {value!r}", argument=name)
+def count(value: Any, name: str, high: int = MAX_GRID) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= high:
+        raise InvalidInputError(
+            f"{name} must be a whole number in [1, {high}]; got {shown(value)}", argument=name
+        )
+    return value
+
+
+def text(value: Any, name: str) -> str:
+    """An optional string field: absent or null is empty; at most :data:`MAX_TEXT`
+    characters."""
+    if value is None:
+        return ""
+    if not isinstance(value, str):
+        raise InvalidInputError(f"{name} must be a string; got {shown(value)}", argument=name)
+    if len(value) > MAX_TEXT:
+        raise InvalidInputError(
+            f"{name} must be at most {MAX_TEXT} characters; got {len(value)}", argument=name
+        )
     return value
 
 
 def pairs(value: Any, name: str) -> F64:
-    if not isinstance(value, list) or len(value) > MAX_POINTS:
+    if not isinstance(value, list):
         raise InvalidInputError(f"{name} must be a list of [x, y] pairs", argument=name)
+    if len(value) > MAX_POINTS:
+        raise InvalidInputError(
+            f"{name} has {len(value)} points; at most {MAX_POINTS} are accepted", argument=name
+        )
     rows = []
     for i, p in enumerate(value):
         if not isinstance(p, list) or len(p) != 2:
-            raise InvalidInputError(f"{name}[{i}] must be a pair [x, y]; got {p!r}", argument=name)
+            raise InvalidInputError(
+                f"{name}[{i}] must be a pair [x, y]; got {shown(p)}", argument=name
+            )
         rows.append([number(p[0], f"{name}[{i}][0]"), number(p[1], f"{name}[{i}][1]")])
     return np.array(rows, dtype=np.float64).reshape(-1, 2)
 
@@ -101,7 +140,8 @@ def object_points(plane: Any, n: int) -> F64:
             )
         return obj[:n]
     raise InvalidInputError(
-        f"plane.kind must be 'rectangle', 'grid' or 'points'; got {kind!r}", argument="plane"
+        f"plane.kind must be 'rectangle', 'grid' or 'points'; got {shown(kind)}",
+        argument="plane",
     )
 
 
@@ -130,7 +170,7 @@ def estimate_kwargs(options: dict[str, Any], image_size: tuple[float, float]) ->
         kw["principal_point"] = (number(options.get("cx"), "cx"), number(options.get("cy"), "cy"))
     elif mode != "centre_prior":
         raise InvalidInputError(
-            f"principal_point must be 'centre', 'centre_prior' or 'known'; got {mode!r}",
+            f"principal_point must be 'centre', 'centre_prior' or 'known'; got {shown(mode)}",
             argument="principal_point",
         )
     if mode != "centre" and options.get("principal_point_sigma") is not None:
@@ -140,7 +180,8 @@ def estimate_kwargs(options: dict[str, Any], image_size: tuple[float, float]) ->
     alpha = options.get("alpha", "fixed" if options.get("fix_alpha") else "prior")
     if alpha not in ("prior", "free", "fixed"):
         raise InvalidInputError(
-            f"alpha must be 'prior' (square pixels), 'free' or 'fixed' (alpha = 1); got {alpha!r}",
+            "alpha must be 'prior' (square pixels), 'free' or 'fixed' (alpha = 1); got "
+            f"{shown(alpha)}",
             argument="alpha",
         )
     if alpha == "fixed":
