@@ -9,21 +9,36 @@ The long run of the release checklist raises the example count and draws new exa
     PLANECAM_FUZZ_EXAMPLES=5000 PLANECAM_FUZZ_RANDOM=1 python -m pytest tests/test_fuzz.py -q
 
 The outcome counts (per function and class) are printed at the end of the pytest run.
+
+The newer surfaces of issue 22 are here too: the corners reader and ``planecam calibrate``
+(hostile JSON files), ``calibrate``, ``calibrate_start``, ``cross_validate``, the
+``Calibration``'s formats and ``planecam.detect``'s pattern functions (hostile arguments), and
+the ``planecam ui`` server under a fuzzing client on 127.0.0.1 (random request lines, headers
+and bodies): every answer a well-formed HTTP response with a JSON body and a status below 500,
+the server alive, and no traceback on its stderr.
+
 Scale invariance (object units, pixel units) and origin invariance of the linear solver are
 property tests here too.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
+import json
 import os
+import socket
+import sys
+import tempfile
 import time
 from collections import Counter
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 import planecam as pc
 import pytest
-from conftest import random_scene, rotation_angle
+from conftest import random_scene, rodrigues, rotation_angle
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -398,6 +413,399 @@ def test_the_origin_of_the_object_coordinates_does_not_change_the_camera(
     same_camera(a, b, rtol=rtol)
     scale = np.linalg.norm(a.t) + np.abs(d).max()
     np.testing.assert_allclose(b.t, a.t - a.R @ d, atol=rtol * scale)
+
+
+# ---------------------------------------------------------------------------------------------
+# The newer surfaces (issue 22): the corners reader and `planecam calibrate`, the calibration
+# API, the page's server.
+
+SMALL = settings(SETTINGS, max_examples=max(EXAMPLES // 2, 10))
+
+JSON_VALUES = st.recursive(
+    st.one_of(
+        st.none(),
+        st.booleans(),
+        st.floats(allow_nan=False),
+        st.integers(-(2**70), 2**70),
+        st.sampled_from([10**400, -(10**400), 0, 1, 640, 480, "64", "", "\x00", "a\nb"]),
+        st.text(max_size=8),
+    ),
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=5), st.dictionaries(st.text(max_size=6), inner, max_size=4)
+    ),
+    max_leaves=12,
+)
+
+BOARD = [[float(c), float(r)] for r in range(4) for c in range(5)]
+
+
+def corners_document(rng: np.random.Generator, n_views: int) -> dict[str, Any]:
+    """A valid corners file of ``n_views`` views of a 5 x 4 board by one camera (f = 500,
+    512 x 512, square pixels), tilted 20 to 40 degrees, with 0.2 px of noise."""
+    obj = np.array(BOARD) - [2, 1.5]
+    X = np.c_[obj, np.zeros(len(obj))]
+    K = np.array([[500.0, 0, 255.5], [0, 500.0, 255.5], [0, 0, 1]])
+    views = {}
+    for i in range(n_views):
+        axis = rng.normal(size=3)
+        R = rodrigues(axis / np.linalg.norm(axis) * np.radians(rng.uniform(20, 40)))
+        t = np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(10, 14)])
+        x = (X @ R.T + t) @ K.T
+        img = x[:, :2] / x[:, 2:] + rng.normal(0, 0.2, (len(obj), 2))
+        views[f"v{i}"] = {"image_points": img.tolist(), "image_size": [512, 512]}
+    return {"object_points": obj.tolist(), "views": views}
+
+
+@st.composite
+def hostile_documents(draw: st.DrawFn) -> bytes:
+    """A corners file: valid, or with one value anywhere replaced by a random JSON value, a
+    key duplicated, an encoding changed, cut short or nested deeply."""
+    rng = np.random.default_rng(draw(st.integers(0, 1000)))
+    doc: Any = corners_document(rng, draw(st.integers(1, 5)))
+    change = draw(
+        st.sampled_from(["none", "none", "value", "value", "duplicate", "encoding", "cut"])
+    )
+    if change == "value":
+        path: list[Any] = []
+        node = doc
+        while isinstance(node, (dict, list)) and node and draw(st.integers(0, 3)) > 0:
+            key = draw(
+                st.sampled_from(sorted(node) if isinstance(node, dict) else range(len(node)))
+            )
+            path.append(key)
+            node = node[key]
+        replacement = draw(JSON_VALUES)
+        if not path:
+            doc = replacement
+        else:
+            parent = doc
+            for k in path[:-1]:
+                parent = parent[k]
+            parent[path[-1]] = replacement
+    text = json.dumps(doc)
+    if change == "duplicate" and '"v0": ' in text:
+        text = text.replace('"v0": ', '"v0": {}, "v0": ', 1)
+    data = text.encode()
+    if change == "encoding":
+        data = draw(
+            st.sampled_from(
+                [text.encode("utf-16"), b"\xef\xbb\xbf" + data, data + b"\xff", data[:5] + b"\x00"]
+            )
+        )
+    elif change == "cut":
+        data = data[: draw(st.integers(0, len(data)))]
+    return data
+
+
+def run_cli(argv: list[str]) -> tuple[int, str]:
+    """``planecam ARGV`` in this process: (exit code, stderr)."""
+    from planecam.cli import main
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = main(argv)
+        except SystemExit as e:
+            code = int(e.code or 0)
+    return code, err.getvalue()
+
+
+@SMALL
+@given(data=hostile_documents())
+def test_fuzz_the_corners_reader_and_the_calibrate_command(data: bytes) -> None:
+    from planecam.detect import read_corners_json
+    from planecam.io import read_problem
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "corners.json"
+        path.write_bytes(data)
+        got = call("read_corners_json", lambda: read_corners_json(path))
+        if got is not None:
+            names, objs, imgs, size = got
+            assert len(names) == len(set(names)) == len(objs) == len(imgs)
+            assert all(o.dtype == np.float64 and o.ndim == 2 for o in objs + imgs)
+            assert size is None or (len(size) == 2 and min(size) > 0)
+        view = "v0" if b'"v0"' in data else None
+        call("read_problem", lambda: read_problem(path, view) if view else read_problem(path))
+        start = time.monotonic()
+        code, err = run_cli(["calibrate", str(path), "--model", "none"])
+        assert time.monotonic() - start < TIME_LIMIT
+        OUTCOMES[("planecam calibrate", f"exit {code}")] += 1
+        assert code in (0, 2, 3, 4), err
+        assert "Traceback" not in err and "internal error" not in err
+        assert err == "" or err.count("\n") == 1, err
+
+
+ARRAYISH = st.sampled_from(
+    ["ok", "complex", "masked", "str", "bool", "object", "ragged", "nan", "huge", "1d", "none"]
+)
+
+
+def hostile_points(a: np.ndarray, how: str) -> Any:
+    if how == "complex":
+        return a + 0j
+    if how == "masked":
+        return np.ma.masked_array(a, mask=np.zeros_like(a, dtype=bool))
+    if how == "str":
+        return a.astype(str)
+    if how == "bool":
+        return a > 0
+    if how == "object":
+        return a.astype(object)
+    if how == "ragged":
+        return [list(r) for r in a[:-1]] + [[1.0]]
+    if how == "nan":
+        b = a.copy()
+        b[0, 0] = np.nan
+        return b
+    if how == "huge":
+        return a * 1e40
+    if how == "1d":
+        return a.ravel()
+    if how == "none":
+        return None
+    return a
+
+
+@SMALL
+@given(
+    seed=st.integers(0, 1000),
+    n_views=st.integers(0, 5),
+    obj_how=st.one_of(st.just("ok"), ARRAYISH),
+    img_how=st.one_of(st.just("ok"), ARRAYISH),
+    size=st.one_of(
+        st.just((512, 512)),
+        st.just([512.0, 512.0]),
+        st.sampled_from(["64", b"64", 64, (True, True), (512, 512, 3), (0, 512), None, {}]),
+        st.tuples(FLOAT_OPTION, FLOAT_OPTION),
+    ),
+    model=st.sampled_from(["none", "none", "k1", "bogus", ["k1"], 5]),
+    fix_alpha=st.one_of(st.none(), st.none(), st.just(1.0), FLOAT_OPTION),
+    pp=st.sampled_from([None, None, (255.5, 255.5), (1j, 0), "ab", (np.nan, 0), (1, 2, 3)]),
+    clean=st.booleans(),
+)
+def test_fuzz_the_calibration_api(
+    clean: bool,
+    seed: int,
+    n_views: int,
+    obj_how: str,
+    img_how: str,
+    size: Any,
+    model: Any,
+    fix_alpha: Any,
+    pp: Any,
+) -> None:
+    if clean:  # a well-posed calibration, valid arguments in another form
+        n_views, obj_how, img_how, model, fix_alpha = max(n_views, 3), "ok", "ok", "none", None
+        size = size if size in ((512, 512), [512.0, 512.0]) else np.array([512, 512])
+        pp = pp if pp in (None, (255.5, 255.5)) else [255.5, 255.5]
+    doc = corners_document(np.random.default_rng(seed), max(n_views, 1))
+    obj = np.array(doc["object_points"])
+    views = [
+        (hostile_points(obj, obj_how) if i == 0 else obj, np.array(v["image_points"]))
+        for i, v in enumerate(list(doc["views"].values())[:n_views])
+    ]
+    if views:
+        views[-1] = (views[-1][0], hostile_points(views[-1][1], img_how))
+    kw = {"principal_point": pp, "fix_alpha": fix_alpha}
+    s = call("calibrate_start", lambda: pc.calibrate_start(views, size, **kw))
+    if s is not None:
+        assert s.f > 0 and np.isfinite(s.f)
+    c = call("calibrate", lambda: pc.calibrate(views, size, model=model, **kw))
+    if c is not None:
+        assert c.f > 0 and np.isfinite(c.f) and np.isfinite(c.rms)
+        json.dumps(c.to_dict(), allow_nan=False)
+        for which in ("noise", "jackknife", "bogus", None):
+            call("Calibration.std_of", lambda: c.std_of(which))  # noqa: B023
+        for m in (None, "PINHOLE", "OPENCV", "bogus", 5):
+            call("Calibration.colmap", lambda: c.colmap(model=m))  # noqa: B023
+        with tempfile.TemporaryDirectory() as d:
+            for target in (Path(d) / "c.yaml", None, Path(d) / "no" / "c.yaml", "a\x00b", 3):
+                try:
+                    call("write_opencv_yaml", lambda: pc.write_opencv_yaml(c, target))  # noqa: B023
+                except FileNotFoundError:
+                    pass  # a folder that does not exist: the OS's error, as open() gives
+    cv_kw = {"sizes": (1,), "splits": 2}
+    call("cross_validate", lambda: pc.cross_validate(views, size, model=model, **kw, **cv_kw))
+
+
+@SMALL
+@given(
+    text=st.one_of(
+        st.text(max_size=12), st.sampled_from(["6x5", "100000x100000", "0x5", "6*5", "x", None, 5])
+    ),
+    pattern=st.one_of(
+        st.tuples(st.integers(-3, 200), st.integers(-3, 200)),
+        st.sampled_from([(10**5, 10**5), (6.0, 5), (True, 5), "6x5", None, (6,), (6, 5, 1)]),
+    ),
+    square=st.one_of(st.floats(), st.sampled_from([1, "1", None, True, 10**400, 1e300])),
+    kind=st.sampled_from(["chessboard", "circles", "symmetric_circles", "bogus", None, 3]),
+)
+def test_fuzz_the_pattern_functions(text: Any, pattern: Any, square: Any, kind: Any) -> None:
+    from planecam.detect import board_points, parse_pattern
+
+    got = call("parse_pattern", lambda: parse_pattern(text))
+    if got is not None:
+        assert 4 <= got[0] * got[1] <= 10_000
+    pts = call("board_points", lambda: board_points(pattern, square, kind))
+    if pts is not None:
+        assert pts.ndim == 2 and pts.shape[1] == 2 and np.all(np.isfinite(pts))
+        assert len(pts) <= 10_000
+
+
+# The page's server under a fuzzing client, on loopback only.
+
+GOOD_SOLVE = {
+    "image_points": [[100, 100], [300, 110], [310, 300], [90, 290]],
+    "image_size": [640, 480],
+    "plane": {"kind": "rectangle", "width": 1, "height": 1},
+}
+
+
+@st.composite
+def solve_bodies(draw: st.DrawFn) -> Any:
+    """The page's request, with one field (or option) replaced by a random JSON value."""
+    req: dict[str, Any] = json.loads(json.dumps(GOOD_SOLVE))
+    key = draw(st.sampled_from([*req, "options", "units", "photo", "plane", "none"]))
+    if key == "plane" and draw(st.booleans()):
+        cols = draw(st.one_of(JSON_VALUES, st.integers(-(2**64), 2**64)))
+        req["plane"] = {"kind": "grid", "cols": cols, "rows": 2, "spacing": 1}
+    elif key == "options":
+        name = draw(
+            st.sampled_from(["principal_point", "alpha", "distortion", "sigma", "solver", "cx"])
+        )
+        req["options"] = {name: draw(JSON_VALUES)}
+    elif key != "none":
+        req[key] = draw(JSON_VALUES)
+    return req
+
+
+@st.composite
+def http_requests(draw: st.DrawFn, port: int) -> bytes:
+    own = f"127.0.0.1:{port}"
+    if draw(st.booleans()):  # a well-formed request of the page, its body hostile or not
+        body = json.dumps(draw(solve_bodies())).encode()
+        origin = draw(st.sampled_from(["", f"Origin: http://{own}\r\n"]))
+        return (
+            f"POST /api/solve HTTP/1.1\r\nHost: {own}\r\n{origin}Content-Type: "
+            f"application/json\r\nContent-Length: {len(body)}\r\n\r\n"
+        ).encode() + body
+    method = draw(st.sampled_from(["GET", "POST", "POST", "HEAD", "PUT", "FOO", "", "get"]))
+    path = draw(
+        st.one_of(
+            st.sampled_from(["/", "/api/solve", "/api/solve", "/photo", "/api/config"]),
+            st.sampled_from(["/static/app.js", "/static/../x", "/%00", "*", "/a b", ""]),
+            st.text(max_size=10).map(lambda t: "/" + t),
+        )
+    )
+    version = draw(st.sampled_from(["HTTP/1.1", "HTTP/1.0", "HTTP/1.1", "HTTP/2.0", "", "HTTP/x"]))
+    line = " ".join(p for p in (method, path, version) if p)
+    headers = []
+    host = draw(st.sampled_from([own, own, own, f"localhost:{port}", "evil.example", None, ""]))
+    if host is not None:
+        headers.append(f"Host: {host}")
+    origin = draw(st.sampled_from([None, None, f"http://{own}", "http://evil.example", "null"]))
+    if origin is not None:
+        headers.append(f"Origin: {origin}")
+    ctype = draw(
+        st.sampled_from(["application/json", "application/json; charset=utf-8", "text/plain", None])
+    )
+    if draw(st.integers(0, 5)):
+        headers.append(f"Content-Type: {ctype}")
+    kind = draw(st.sampled_from(["good", "mutated", "json", "bytes", "none"]))
+    if kind == "good":
+        body = json.dumps(GOOD_SOLVE).encode()
+    elif kind == "mutated":
+        body = json.dumps(draw(solve_bodies())).encode()
+    elif kind == "json":
+        body = json.dumps(draw(JSON_VALUES)).encode()
+    elif kind == "bytes":
+        body = draw(st.binary(max_size=64))
+    else:
+        body = b""
+    length = draw(st.sampled_from(["right", "right", "short", "long", "text", "huge", None]))
+    if length == "right":
+        headers.append(f"Content-Length: {len(body)}")
+    elif length == "short":
+        headers.append(f"Content-Length: {max(len(body) - 3, 0)}")
+    elif length == "long":
+        headers.append(f"Content-Length: {len(body) + 10}")
+    elif length == "text":
+        headers.append(
+            "Content-Length: " + draw(st.sampled_from(["abc", "-1", "1e3", " ", "0x10"]))
+        )
+    elif length == "huge":
+        headers.append(f"Content-Length: {10 ** draw(st.integers(7, 40))}")
+    extra = draw(st.lists(st.text(max_size=20), max_size=2))
+    headers.extend(e.replace("\r", "").replace("\n", "") for e in extra)
+    head = line + "\r\n" + "".join(h + "\r\n" for h in headers) + "\r\n"
+    return head.encode("utf-8", "surrogateescape") + body
+
+
+def exchange(port: int, request: bytes) -> bytes:
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall(request)
+        s.shutdown(socket.SHUT_WR)  # the server sees the end of what the client sends
+        out = b""
+        while chunk := s.recv(65536):
+            out += chunk
+    return out
+
+
+def check_http_answer(request: bytes, answer: bytes) -> None:
+    head, sep, body = answer.partition(b"\r\n\r\n")
+    assert sep, f"not an HTTP response: {answer[:200]!r} to {request[:200]!r}"
+    lines = head.decode("latin-1").split("\r\n")
+    proto, status, *_ = lines[0].split(" ", 2)
+    assert proto in ("HTTP/1.0", "HTTP/1.1") and status.isdigit(), lines[0]
+    fields = dict(ln.split(": ", 1) for ln in lines[1:])
+    code = int(status)
+    assert code < 500, (code, body[:300], request[:300])
+    OUTCOMES[("planecam ui", f"HTTP {code}")] += 1
+    if code == 204 or request.startswith(b"HEAD "):
+        return
+    assert int(fields["Content-Length"]) == len(body)
+    if code != 200 or fields["Content-Type"].startswith("application/json"):
+        assert fields["Content-Type"].startswith("application/json"), (code, fields)
+        json.loads(body)
+
+
+def test_fuzz_the_page_server_on_loopback(monkeypatch: pytest.MonkeyPatch) -> None:
+    from planecam.ui import server
+
+    monkeypatch.setattr(server.Handler, "timeout", 0.5)
+    monkeypatch.setattr(server, "REQUEST_DEADLINE", 2.0)
+    photo = Path(__file__).parent.parent / "examples" / "chessboard" / "left13.jpg"
+    stderr = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", stderr)
+    srv = server.start(photo=photo, quiet=False)
+    port = srv.server_address[1]
+    assert srv.server_address[0] == "127.0.0.1"
+
+    @settings(SETTINGS, max_examples=max(3 * EXAMPLES, 60))
+    @given(data=st.data())
+    def one(data: st.DataObject) -> None:
+        request = data.draw(http_requests(port))
+        start = time.monotonic()
+        answer = exchange(port, request)
+        assert time.monotonic() - start < TIME_LIMIT
+        if answer == b"" and not request.strip(b"\r\n"):
+            return  # nothing sent, nothing answered
+        check_http_answer(request, answer)
+
+    try:
+        one()
+        # The server is still alive and answers the page.
+        answer = exchange(
+            port, f"GET /api/config HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n\r\n".encode()
+        )
+        assert answer.startswith(b"HTTP/1.0 200")
+    finally:
+        srv.shutdown()
+        srv.server_close()
+    log = stderr.getvalue()
+    assert "Traceback" not in log, log[-3000:]
+    assert "internal error" not in log, log[-3000:]
 
 
 def test_the_harness_saw_every_outcome() -> None:
