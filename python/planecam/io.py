@@ -149,7 +149,8 @@ def parse_json(text: str, source: str, argument: str = "input") -> Any:
         raise InvalidInputError(f"{source}: not valid JSON ({e})", argument=argument) from None
     except RecursionError:
         raise InvalidInputError(
-            f"{source}: JSON nested too deeply to read (a view needs 4 levels)", argument
+            f"{source}: JSON nested too deeply to read (planecam's formats need 5 levels at most)",
+            argument,
         ) from None
     except ValueError as e:  # e.g. integers beyond Python's digit limit
         raise InvalidInputError(f"{source}: not usable JSON ({e})", argument=argument) from None
