@@ -14,13 +14,14 @@ photo's are listed in ``Detections.failed`` with the reason; they do not stop th
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import json
 import math
 import os
 import sys
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -301,6 +302,27 @@ def _tiff_dimensions(fh: Any, big: bool, offset: int) -> tuple[int, int] | None:
     return None
 
 
+@contextlib.contextmanager
+def _quiet_stderr() -> Iterator[None]:
+    """File descriptor 2 sent to a scratch file for the duration (the decoders' C libraries
+    write their warnings there, past Python's sys.stderr); as is when it cannot be moved."""
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError, AttributeError):
+        yield
+        return
+    try:
+        with tempfile.TemporaryFile() as scratch:
+            os.dup2(scratch.fileno(), 2)
+            try:
+                yield
+            finally:
+                os.dup2(saved, 2)
+    finally:
+        os.close(saved)
+
+
 def _read_image(cv2: Any, path: Path) -> tuple[Any, str]:
     """(grayscale image or None, the reason it is not loaded): refused by its header's
     dimensions beyond :data:`MAX_IMAGE_PIXELS` before decoding; the decoder's warnings (OpenCV's,
@@ -316,17 +338,11 @@ def _read_image(cv2: Any, path: Path) -> tuple[Any, str]:
             f"is {dims[0]}x{dims[1]} pixels by its header, more than the {MAX_IMAGE_PIXELS:,} "
             "pixels planecam decodes; not loaded"
         )
-    with tempfile.TemporaryFile() as captured:
-        sys.stderr.flush()
-        saved = os.dup(2)
-        os.dup2(captured.fileno(), 2)
+    with _quiet_stderr():
         try:
             img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
         except cv2.error:
             img = None
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
     if img is None:
         return None, "could not be read as an image"
     return img, ""
