@@ -795,6 +795,9 @@ def test_fuzz_the_page_server_on_loopback(monkeypatch: pytest.MonkeyPatch) -> No
 
     try:
         one()
+        # Found by the random runs: an empty request line before headers (closed silently).
+        for request in (b"\r\nHost: x\r\n\r\n", b"\r\n\r\n"):
+            check_http_answer(request, exchange(port, request))
         # The server is still alive and answers the page.
         answer = exchange(
             port, f"GET /api/config HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n\r\n".encode()

@@ -167,7 +167,7 @@ def normalize_views(views: Any) -> tuple[list[F64], list[F64]]:
     shared = False
     if len(views) == 2:
         try:
-            first = np.asarray(views[0], dtype=np.float64)
+            first = np.asarray(views[0])  # its shape only: the dtype is checked below
             shared = first.ndim == 2 and first.shape[1] in (2, 3) and first.shape[0] != 2
         except (TypeError, ValueError):
             shared = False

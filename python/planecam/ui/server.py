@@ -192,6 +192,15 @@ class Handler(BaseHTTPRequestHandler):
     def log_error(self, format: str, *args: Any) -> None:  # noqa: A002
         self.log_message(format, *args)
 
+    def parse_request(self) -> bool:
+        """The standard library's, and an empty request line is a 400 (it closes silently)."""
+        if not getattr(self, "raw_requestline", b"").strip():
+            self.command, self.request_version = "", self.default_request_version
+            self.requestline = ""
+            self.send_error(HTTPStatus.BAD_REQUEST, "the request line is empty")
+            return False
+        return super().parse_request()
+
     def send_error(self, code: int, message: str | None = None, explain: str | None = None) -> None:
         """The standard library's protocol errors, as JSON: a malformed request line or
         headers (400, 414, 431), an unknown method (405, not 501), an HTTP version other than
