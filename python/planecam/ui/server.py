@@ -37,7 +37,7 @@ from urllib.parse import urlsplit
 
 from .._errors import InvalidInputError, PlanecamError
 from .._planecam import __version__
-from ..io import parse_json
+from ..io import check_input_file, parse_json
 from . import api
 
 #: The largest request body, bytes (10 000 points of JSON take about 400 kB).
@@ -428,8 +428,10 @@ def start(port: int = 0, photo: Path | None = None, quiet: bool = True) -> UISer
 def run(photo: Path | None, port: int, open_browser: bool) -> int:
     """``planecam ui``: serves until Ctrl-C."""
     if photo is not None:
-        if not photo.is_file():
-            raise InvalidInputError(f"{photo}: no such file", argument="photo")
+        try:
+            check_input_file(photo)  # a named pipe would block the first /photo
+        except InvalidInputError as e:
+            raise InvalidInputError(str(e), argument="photo") from None
         if photo.suffix.lower() not in PHOTO_TYPES:
             raise InvalidInputError(
                 f"{photo}: the page loads JPEG and PNG photos", argument="photo"
