@@ -8,8 +8,10 @@
 - Circle grids: ``cv2.findCirclesGrid``, asymmetric (``kind="circles"``) or symmetric
   (``kind="symmetric_circles"``).
 
-Photos where the pattern is not found, that do not load, or whose size differs from the first
-photo's are listed in ``Detections.failed`` with the reason; they do not stop the others.
+Photos where the pattern is not found, that do not load, whose header declares more than
+:data:`MAX_IMAGE_PIXELS` (refused before decoding), or whose size differs from the first photo's
+are listed in ``Detections.failed`` with the reason; they do not stop the others. The decoders'
+own warnings (OpenCV's log, libjpeg's "Corrupt JPEG data") are kept off stderr.
 """
 
 from __future__ import annotations
