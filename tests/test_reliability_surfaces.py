@@ -505,6 +505,7 @@ def test_every_error_is_a_planecam_error(tmp_path):
         lambda: pc.cross_validate(views, (640, 480), splits=2.5),
         lambda: pc.cross_validate(views, (640, 480), seed="x"),
         lambda: pc.cross_validate(views, (640, 480), params=("f", "k9")),
+        lambda: pc.cross_validate(views, (640, 480), splits=2, bogus=1),
         lambda: c.colmap(model=5),
         lambda: c.colmap(camera_id="1"),
         lambda: c.std_of("bogus"),

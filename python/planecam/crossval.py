@@ -219,9 +219,18 @@ def cross_validate(
     :data:`KNOWN_PARAMS`."""
     sizes, splits, seed, params = _check_arguments(sizes, splits, seed, params, label, calibrate)
     if calibrate is None:
+        import inspect
+
         from ._calibrate import calibrate as default
 
         calibrate = default
+        known = set(inspect.signature(default).parameters) - {"views", "image_size"}
+        unknown = sorted(set(kwargs) - known)
+        if unknown:
+            raise InvalidTypeError(
+                f"{unknown[0]} is not an option of calibrate (options: {', '.join(sorted(known))})",
+                argument=unknown[0],
+            )
     if isinstance(views, (str, bytes)) or not isinstance(views, Sequence):
         raise InvalidTypeError(
             "views must be a list of (object_points, image_points) pairs", argument="views"
