@@ -498,6 +498,7 @@ def test_the_array_and_option_rules_hold_for_calibrate_and_calibrate_start(
 
 
 def test_every_error_is_a_planecam_error(tmp_path):
+    pytest.importorskip("cv2")
     views = six_views()
     c = pc.calibrate(views, (640, 480), model="k1")
     calls = [
@@ -517,6 +518,8 @@ def test_every_error_is_a_planecam_error(tmp_path):
         lambda: board_points((6, 5), square="1"),
         lambda: board_points(None),
         lambda: read_corners_json(None),
+        lambda: detect(5, "6x5"),
+        lambda: detect(str(tmp_path), "6x5", progress=3),
     ]
     for i, fn in enumerate(calls):
         with pytest.raises(pc.PlanecamError) as e:

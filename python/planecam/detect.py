@@ -403,9 +403,20 @@ def detect(
     ``"auto"`` (sector-based, then classic), ``"sb"`` or ``"classic"``. ``progress=True`` draws
     a progress bar on stderr (or pass a stream)."""
     cv2 = _cv2()
-    if method not in ("auto", "sb", "classic"):
+    if not isinstance(progress, bool) and not callable(getattr(progress, "write", None)):
+        raise InvalidTypeError(
+            f"progress must be True, False or a stream; got {type(progress).__name__}",
+            argument="progress",
+        )
+    if not isinstance(images, (str, Path, Sequence)) or isinstance(images, bytes):
+        raise InvalidTypeError(
+            "images must be a folder, a glob, a file or a list of them; got "
+            f"{type(images).__name__}",
+            argument="images",
+        )
+    if not isinstance(method, str) or method not in ("auto", "sb", "classic"):
         raise InvalidInputError(
-            f"method must be auto, sb or classic; got {method!r}", argument="method"
+            f"method must be auto, sb or classic; got {method!r:.40}", argument="method"
         )
     if isinstance(pattern, str):
         pattern = parse_pattern(pattern)
