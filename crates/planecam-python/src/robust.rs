@@ -11,12 +11,11 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
+use crate::convert::{fmt_vec, g, read_array, read_image_points, read_object_points, read_pair};
+use crate::errors::{shape_error, to_py_err};
+use crate::options::solve_options;
 use crate::options::{detached, finish, flag, optional_number, whole, Given, Signals};
 use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
-use crate::{
-    fmt_vec, g, read_array, read_image_points, read_object_points, read_pair, shape_error,
-    solve_options, to_py_err, ObjectPoints,
-};
 
 /// The most samples `estimate_robust` may draw (`max_iterations`): about 10 s of sampling.
 pub const MAX_SAMPLES: usize = 10_000_000;
@@ -91,8 +90,22 @@ estimate_result_class!(PyRobustEstimate, {
     }
     /// Samples drawn.
     #[getter]
-    fn iterations(&self) -> usize {
-        self.inner.iterations
+    fn samples(&self) -> usize {
+        self.inner.samples
+    }
+    /// Deprecated alias of `samples` (it counts samples, not iterations): emits a
+    /// `DeprecationWarning`.
+    #[getter]
+    fn iterations(&self, py: Python<'_>) -> PyResult<usize> {
+        let category = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+        PyErr::warn(
+            py,
+            &category,
+            c"RobustEstimate.iterations is deprecated: use RobustEstimate.samples (it counts \
+              samples drawn)",
+            1,
+        )?;
+        Ok(self.inner.samples)
     }
     /// Samples refused before scoring, by cause ("collinear", "behind_camera",
     /// "degenerate", "no_real_solution", "f_range", "alpha_range"), and "scored".
@@ -121,7 +134,7 @@ estimate_result_class!(PyRobustEstimate, {
         let sd = e.std();
         format!(
             "RobustEstimate(f={} ± {}, alpha={} ± {}, principal_point=({}, {}), rvec={}, t={}, \
-             reprojection_error={}, n_inliers={} of {}, iterations={})",
+             reprojection_error={}, n_inliers={} of {}, samples={})",
             g(e.intrinsics.f),
             g(sd[0]),
             g(e.intrinsics.alpha),
@@ -133,7 +146,7 @@ estimate_result_class!(PyRobustEstimate, {
             g(e.reprojection_rms),
             r.n_inliers,
             r.inliers.len(),
-            r.iterations,
+            r.samples,
         )
     }
 });
@@ -263,13 +276,8 @@ fn estimate_robust(
     let scores = scores.as_deref();
     // Ctrl-C is honoured during the sampling and the final refinement (planecam::interrupt).
     let signals = Signals::default();
-    let result = detached(py, "estimate_robust", || match &object {
-        ObjectPoints::Plane(o) => {
-            planecam::robust::estimate_robust_interruptible(o, &image, pp, scores, &opts, &signals)
-        }
-        ObjectPoints::Space(o) => planecam::robust::estimate_robust_3d_interruptible(
-            o, &image, pp, scores, &opts, &signals,
-        ),
+    let result = detached(py, "estimate_robust", || {
+        planecam::estimate_robust(object.points(), &image, pp, scores, &opts, &signals)
     })?;
     match result {
         Err(Error::Interrupted) => {
@@ -285,5 +293,20 @@ fn estimate_robust(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRobustEstimate>()?;
     m.add_function(wrap_pyfunction!(estimate_robust, m)?)?;
+    // The defaults the signature shows, from the core (tests/test_signature_defaults.py).
+    let defaults = RobustOptions::default();
+    m.add("DEFAULT_ROBUST_THRESHOLD", defaults.threshold)?;
+    m.add("DEFAULT_ROBUST_CONFIDENCE", defaults.confidence)?;
+    m.add("DEFAULT_ROBUST_MAX_ITERATIONS", defaults.max_iterations)?;
+    m.add("DEFAULT_ROBUST_ALPHA_RANGE", defaults.alpha_range)?;
+    m.add("DEFAULT_ROBUST_MIN_INLIERS", defaults.min_inliers)?;
+    m.add(
+        "DEFAULT_ROBUST_LOCAL_OPTIMIZATION",
+        defaults.local_optimization,
+    )?;
+    m.add(
+        "DEFAULT_ROBUST_REFINE_ITERATIONS",
+        defaults.estimate.max_iterations,
+    )?;
     Ok(())
 }

@@ -7,6 +7,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector2;
 use planecam::camera::Intrinsics;
+use planecam::interrupt::Never;
 use planecam::sim::{general_scene, GeneralSceneSpec, Rng, Scene};
 use planecam::{
     estimate, estimate_robust, homography, solve_p4p, solvers, DistortionModel, EstimateOptions,
@@ -56,7 +57,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % SCENES;
             let (s, pp) = &four[k];
-            solve_p4p(black_box(&s.object), black_box(&s.image), *pp, &opts)
+            solve_p4p(
+                black_box(&s.object),
+                black_box(&s.image),
+                *pp,
+                &opts,
+                &Never,
+            )
         })
     });
     // What the 150 ns target names: H, f, alpha, R, t (no input checks, no
@@ -82,7 +89,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % SCENES;
             let (s, pp) = &fifty[k];
-            solve_p4p(black_box(&s.object), black_box(&s.image), *pp, &opts)
+            solve_p4p(
+                black_box(&s.object),
+                black_box(&s.image),
+                *pp,
+                &opts,
+                &Never,
+            )
         })
     });
     // The maximum-likelihood estimate iterates only on noisy data: 0.5 px Gaussian noise.
@@ -101,7 +114,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % SCENES;
             let (s, pp) = &fifty[k];
-            estimate(black_box(&s.object), black_box(&noisy[k]), *pp, &eopts)
+            estimate(
+                black_box(&s.object),
+                black_box(&noisy[k]),
+                *pp,
+                &eopts,
+                &Never,
+            )
         })
     });
     // Real-photo model: the principal point under a prior (24 px) and k1 under its prior, with
@@ -124,7 +143,13 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 k = (k + 1) % SCENES;
                 let (s, pp) = &fifty[k];
-                estimate(black_box(&s.object), black_box(&noisy[k]), *pp, &sizes[k])
+                estimate(
+                    black_box(&s.object),
+                    black_box(&noisy[k]),
+                    *pp,
+                    &sizes[k],
+                    &Never,
+                )
             })
         },
     );
@@ -160,9 +185,18 @@ fn bench(c: &mut Criterion) {
         threshold: 4.0,
         ..RobustOptions::default()
     };
-    let r = estimate_robust(&s.object, &image, pp, None, &ropts).expect("solvable");
+    let r = estimate_robust(&s.object, &image, pp, None, &ropts, &Never).expect("solvable");
     c.bench_function("estimate_robust 1000 points, 50 % outliers, 1 px", |b| {
-        b.iter(|| estimate_robust(black_box(&s.object), black_box(&image), pp, None, &ropts))
+        b.iter(|| {
+            estimate_robust(
+                black_box(&s.object),
+                black_box(&image),
+                pp,
+                None,
+                &ropts,
+                &Never,
+            )
+        })
     });
     let (io, ii): (Vec<_>, Vec<_>) = s
         .object
@@ -173,7 +207,7 @@ fn bench(c: &mut Criterion) {
         .map(|((p, q), _)| (*p, *q))
         .unzip();
     c.bench_function("estimate (LM) on those 500 inliers", |b| {
-        b.iter(|| estimate(black_box(&io), black_box(&ii), pp, &eopts))
+        b.iter(|| estimate(black_box(&io), black_box(&ii), pp, &eopts, &Never))
     });
 }
 
