@@ -539,3 +539,44 @@ def test_board_points_is_bounded_and_checks_its_arguments():
     assert time.monotonic() - t0 < 0.1
     assert board_points((6, 5), 2.0, "circles").shape == (30, 2)
     assert np.all(np.isfinite(board_points((100, 100), 1e27)))
+
+
+def test_project_points_refuses_what_is_not_a_camera_pose():
+    """The issue's examples: NaN in R or t gave NaN pixels, zeros, 2 I and a reflection were
+    taken as rotations, and K[2, 2] rescaled K (cv2.projectPoints ignores it: 400 px apart)."""
+    K = np.array([[800.0, 0, 320], [0, 800, 240], [0, 0, 1]])
+    X = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.5]])
+    R, t = np.eye(3), np.array([0.0, 0.0, 5.0])
+    assert np.all(np.isfinite(pc.project_points(X, K, None, R, t)))
+    nan_r = R.copy()
+    nan_r[0, 0] = np.nan
+    nan_t = t.copy()
+    nan_t[1] = np.nan
+    reflection = np.diag([1.0, 1.0, -1.0])
+    for kw, argument in [
+        ({"R": nan_r}, "R"),
+        ({"R": np.zeros((3, 3))}, "R"),
+        ({"R": 2 * np.eye(3)}, "R"),
+        ({"R": reflection}, "R"),
+        ({"t": nan_t}, "t"),
+        ({"K": K * 2}, "K"),
+    ]:
+        args = {"R": R, "t": t, "K": K, **kw}
+        with pytest.raises(pc.InvalidInputError) as e:
+            pc.project_points(X, args["K"], None, args["R"], args["t"])
+        assert e.value.argument == argument, (kw, str(e.value))
+
+
+def test_min_inliers_larger_than_the_points_is_refused_not_lowered():
+    from conftest import project, rodrigues
+
+    K = np.array([[800.0, 0, 320], [0, 800, 240], [0, 0, 1]])
+    obj = np.array([[x, y] for x in range(4) for y in range(3)], dtype=float)
+    img = project(
+        K, rodrigues([0.3, 0.2, 0.1]), np.array([-1.5, -1.0, 8.0]), np.c_[obj, 0 * obj[:, 0]]
+    )
+    assert pc.estimate_robust(obj, img, (320, 240), min_inliers=12).f > 0
+    for m in (13, 10**18):
+        with pytest.raises(pc.InvalidInputError) as e:
+            pc.estimate_robust(obj, img, (320, 240), min_inliers=m)
+        assert e.value.argument == "min_inliers"

@@ -276,7 +276,9 @@ def project_points(
 ) -> _F64:
     """Pixels (N, 2) of object points (N, 3), or (N, 2) on the plane z = 0, seen by the camera
     K with distortion dist (k1, k2, p1, p2, k3; None for none) at pose X_cam = R X + t, as
-    cv2.projectPoints."""
+    cv2.projectPoints. Refused (InvalidInputError naming the argument): an R that is not a
+    rotation (NaN, R^T R off I by more than 1e-6, a reflection), a t with NaN or inf, K[2, 2]
+    != 1 (which cv2.projectPoints ignores)."""
 
 def undistort_points(image_points: _ArrayLike, K: _ArrayLike, dist: _ArrayLike | None) -> _F64:
     """Undistorted pixel coordinates (N, 2) of image points, as cv2.undistortPoints with P=K,
@@ -383,7 +385,8 @@ def estimate_robust(
     seed (default 0). Defaults: threshold 3.0 px, confidence 0.9999, max_iterations 100000,
     alpha_range (0.5, 2.0), min_inliers 8, f_range 0.1 to 100 times the RMS distance of the
     image points from the principal point. Raises NoModelError when no camera has min_inliers
-    inliers within threshold pixels."""
+    inliers within threshold pixels; a min_inliers given larger than N is an InvalidInputError
+    (the default 8 is lowered to N)."""
 
 def paper_setup() -> dict[str, Any]:
     """The paper's set-up (section 5) and the experiment's defaults: ``f``, ``alpha``,

@@ -225,6 +225,7 @@ fn estimate_robust(
     let f_range = range(py, Arg::FRange, f_range, None)?;
     let alpha_range =
         range(py, Arg::AlphaRange, alpha_range, Some(DEFAULT_ALPHA_RANGE))?.unwrap_or_default();
+    let min_inliers_given = min_inliers.is_some_and(|o| !o.is_none());
     let min_inliers = whole(
         py,
         "min_inliers",
@@ -248,6 +249,19 @@ fn estimate_robust(
     let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
     let object = read_object_points(py, object_points)?;
     let image = read_image_points(py, image_points)?;
+    if min_inliers_given && min_inliers > image.len() {
+        // A support larger than the data can never be reached: say so rather than lower it.
+        return Err(to_py_err(
+            py,
+            Error::InvalidOption {
+                option: "min_inliers",
+                problem: format!(
+                    "must be at most the number of correspondences ({}); got {min_inliers}",
+                    image.len()
+                ),
+            },
+        ));
+    }
     // The principal point as in `estimate`: known if given, else under a prior at the centre.
     let (pp, pp_sigma, size) =
         crate::estimate::principal_point_setup(py, principal_point, image_size, None)?;
