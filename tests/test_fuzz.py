@@ -653,6 +653,49 @@ def test_fuzz_the_pattern_functions(text: Any, pattern: Any, square: Any, kind: 
         assert len(pts) <= 10_000
 
 
+@SMALL
+@given(
+    scene=scenes(),
+    r_change=st.sampled_from(["none", "none", "nan", "zeros", "scaled", "reflection", "sheared"]),
+    t_change=st.sampled_from(["none", "none", "nan", "inf", "behind"]),
+    k_change=st.sampled_from(["none", "none", "k22", "skew", "negative"]),
+    min_inliers=st.one_of(st.none(), st.integers(-2, 20), st.just(10**18)),
+)
+def test_fuzz_project_points_and_min_inliers(
+    scene: Any, r_change: str, t_change: str, k_change: str, min_inliers: Any
+) -> None:
+    R, t, K = np.array(scene.R, dtype=float), np.array(scene.t, dtype=float), scene.K.copy()
+    if r_change == "nan":
+        R[1, 2] = np.nan
+    elif r_change == "zeros":
+        R = np.zeros((3, 3))
+    elif r_change == "scaled":
+        R = 2 * R
+    elif r_change == "reflection":
+        R = R @ np.diag([1.0, 1.0, -1.0])
+    elif r_change == "sheared":
+        R[0, 1] += 1e-3
+    if t_change in ("nan", "inf"):
+        t[0] = np.nan if t_change == "nan" else np.inf
+    elif t_change == "behind":
+        t = -t
+    if k_change == "k22":
+        K = K * 2
+    elif k_change == "skew":
+        K[0, 1] = 1.0
+    elif k_change == "negative":
+        K[0, 0] = -K[0, 0]
+    q = call("project_points", lambda: pc.project_points(scene.obj, K, None, R, t))
+    if q is not None:
+        assert r_change == t_change == k_change == "none"
+        np.testing.assert_allclose(q, scene.img, rtol=1e-9, atol=1e-6)
+    kw = {} if min_inliers is None else {"min_inliers": min_inliers}
+    e = call("estimate_robust", lambda: pc.estimate_robust(scene.obj, scene.img, scene.pp, **kw))
+    if e is not None:
+        assert min_inliers is None or 4 <= min_inliers <= len(scene.obj)
+        check_camera(e, scene.obj)
+
+
 # The page's server under a fuzzing client, on loopback only.
 
 GOOD_SOLVE = {
