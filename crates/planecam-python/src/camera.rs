@@ -65,7 +65,7 @@ fn check_rotation(py: Python<'_>, r: &Matrix3<f64>) -> PyResult<()> {
         ));
     }
     let off = (r.transpose() * r - Matrix3::identity()).abs().max();
-    if !(off <= ROTATION_TOL) {
+    if off > ROTATION_TOL {
         return Err(invalid(
             py,
             Arg::Rotation,
@@ -75,7 +75,7 @@ fn check_rotation(py: Python<'_>, r: &Matrix3<f64>) -> PyResult<()> {
             ),
         ));
     }
-    if !(r.determinant() > 0.0) {
+    if r.determinant() <= 0.0 {
         return Err(invalid(
             py,
             Arg::Rotation,
