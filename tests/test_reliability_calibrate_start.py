@@ -4,10 +4,10 @@ square pixels, the principal point at the image centre, 1 px of Gaussian noise, 
 
 With the principal point given, the calibration finds f = 802 at an RMS of 1.366 px. Estimated
 freely, Zhang's closed form starts at f = 208 (the small boards' homographies are mostly noise)
-and the refinement stops at f = 729 +- 7 at an RMS of 1.59 px: a wrong minimum, 10 std from the
-truth (seeds 2 and 3 stop at f = 822 and 825, 4 std off, reported converged). The core's start
-is to be made robust (weighting the views, or several starts keeping the lowest cost); until
-then this test is an expected failure."""
+and a refinement from it alone stops at f = 729 +- 7 at an RMS of 1.59 px: a wrong minimum, 10
+std from the truth. The calibration therefore also refines from eq. (10) at the image centre
+(principal point held there first, then free) whenever the two closed forms disagree on f by
+more than 25 %, and keeps the lower cost: f = 802.1 +- 1.7 at 1.366 px, with a warning."""
 
 from __future__ import annotations
 
@@ -62,11 +62,12 @@ def test_the_reference_with_the_principal_point_given_is_right(views_and_referen
     assert ref.rms < 1.4
 
 
-@pytest.mark.xfail(strict=True, reason="issue 22: calibrate start depends on its worst views")
 def test_the_calibration_of_mixed_board_sizes_does_not_depend_on_its_worst_views(
     views_and_reference,
 ):
     views, ref = views_and_reference
     c = pc.calibrate(views, SIZE)
+    assert c.converged and c.start["method"] == "eq10_centre"
+    assert any("mostly noise" in w for w in c.warnings), c.warnings
     assert abs(c.f - F) <= 3 * c.std["f"], f"f = {c.f:.1f} +- {c.std['f']:.1f}"
     assert c.rms <= 1.02 * ref.rms, f"RMS {c.rms:.4f} px, {ref.rms:.4f} with the principal point"

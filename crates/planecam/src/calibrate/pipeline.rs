@@ -19,13 +19,14 @@
 //! Which one the result reports is [`super::Uncertainty`]; see its documentation for the default
 //! and the measurement behind it.
 
-use nalgebra::Vector2;
+use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::options::{check, modes, CalibrateOptions};
 use super::outliers::all_residuals;
+use super::refinement::Fit;
 use super::refinement::{pose_left_out, refine_rejecting};
 use super::result::Calibration;
-use super::start::{calibration_start, StartOptions};
+use super::start::{calibration_start, StartMethod, StartOptions};
 use super::uncertainty::spread;
 use super::views::prepare_views;
 use crate::camera::Camera;
@@ -33,6 +34,54 @@ use crate::error::Result;
 use crate::interrupt::Interrupt;
 use crate::observations::View;
 use crate::refine::Pose;
+
+/// The largest ratio between the f of Zhang's closed form and that of eq. (10) at the image
+/// centre below which only Zhang's start is refined.
+pub const SECOND_START_F_RATIO: f64 = 1.25;
+
+/// A pose of the closed-form start.
+fn pose((rotation, translation): (Matrix3<f64>, Vector3<f64>)) -> Pose {
+    Pose {
+        rotation,
+        translation,
+    }
+}
+
+/// The joint refinement (with the outlier rounds) from a start: the camera and per view its
+/// pose (`None` for views without one).
+#[allow(clippy::too_many_arguments)]
+fn refine_from(
+    camera: Camera,
+    poses: Vec<Option<Pose>>,
+    plane_views: &[super::views::PlaneView],
+    modes: crate::refine::Modes,
+    opts: &CalibrateOptions,
+    interrupt: &dyn Interrupt,
+    warnings: &mut Vec<String>,
+) -> Result<Fit> {
+    let mut camera = camera;
+    if let Some(a) = opts.alpha.known() {
+        camera.intrinsics.alpha = a;
+    }
+    refine_rejecting(plane_views, camera, poses, modes, opts, interrupt, warnings)
+}
+
+/// The mean squared residual (px^2) of a fit over the points it used.
+fn mean_cost(fit: &Fit, plane_views: &[super::views::PlaneView]) -> f64 {
+    let residuals = all_residuals(&fit.camera, &fit.poses, plane_views);
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (i, idx, _, _) in &fit.active.views {
+        for &j in idx {
+            sum += residuals[*i][j].norm_squared();
+            n += 1;
+        }
+    }
+    if n == 0 {
+        f64::INFINITY
+    } else {
+        sum / n as f64
+    }
+}
 
 /// Calibrates one camera from several views of a plane (see the module docs). `image_size` is
 /// (width, height) in pixels. `interrupt` is asked between refinement steps
@@ -57,29 +106,80 @@ pub fn calibrate(
     )?;
     let modes = modes(opts);
     let mut warnings = start.warnings.clone();
-    let mut camera = Camera::pinhole(start.intrinsics);
-    if let Some(a) = opts.alpha.known() {
-        camera.intrinsics.alpha = a;
-    }
-    let poses: Vec<Option<Pose>> = start
-        .poses
-        .iter()
-        .map(|p| {
-            p.map(|(rotation, translation)| Pose {
-                rotation,
-                translation,
-            })
-        })
-        .collect();
-    let mut fit = refine_rejecting(
+    let mut fit = refine_from(
+        Camera::pinhole(start.intrinsics),
+        start.poses.iter().map(|p| p.map(pose)).collect(),
         &plane_views,
-        camera,
-        poses,
         modes,
         opts,
         interrupt,
         &mut warnings,
     )?;
+    // A closed form that depends on its worst views (the homographies of small, distant boards
+    // are mostly noise and pull Zhang's conic far off) must not decide the answer: where the
+    // start from eq. (10) with the principal point at the image centre disagrees with it on f
+    // by more than SECOND_START_F_RATIO, both are refined and the lower cost is kept.
+    let mut start = start;
+    if opts.principal_point.is_none() && start.method == StartMethod::Zhang {
+        let centre = crate::camera::principal_point_from_image_size(image_size.x, image_size.y)?;
+        let other = calibration_start(
+            &plane_views,
+            image_size,
+            &StartOptions {
+                principal_point: Some(centre),
+                fix_alpha: opts.alpha.known(),
+                degeneracy_tol: opts.degeneracy_tol,
+            },
+        );
+        if let Ok(mut other) = other {
+            let ratio = other.intrinsics.f / start.intrinsics.f;
+            if !(ratio.max(1.0 / ratio) <= SECOND_START_F_RATIO) {
+                // As OpenCV's initialisation: the principal point held at the centre first,
+                // then free from there.
+                let mut other_warnings = Vec::new();
+                let mut held = modes;
+                held.0[2] = crate::refine::Mode::Fixed;
+                held.0[3] = crate::refine::Mode::Fixed;
+                let first = refine_from(
+                    Camera::pinhole(other.intrinsics),
+                    other.poses.iter().map(|p| p.map(pose)).collect(),
+                    &plane_views,
+                    held,
+                    opts,
+                    interrupt,
+                    &mut Vec::new(),
+                )?;
+                let alt = refine_from(
+                    first.camera,
+                    first.poses.clone(),
+                    &plane_views,
+                    modes,
+                    opts,
+                    interrupt,
+                    &mut other_warnings,
+                )?;
+                let (a, b) = (mean_cost(&fit, &plane_views), mean_cost(&alt, &plane_views));
+                if b < a {
+                    warnings = start.warnings.clone();
+                    warnings.extend(other_warnings);
+                    warnings.push(format!(
+                        "Zhang's closed form started at f = {:.1} px and refined to an RMS of {:.3} px; \
+                         the start from eq. (10) at the image centre (f = {:.1} px), refined with \
+                         the principal point held there and then free, reached {:.3} px and is \
+                         kept: some views' homographies are mostly noise (small or distant \
+                         boards)",
+                        start.intrinsics.f,
+                        a.sqrt(),
+                        other.intrinsics.f,
+                        b.sqrt()
+                    ));
+                    other.method = StartMethod::Eq10Centre;
+                    fit = alt;
+                    start = other;
+                }
+            }
+        }
+    }
     if !fit.converged {
         warnings.push(format!(
             "the refinement stopped at max_iterations = {} before converging",
