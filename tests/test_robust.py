@@ -188,3 +188,15 @@ def test_cli_robust_finds_the_corrupted_corners(tmp_path, capsys):
     assert main(["solve", str(path), "--robust"]) == 0
     assert "robust: 28 inliers" in capsys.readouterr().out
     assert main(["solve", str(path), "--robust", "--linear"]) == 2
+
+
+def test_fewer_points_than_min_inliers_is_said_not_silent():
+    """With 6 points and the default min_inliers = 8 the search needs every point an inlier;
+    the result says so instead of lowering min_inliers without a word."""
+    s = scene(3, 6, 0.0, 0.0)
+    r = pc.estimate_robust(s["obj"], s["img"], principal_point=PP)
+    assert r.n_inliers == 6
+    assert any("fewer than min_inliers = 8" in w for w in r.warnings), r.warnings
+    s = scene(3, 20, 0.0, 0.0)
+    r = pc.estimate_robust(s["obj"], s["img"], principal_point=PP)
+    assert not any("min_inliers" in w for w in r.warnings), r.warnings

@@ -210,4 +210,15 @@ fn sample_and_finish<P: Copy>(
                 .map_or(f64::INFINITY, |uv| (uv - image[i]).norm_squared())
         },
     )
+    .map(|mut r| {
+        // Fewer points than min_inliers: the search needed all of them (said, not silent).
+        if image.len() < opts.min_inliers {
+            r.estimate.warnings.push(format!(
+                "only {} points, fewer than min_inliers = {}: a camera was accepted only with                  every point an inlier",
+                image.len(),
+                opts.min_inliers
+            ));
+        }
+        r
+    })
 }
