@@ -120,7 +120,11 @@ pub fn calibrate(
     // start from eq. (10) with the principal point at the image centre disagrees with it on f
     // by more than SECOND_START_F_RATIO, both are refined and the lower cost is kept.
     let mut start = start;
-    if opts.principal_point.is_none() && start.method == StartMethod::Zhang {
+    let disagree = start.centre_f.is_some_and(|f| {
+        let ratio = f / start.intrinsics.f;
+        !(ratio.max(1.0 / ratio) <= SECOND_START_F_RATIO)
+    });
+    if opts.principal_point.is_none() && start.method == StartMethod::Zhang && disagree {
         let centre = crate::camera::principal_point_from_image_size(image_size.x, image_size.y)?;
         let other = calibration_start(
             &plane_views,
@@ -132,51 +136,48 @@ pub fn calibrate(
             },
         );
         if let Ok(mut other) = other {
-            let ratio = other.intrinsics.f / start.intrinsics.f;
-            if !(ratio.max(1.0 / ratio) <= SECOND_START_F_RATIO) {
-                // As OpenCV's initialisation: the principal point held at the centre first,
-                // then free from there.
-                let mut other_warnings = Vec::new();
-                let mut held = modes;
-                held.0[2] = crate::refine::Mode::Fixed;
-                held.0[3] = crate::refine::Mode::Fixed;
-                let first = refine_from(
-                    Camera::pinhole(other.intrinsics),
-                    other.poses.iter().map(|p| p.map(pose)).collect(),
-                    &plane_views,
-                    held,
-                    opts,
-                    interrupt,
-                    &mut Vec::new(),
-                )?;
-                let alt = refine_from(
-                    first.camera,
-                    first.poses.clone(),
-                    &plane_views,
-                    modes,
-                    opts,
-                    interrupt,
-                    &mut other_warnings,
-                )?;
-                let (a, b) = (mean_cost(&fit, &plane_views), mean_cost(&alt, &plane_views));
-                if b < a {
-                    warnings = start.warnings.clone();
-                    warnings.extend(other_warnings);
-                    warnings.push(format!(
-                        "Zhang's closed form started at f = {:.1} px and refined to an RMS of {:.3} px; \
-                         the start from eq. (10) at the image centre (f = {:.1} px), refined with \
-                         the principal point held there and then free, reached {:.3} px and is \
-                         kept: some views' homographies are mostly noise (small or distant \
-                         boards)",
-                        start.intrinsics.f,
-                        a.sqrt(),
-                        other.intrinsics.f,
-                        b.sqrt()
-                    ));
-                    other.method = StartMethod::Eq10Centre;
-                    fit = alt;
-                    start = other;
-                }
+            // As OpenCV's initialisation: the principal point held at the centre first,
+            // then free from there.
+            let mut other_warnings = Vec::new();
+            let mut held = modes;
+            held.0[2] = crate::refine::Mode::Fixed;
+            held.0[3] = crate::refine::Mode::Fixed;
+            let first = refine_from(
+                Camera::pinhole(other.intrinsics),
+                other.poses.iter().map(|p| p.map(pose)).collect(),
+                &plane_views,
+                held,
+                opts,
+                interrupt,
+                &mut Vec::new(),
+            )?;
+            let alt = refine_from(
+                first.camera,
+                first.poses.clone(),
+                &plane_views,
+                modes,
+                opts,
+                interrupt,
+                &mut other_warnings,
+            )?;
+            let (a, b) = (mean_cost(&fit, &plane_views), mean_cost(&alt, &plane_views));
+            if b < a {
+                warnings = start.warnings.clone();
+                warnings.extend(other_warnings);
+                warnings.push(format!(
+                    "Zhang's closed form started at f = {:.1} px and refined to an RMS of {:.3} px; \
+                     the start from eq. (10) at the image centre (f = {:.1} px), refined with \
+                     the principal point held there and then free, reached {:.3} px and is \
+                     kept: some views' homographies are mostly noise (small or distant \
+                     boards)",
+                    start.intrinsics.f,
+                    a.sqrt(),
+                    other.intrinsics.f,
+                    b.sqrt()
+                ));
+                other.method = StartMethod::Eq10Centre;
+                fit = alt;
+                start = other;
             }
         }
     }

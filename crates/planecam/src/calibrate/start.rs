@@ -116,6 +116,10 @@ pub struct CalibrationStart {
     pub failed: Vec<Error>,
     /// What the caller should know (a fallback start).
     pub warnings: Vec<String>,
+    /// With Zhang's closed form: the f that eq. (10) gives with the principal point at the image
+    /// centre, px (a second opinion; [`super::calibrate`] refines from it too where the two
+    /// disagree).
+    pub centre_f: Option<f64>,
 }
 
 /// Checks the options of the start.
@@ -202,6 +206,7 @@ pub fn calibration_start(
 
     // Step 2: the intrinsics (normalized units: fx' = fx / s, c' = (c - c0) / s).
     let mut warnings = Vec::new();
+    let mut centre_f = None;
     let (intrinsics, method, conditioning) = match opts.principal_point {
         Some(pp) => {
             if usable.is_empty() {
@@ -230,16 +235,28 @@ pub fn calibration_start(
             }
             let hs: Vec<Matrix3<f64>> = usable.iter().map(|(_, h)| **h).collect();
             match zhang(&hs, opts.fix_alpha, opts.degeneracy_tol, norm.s) {
-                Ok((k, kappa)) => (
-                    Intrinsics {
-                        f: k.f * norm.s,
-                        alpha: k.alpha,
-                        cx: c0.x + k.cx * norm.s,
-                        cy: c0.y + k.cy * norm.s,
-                    },
-                    StartMethod::Zhang,
-                    kappa,
-                ),
+                Ok((k, kappa)) => {
+                    centre_f = eq10_intrinsics(
+                        views,
+                        &usable,
+                        &norm,
+                        &c0,
+                        opts.fix_alpha,
+                        opts.degeneracy_tol,
+                    )
+                    .ok()
+                    .map(|(k, _)| k.f);
+                    (
+                        Intrinsics {
+                            f: k.f * norm.s,
+                            alpha: k.alpha,
+                            cx: c0.x + k.cx * norm.s,
+                            cy: c0.y + k.cy * norm.s,
+                        },
+                        StartMethod::Zhang,
+                        kappa,
+                    )
+                }
                 // Noise can leave the conic without a real camera (few, weakly tilted views):
                 // start as OpenCV does, from the image centre, then alpha = 1 if need be.
                 Err(Error::NoRealSolution { u, w }) => {
@@ -325,6 +342,7 @@ pub fn calibration_start(
         view_rms,
         failed,
         warnings,
+        centre_f,
     })
 }
 
