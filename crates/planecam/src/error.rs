@@ -58,6 +58,12 @@ pub enum Arg {
     FRange,
     /// The plausible aspect ratios of the robust estimator.
     AlphaRange,
+    /// Lines observed on the plane (or off it), each a segment and pixels along its image.
+    Lines,
+    /// Circles (or arcs) on the plane, each a centre, a radius and pixels along its image.
+    Circles,
+    /// Points off the plane (3-D, in the plane's frame) and their pixels.
+    OffPlane,
 }
 
 impl Arg {
@@ -91,6 +97,9 @@ impl Arg {
             Arg::Scores => "scores",
             Arg::FRange => "f_range",
             Arg::AlphaRange => "alpha_range",
+            Arg::Lines => "lines",
+            Arg::Circles => "circles",
+            Arg::OffPlane => "off_plane",
         }
     }
 }
@@ -151,6 +160,11 @@ pub enum Degeneracy {
     /// orientation, or tilted about one camera axis only): the stacked linear system of
     /// [`crate::calibrate`] is singular to `conditioning`.
     DependentViews { conditioning: f64 },
+    /// Points and lines together (at least four) that do not fix a homography: all lines
+    /// through one point (or parallel), all points on one line with the lines through one of
+    /// them, exactly two points with two lines (a homology keeps them all), and the like
+    /// ([`crate::solvers::dlt_lines`]).
+    ElementsNotInGeneralPosition { points: usize, lines: usize },
 }
 
 impl Degeneracy {
@@ -168,6 +182,7 @@ impl Degeneracy {
             Degeneracy::PointsBehindCamera { .. } => "points_behind_camera",
             Degeneracy::NoConsistentCamera => "no_consistent_camera",
             Degeneracy::DependentViews { .. } => "dependent_views",
+            Degeneracy::ElementsNotInGeneralPosition { .. } => "elements_not_in_general_position",
         }
     }
 
@@ -241,6 +256,13 @@ impl fmt::Display for Degeneracy {
                  {conditioning:.2e}): the board is seen with (nearly) the same orientation in \
                  every view, or tilted about one camera axis only; add views with the board \
                  tilted about different axes, or fix the principal point or alpha"
+            ),
+            Degeneracy::ElementsNotInGeneralPosition { points, lines } => write!(
+                f,
+                "the {points} point(s) and {lines} line(s) on the plane do not fix a homography: \
+                 they are not in general position (lines through one common point or all \
+                 parallel, points on one line, exactly two points with two lines, ...); add a \
+                 line or point that breaks the pattern"
             ),
         }
     }
@@ -350,6 +372,27 @@ pub enum Error {
         got: usize,
         needed: usize,
         why: String,
+    },
+    /// Too few points and lines on the plane for the homography of the start
+    /// ([`crate::solvers::dlt_lines`]): each gives two equations, and H has eight unknowns.
+    #[error(
+        "{points} point(s) and {lines} line(s) on the plane: the start needs at least {needed} \
+         points or lines on the plane in general position (no three lines through one point, \
+         no three points on a line); add {missing} more (circles and points off the plane enter \
+         the refinement only)", missing = needed.saturating_sub(points + lines)
+    )]
+    TooFewElements {
+        points: usize,
+        lines: usize,
+        needed: usize,
+    },
+    /// One element (a line, a circle, a point off the plane) cannot be used: `arg` and `index`
+    /// name it.
+    #[error("{arg}[{index}]: {problem}")]
+    InvalidElement {
+        arg: Arg,
+        index: usize,
+        problem: String,
     },
     /// An error in one view of a multi-view calibration: its index and the error.
     #[error("views[{view}]: {error}")]

@@ -5,8 +5,10 @@
 //! - [`eq10`]: the linear system of eq. (10) and its fixed-alpha solve, shared by the solvers,
 //!   the conditioning of eq. (11) and the multi-view closed form;
 //! - [`planar_pose`]: R and t from a homography with known intrinsics (eq. 9), and the planar
-//!   two-fold ambiguity.
+//!   two-fold ambiguity;
+//! - [`dlt_lines`]: the homography from points and lines together (a normalised DLT).
 
+pub mod dlt_lines;
 pub mod eq10;
 pub mod planar_p4pfa;
 pub mod planar_pose;
