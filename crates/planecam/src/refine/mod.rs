@@ -17,7 +17,10 @@
 //! complement on the pose blocks (Triggs et al. 2000, section 6.1), so the work per iteration is
 //! linear in the number of views.
 
+mod curves;
 mod dense;
+mod elements;
+mod scalar;
 mod system;
 mod types;
 
@@ -28,7 +31,10 @@ pub use crate::camera::INTRINSIC_NAMES;
 use crate::error::Result;
 use crate::interrupt::{Interrupt, Never, Throttle};
 use crate::rotation::rvec_to_rotation;
+pub use curves::curve_residuals;
+use curves::{add_elements, elements_cost};
 use dense::Cholesky;
+pub use elements::{Circle, Line, ViewElements};
 use system::{prior_terms, view_cost, view_system, Mat9, Mat96, Vec9};
 pub use types::{Mode, Modes, Pose, Problem, ViewData, POSE_NAMES};
 
@@ -38,7 +44,14 @@ impl Problem<'_> {
         self.views
             .iter()
             .zip(poses)
-            .map(|(v, pose)| view_cost(camera, pose, v.object, v.image))
+            .enumerate()
+            .map(|(i, (v, pose))| {
+                let points = view_cost(camera, pose, v.object, v.image)?;
+                match self.elements.get(i) {
+                    Some(el) if !el.is_empty() => Some(points + elements_cost(camera, pose, el)?),
+                    _ => Some(points),
+                }
+            })
             .sum()
     }
 
@@ -105,7 +118,7 @@ fn assemble(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Option<Sy
     let mut views = Vec::with_capacity(poses.len());
     let mut pixel_cost = 0.0;
     for (i, pose) in poses.iter().enumerate() {
-        let s = view_system(problem, camera, pose, i)?;
+        let s = view_block(problem, camera, pose, i)?;
         u += s.u;
         g_c += s.g_c;
         pixel_cost += s.pixel_cost;
@@ -122,6 +135,28 @@ fn assemble(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Option<Sy
         views,
         cost: pixel_cost * problem.weight() + prior_cost,
     })
+}
+
+/// One view's normal equations: its points by the vectorised path, then its other elements
+/// (lines, circles, points off the plane) by the scalar one, into the same blocks.
+fn view_block(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    pose: &Pose,
+    view: usize,
+) -> Option<system::ViewSystem> {
+    let mut s = view_system(problem, camera, pose, view)?;
+    if let Some(el) = problem.elements.get(view).filter(|el| !el.is_empty()) {
+        add_elements(
+            &mut s,
+            camera,
+            pose,
+            el,
+            problem.free.indices(),
+            problem.weight(),
+        )?;
+    }
+    Some(s)
 }
 
 /// Eliminates one view's pose block V (positive definite, else `None`) from the reduced
@@ -557,3 +592,6 @@ fn covariance_of(system: &System, problem: &Problem<'_>, camera: &Camera) -> Opt
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod curve_tests;

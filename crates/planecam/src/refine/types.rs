@@ -1,8 +1,11 @@
 //! The refinement's problem description: the modes of the intrinsics ([`Mode`], [`Modes`]),
 //! the views' data ([`ViewData`]), a pose ([`Pose`]) and the [`Problem`] (its costs are in
-//! [`super`], built on the normal equations of `system.rs`). A leaf of the engine.
+//! [`super`], built on the normal equations of `system.rs`), with the views' other elements
+//! ([`ViewElements`], lines, circles and points off the plane) beside their points.
 
 use nalgebra::{Matrix3, Vector2, Vector3};
+
+use super::elements::ViewElements;
 
 /// Names of a pose block's parameters, in covariance order.
 pub const POSE_NAMES: [&str; 6] = ["rx", "ry", "rz", "tx", "ty", "tz"];
@@ -98,6 +101,9 @@ pub struct Problem<'a> {
     /// standard deviation (0: off; see [`Problem::with_std_tolerance`]).
     pub(crate) std_tolerance: f64,
     pub(crate) free: Free,
+    /// Each view's lines, circles and points off the plane (empty: points only; see
+    /// [`Problem::with_elements`]).
+    pub(crate) elements: &'a [ViewElements],
 }
 
 impl<'a> Problem<'a> {
@@ -108,7 +114,26 @@ impl<'a> Problem<'a> {
             pixel_sigma,
             std_tolerance: 0.0,
             free: Free::of(&modes),
+            elements: &[],
         }
+    }
+
+    /// The views' lines, circles and points off the plane, one [`ViewElements`] per view, in
+    /// the cost beside their points (each curve pixel one residual: its distance to the
+    /// projected curve; each point off the plane two).
+    pub fn with_elements(mut self, elements: &'a [ViewElements]) -> Self {
+        assert_eq!(
+            elements.len(),
+            self.views.len(),
+            "one ViewElements per view"
+        );
+        self.elements = elements;
+        self
+    }
+
+    /// The views' other elements (empty if there are none).
+    pub fn elements(&self) -> &'a [ViewElements] {
+        self.elements
     }
 
     /// Stop also when a step moves the parameters by less than `fraction` of their standard
@@ -133,8 +158,9 @@ impl<'a> Problem<'a> {
         self.free.len()
     }
 
-    /// The number of residuals from points (2 per point).
+    /// The number of residuals: 2 per point (on the plane or off it), 1 per curve pixel.
     pub fn residuals(&self) -> usize {
         2 * self.views.iter().map(|v| v.object.len()).sum::<usize>()
+            + self.elements.iter().map(|e| e.residuals()).sum::<usize>()
     }
 }
