@@ -10,6 +10,7 @@
 
 pub mod dlt_lines;
 pub mod eq10;
+pub mod homography_4pt;
 pub mod planar_p4pfa;
 pub mod planar_pose;
 
