@@ -31,7 +31,9 @@ fn error_argument(e: &Error) -> Option<&'static str> {
         | Error::NonFinite { arg, .. }
         | Error::InvalidPoint { arg, .. }
         | Error::InvalidValue { arg, .. }
-        | Error::OutOfRange { arg, .. } => Some(arg.name()),
+        | Error::OutOfRange { arg, .. }
+        | Error::InvalidElement { arg, .. } => Some(arg.name()),
+        Error::TooFewElements { .. } => Some(Arg::Lines.name()),
         Error::InvalidOption { option, .. } => Some(option),
         Error::LengthMismatch { .. } => Some(Arg::ImagePoints.name()),
         Error::NotCoplanar { .. } => Some(Arg::ObjectPoints.name()),

@@ -57,7 +57,7 @@ pub use estimate::{
     estimate, estimate_pose, AlphaModel, DistortionModel, Estimate, EstimateOptions, Start,
 };
 pub use homography::find_homography;
-pub use observations::{ObjectPoints, View};
+pub use observations::{Circle, Elements, Line, ObjectPoints, View};
 pub use plane::{PlaneFrame, DEFAULT_PLANARITY_TOL};
 pub use robust::{estimate_robust, RobustEstimate, RobustOptions};
 pub use solve::{solve_p4p, Solution, SolveOptions};

@@ -148,6 +148,7 @@ pub fn solve_p4p<'a>(
     interrupt: &dyn Interrupt,
 ) -> Result<Solution> {
     match object.into() {
+        ObjectPoints::Field { .. } => Err(crate::observations::elements_not_taken("solve_p4p")),
         ObjectPoints::Plane(object) => {
             check_inputs(object, image, &pp)?;
             opts.check()?;

@@ -59,6 +59,7 @@ pub fn prepare_views(views: &[View<'_>], planarity_tol: f64) -> Result<Vec<Plane
 /// Checks one view and brings it to plane coordinates.
 fn prepare_view(v: &View<'_>, planarity_tol: f64) -> Result<PlaneView> {
     match v.object {
+        ObjectPoints::Field { .. } => Err(crate::observations::elements_not_taken("calibrate")),
         ObjectPoints::Plane(object) => {
             check_counts(object, v.image)?;
             Ok(PlaneView {

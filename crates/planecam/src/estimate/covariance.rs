@@ -5,6 +5,7 @@
 use super::fit::Fitted;
 use super::noise::NOISE_FLOOR;
 use super::result::Mat15;
+use crate::observations::Elements;
 use crate::refine::{covariance, Covariance, Mode, Modes, Problem, ViewData};
 
 /// The 15 x 15 covariance (intrinsics, then pose) of a one-view refinement covariance.
@@ -22,6 +23,7 @@ fn full(c: &Covariance) -> Mat15 {
 /// or with undetermined distortion under its prior), scaled by the fit's pixel noise.
 pub(crate) fn covariance_matrix(
     views: &[ViewData<'_>],
+    elements: &[Elements],
     fitted: &Fitted,
     (modes, covariance_modes): (Modes, Modes),
     warnings: &mut Vec<String>,
@@ -41,12 +43,12 @@ pub(crate) fn covariance_matrix(
                     && r.poses[0] == *pose
             })
             .map(|r| {
-                r.covariance(&Problem::new(views, fitted.held, 1.0))
+                r.covariance(&Problem::new(views, fitted.held, 1.0).with_elements(elements))
                     .map(|c| c.scaled(s.max(floor).powi(2)))
             })
             .unwrap_or_else(|| {
                 covariance(
-                    &Problem::new(views, covariance_modes, s.max(floor)),
+                    &Problem::new(views, covariance_modes, s.max(floor)).with_elements(elements),
                     camera,
                     &[*pose],
                 )
@@ -65,7 +67,7 @@ pub(crate) fn covariance_matrix(
             // (1e-3 px; smaller ones make the information matrix too ill-conditioned to invert).
             if has_prior {
                 if let Some(c) = covariance(
-                    &Problem::new(views, covariance_modes, 1e-3),
+                    &Problem::new(views, covariance_modes, 1e-3).with_elements(elements),
                     camera,
                     &[*pose],
                 ) {

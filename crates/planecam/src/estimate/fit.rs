@@ -8,6 +8,7 @@ use super::options::EstimateOptions;
 use crate::camera::Camera;
 use crate::error::{Degeneracy, Error, Result};
 use crate::interrupt::Interrupt;
+use crate::observations::Elements;
 use crate::refine::{
     covariance, refine_interruptible, Mode, Modes, Pose, Problem, Refined, ViewData,
 };
@@ -36,6 +37,7 @@ pub(crate) struct Fitted {
 /// Refines from `camera` and `pose` with `modes` (see the module docs).
 pub(crate) fn fit(
     views: &[ViewData<'_>],
+    elements: &[Elements],
     (camera, pose): (Camera, Pose),
     modes: Modes,
     opts: &EstimateOptions,
@@ -78,7 +80,7 @@ pub(crate) fn fit(
     if modes.0[1].has_prior() {
         held.0[1] = Mode::Fixed;
     }
-    let first = Problem::new(views, held, 1.0);
+    let first = Problem::new(views, held, 1.0).with_elements(elements);
     let mut cost = run(&first, &mut camera, &mut pose)?;
     // The pixel noise that weighs the data against the priors: given, or estimated.
     let mut sigma = opts.sigma.or_else(|| noise(&first, &camera, cost, None));
@@ -89,7 +91,7 @@ pub(crate) fn fit(
             // Without a noise estimate (no degree of freedom) the data must win: a negligible
             // pixel noise (1e-3 px) leaves the priors only what the points do not fix.
             let weight = sigma.unwrap_or(1e-3).max(floor);
-            let problem = Problem::new(views, modes, weight);
+            let problem = Problem::new(views, modes, weight).with_elements(elements);
             cost = run(&problem, &mut camera, &mut pose)?;
             if opts.sigma.is_some() {
                 break;
@@ -127,6 +129,7 @@ pub(crate) fn keep_valid(
     fitted: &mut Fitted,
     initial: (Camera, Pose),
     views: &[ViewData<'_>],
+    elements: &[Elements],
     modes: Modes,
     warnings: &mut Vec<String>,
 ) -> Result<()> {
@@ -143,6 +146,7 @@ pub(crate) fn keep_valid(
     if !valid(&fitted.camera, &fitted.pose, fitted.cost) {
         let (c0, p0) = initial;
         let cost0 = Problem::new(views, modes, 1.0)
+            .with_elements(elements)
             .pixel_cost(&c0, &[p0])
             .unwrap_or(f64::INFINITY);
         if !valid(&c0, &p0, cost0) {

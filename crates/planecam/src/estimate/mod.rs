@@ -29,9 +29,11 @@
 //! Files: [`options`] (the options and the modes they imply), [`start`] (the linear start and
 //! the fallback search), [`fit`] (the maximum-likelihood / a-posteriori loop), [`noise`] (the
 //! pixel noise and its degrees of freedom), [`covariance`], [`warnings`], [`result`], and
-//! [`pipeline`] (the entry points).
+//! [`pipeline`] (the entry points), [`field`] (lines, circles and points off the plane with
+//! the plane points: their checks, the joint start and the per-element residuals).
 
 pub mod covariance;
+pub mod field;
 pub mod fit;
 pub mod noise;
 pub mod options;
@@ -48,4 +50,4 @@ pub use options::{
     FIX_ALPHA_RANGE, MAX_ITERATIONS_LIMIT, SIGMA_RANGE,
 };
 pub use pipeline::{estimate, estimate_pose};
-pub use result::{Estimate, Mat15, Start, PARAM_NAMES};
+pub use result::{ElementKind, ElementResidual, Estimate, Mat15, Start, PARAM_NAMES};

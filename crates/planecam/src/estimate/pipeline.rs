@@ -7,6 +7,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::covariance::covariance_matrix;
+use super::field::estimate_field;
 use super::fit::{fit, keep_valid};
 use super::options::{invalid, modes_for, DistortionModel, EstimateOptions};
 use super::result::{Estimate, Start};
@@ -17,33 +18,50 @@ use crate::checks::check_inputs;
 use crate::error::{Arg, Degeneracy, Error, Result};
 use crate::homography::homography_about;
 use crate::interrupt::Interrupt;
+use crate::observations::Elements;
 use crate::observations::ObjectPoints;
 use crate::plane::PlaneFrame;
-use crate::refine::{Modes, Pose, ViewData};
+use crate::refine::{Modes, Pose, Problem, ViewData};
 use crate::solvers::planar_pose::{flipped_pose, in_front, pose_from_homography};
 
 /// Refines from a start and computes the covariance, estimating the pixel noise where it is not
 /// given (see the module docs of [`super`]).
-fn finish(
+pub(crate) fn finish(
     (camera, pose, start): (Camera, Pose, Start),
     (modes, covariance_modes): (Modes, Modes),
-    object: &[Vector2<f64>],
-    image: &[Vector2<f64>],
+    (object, image, elements): (&[Vector2<f64>], &[Vector2<f64>], &[Elements]),
     opts: &EstimateOptions,
     mut warnings: Vec<String>,
     interrupt: &dyn Interrupt,
 ) -> Result<Estimate> {
     let views = [ViewData { object, image }];
-    let n = object.len();
-    let mut fitted = fit(&views, (camera, pose), modes, opts, interrupt)?;
-    keep_valid(&mut fitted, (camera, pose), &views, modes, &mut warnings)?;
+    // Residuals per point (2 each; a curve pixel counts one half).
+    let n = 0.5
+        * Problem::new(&views, modes, 1.0)
+            .with_elements(elements)
+            .residuals() as f64;
+    let mut fitted = fit(&views, elements, (camera, pose), modes, opts, interrupt)?;
+    keep_valid(
+        &mut fitted,
+        (camera, pose),
+        &views,
+        elements,
+        modes,
+        &mut warnings,
+    )?;
     if opts.refine && !fitted.converged {
         warnings.push(format!(
             "the refinement did not converge in {} iterations",
             opts.max_iterations
         ));
     }
-    let covariance = covariance_matrix(&views, &fitted, (modes, covariance_modes), &mut warnings);
+    let covariance = covariance_matrix(
+        &views,
+        elements,
+        &fitted,
+        (modes, covariance_modes),
+        &mut warnings,
+    );
     determination(&fitted.camera, &covariance, &modes, opts, &mut warnings);
     let (camera, pose) = (fitted.camera, fitted.pose);
     Ok(Estimate {
@@ -54,12 +72,13 @@ fn finish(
         covariance,
         modes: covariance_modes,
         pixel_sigma: fitted.sigma.unwrap_or(f64::NAN),
-        reprojection_rms: (fitted.cost / n as f64).sqrt(),
+        reprojection_rms: (fitted.cost / n).sqrt(),
         iterations: fitted.iterations,
         converged: fitted.converged,
         start,
         warnings,
         plane: None,
+        element_residuals: Vec::new(),
     })
 }
 
@@ -132,8 +151,7 @@ fn estimate_centred(
     finish(
         (camera, pose, start),
         (modes, covariance_modes),
-        object,
-        image,
+        (object, image, &[]),
         opts,
         warnings,
         interrupt,
@@ -159,6 +177,12 @@ pub fn estimate<'a>(
     interrupt: &dyn Interrupt,
 ) -> Result<Estimate> {
     match object.into() {
+        ObjectPoints::Field { points, elements } if elements.is_empty() => {
+            estimate_plane(points, image, pp, opts, interrupt)
+        }
+        ObjectPoints::Field { points, elements } => {
+            estimate_field(points, image, elements, pp, opts, interrupt)
+        }
         ObjectPoints::Plane(object) => estimate_plane(object, image, pp, opts, interrupt),
         ObjectPoints::Space(object) => lift_3d(object, image, &pp, opts, |plane| {
             estimate_plane(plane, image, pp, opts, interrupt)
@@ -194,6 +218,12 @@ pub fn estimate_pose<'a>(
     interrupt: &dyn Interrupt,
 ) -> Result<Estimate> {
     match object.into() {
+        ObjectPoints::Field { points, elements } if elements.is_empty() => {
+            estimate_pose_plane(points, image, camera, opts, interrupt)
+        }
+        ObjectPoints::Field { .. } => Err(crate::observations::elements_not_taken(
+            "estimate_pose (yet)",
+        )),
         ObjectPoints::Plane(object) => estimate_pose_plane(object, image, camera, opts, interrupt),
         ObjectPoints::Space(object) => lift_3d(
             object,
@@ -247,8 +277,7 @@ fn estimate_pose_plane(
                 finish(
                     (*camera, pose, Start::Homography),
                     (Modes::FIXED, Modes::FIXED),
-                    object,
-                    image,
+                    (object, image, &[]),
                     opts,
                     Vec::new(),
                     interrupt,

@@ -68,6 +68,46 @@ pub struct Estimate {
     pub warnings: Vec<String>,
     /// For 3-D input: the fitted plane frame.
     pub plane: Option<PlaneFrame>,
+    /// With lines, circles or points off the plane ([`crate::ObjectPoints::Field`]): the
+    /// residuals of each element at the solution (empty otherwise).
+    pub element_residuals: Vec<ElementResidual>,
+}
+
+/// What kind of element an [`ElementResidual`] is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ElementKind {
+    /// The plane points, together.
+    Points,
+    /// One line.
+    Line,
+    /// One circle or arc.
+    Circle,
+    /// The points off the plane, together.
+    OffPlane,
+}
+
+impl ElementKind {
+    /// The name as the Python API spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ElementKind::Points => "points",
+            ElementKind::Line => "line",
+            ElementKind::Circle => "circle",
+            ElementKind::OffPlane => "off_plane",
+        }
+    }
+}
+
+/// The residuals of one element at the solution: for points the RMS of their pixel errors
+/// (the distance between pixel and projection), for a line or circle the RMS of its pixels'
+/// distances to the projected curve, px; `count` points or pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementResidual {
+    pub kind: ElementKind,
+    /// The element's index in its list (0 for the points).
+    pub index: usize,
+    pub rms: f64,
+    pub count: usize,
 }
 
 impl Estimate {

@@ -23,7 +23,7 @@ pub struct DltFit {
 }
 
 /// Applies the Givens rotations that fold one row into the upper triangle `r`.
-fn givens_fold(r: &mut SMatrix<f64, 9, 9>, mut row: [f64; 9]) {
+pub(crate) fn givens_fold(r: &mut SMatrix<f64, 9, 9>, mut row: [f64; 9]) {
     for k in 0..9 {
         if row[k] == 0.0 {
             continue;

@@ -50,7 +50,7 @@ fn v3(x: f64, y: f64, z: f64) -> Vector3<f64> {
 
 /// Lines on the plane and one off it, a circle and an arc, points off the plane: pixels
 /// sampled on their images, plus `sigma` px of noise.
-fn elements(cam: &Camera, pose: &Pose, sigma: f64, seed: u64) -> ViewElements {
+fn elements(cam: &Camera, pose: &Pose, sigma: f64, seed: u64) -> Elements {
     let mut rng = Rng::new(seed);
     let project = |x: &Vector3<f64>| {
         cam.project(&(pose.rotation * x + pose.translation))
@@ -97,7 +97,7 @@ fn elements(cam: &Camera, pose: &Pose, sigma: f64, seed: u64) -> ViewElements {
     .collect();
     let off_plane = vec![v3(0.3, -0.4, 0.4), v3(-0.5, 0.5, -0.3)];
     let off_plane_image = off_plane.iter().map(|x| noisy(project(x))).collect();
-    ViewElements {
+    Elements {
         lines,
         circles,
         off_plane,
@@ -106,7 +106,7 @@ fn elements(cam: &Camera, pose: &Pose, sigma: f64, seed: u64) -> ViewElements {
 }
 
 /// Every residual of a view's elements: the curve pixels', then the points' off the plane.
-fn residual_vector(cam: &Camera, pose: &Pose, el: &ViewElements) -> DVector<f64> {
+fn residual_vector(cam: &Camera, pose: &Pose, el: &Elements) -> DVector<f64> {
     let mut r: Vec<f64> = curve_residuals(cam, pose, el).unwrap().concat();
     for (x, q) in el.off_plane.iter().zip(&el.off_plane_image) {
         let e = cam

@@ -13,11 +13,11 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::elements::{Circle, Line, ViewElements};
 use super::scalar::{add_off_plane, add_row, off_plane_residuals, project, row_of, Projection};
 use super::system::ViewSystem;
 use super::types::Pose;
 use crate::camera::Camera;
+use crate::observations::{Circle, Elements, Line};
 
 /// The most Gauss-Newton steps of one foot point (it takes 3 to 6 on pixels within a few
 /// pixels of the curve).
@@ -181,7 +181,7 @@ pub(crate) fn foot(camera: &Camera, pose: &Pose, curve: &Curve, q: &Vector2<f64>
 }
 
 /// Every curve of a view with its pixels.
-fn curves(el: &ViewElements) -> impl Iterator<Item = (Curve, &[Vector2<f64>])> {
+fn curves(el: &Elements) -> impl Iterator<Item = (Curve, &[Vector2<f64>])> {
     el.lines
         .iter()
         .map(|l| (Curve::of_line(l), l.pixels.as_slice()))
@@ -193,7 +193,7 @@ fn curves(el: &ViewElements) -> impl Iterator<Item = (Curve, &[Vector2<f64>])> {
 }
 
 /// The sum of squared residuals of a view's elements, px^2; `None` if one is not in front.
-pub(crate) fn elements_cost(camera: &Camera, pose: &Pose, el: &ViewElements) -> Option<f64> {
+pub(crate) fn elements_cost(camera: &Camera, pose: &Pose, el: &Elements) -> Option<f64> {
     let mut cost = off_plane_residuals(camera, pose, &el.off_plane, &el.off_plane_image)?;
     for (curve, pixels) in curves(el) {
         for q in pixels {
@@ -209,7 +209,7 @@ pub(crate) fn add_elements(
     s: &mut ViewSystem,
     camera: &Camera,
     pose: &Pose,
-    el: &ViewElements,
+    el: &Elements,
     free: &[usize],
     weight: f64,
 ) -> Option<()> {
@@ -234,7 +234,7 @@ pub(crate) fn add_elements(
 
 /// The signed residuals of each line, then each circle, pixel by pixel (px); `None` if one is
 /// not in front.
-pub fn curve_residuals(camera: &Camera, pose: &Pose, el: &ViewElements) -> Option<Vec<Vec<f64>>> {
+pub fn curve_residuals(camera: &Camera, pose: &Pose, el: &Elements) -> Option<Vec<Vec<f64>>> {
     curves(el)
         .map(|(curve, pixels)| {
             pixels

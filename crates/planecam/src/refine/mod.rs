@@ -19,7 +19,6 @@
 
 mod curves;
 mod dense;
-mod elements;
 mod scalar;
 mod system;
 mod types;
@@ -30,11 +29,11 @@ use crate::camera::Camera;
 pub use crate::camera::INTRINSIC_NAMES;
 use crate::error::Result;
 use crate::interrupt::{Interrupt, Never, Throttle};
+pub use crate::observations::{Circle, Elements, Line};
 use crate::rotation::rvec_to_rotation;
 pub use curves::curve_residuals;
 use curves::{add_elements, elements_cost};
 use dense::Cholesky;
-pub use elements::{Circle, Line, ViewElements};
 use system::{prior_terms, view_cost, view_system, Mat9, Mat96, Vec9};
 pub use types::{Mode, Modes, Pose, Problem, ViewData, POSE_NAMES};
 

@@ -1,11 +1,11 @@
 //! The refinement's problem description: the modes of the intrinsics ([`Mode`], [`Modes`]),
 //! the views' data ([`ViewData`]), a pose ([`Pose`]) and the [`Problem`] (its costs are in
 //! [`super`], built on the normal equations of `system.rs`), with the views' other elements
-//! ([`ViewElements`], lines, circles and points off the plane) beside their points.
+//! ([`Elements`], lines, circles and points off the plane) beside their points.
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::elements::ViewElements;
+use crate::observations::Elements;
 
 /// Names of a pose block's parameters, in covariance order.
 pub const POSE_NAMES: [&str; 6] = ["rx", "ry", "rz", "tx", "ty", "tz"];
@@ -103,7 +103,7 @@ pub struct Problem<'a> {
     pub(crate) free: Free,
     /// Each view's lines, circles and points off the plane (empty: points only; see
     /// [`Problem::with_elements`]).
-    pub(crate) elements: &'a [ViewElements],
+    pub(crate) elements: &'a [Elements],
 }
 
 impl<'a> Problem<'a> {
@@ -118,21 +118,20 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// The views' lines, circles and points off the plane, one [`ViewElements`] per view, in
+    /// The views' lines, circles and points off the plane, one [`Elements`] per view, in
     /// the cost beside their points (each curve pixel one residual: its distance to the
-    /// projected curve; each point off the plane two).
-    pub fn with_elements(mut self, elements: &'a [ViewElements]) -> Self {
-        assert_eq!(
-            elements.len(),
-            self.views.len(),
-            "one ViewElements per view"
+    /// projected curve; each point off the plane two). An empty slice: points only.
+    pub fn with_elements(mut self, elements: &'a [Elements]) -> Self {
+        assert!(
+            elements.is_empty() || elements.len() == self.views.len(),
+            "one Elements per view"
         );
         self.elements = elements;
         self
     }
 
     /// The views' other elements (empty if there are none).
-    pub fn elements(&self) -> &'a [ViewElements] {
+    pub fn elements(&self) -> &'a [Elements] {
         self.elements
     }
 

@@ -129,6 +129,9 @@ pub fn estimate_robust<'a>(
     interrupt: &dyn Interrupt,
 ) -> Result<RobustEstimate> {
     match object.into() {
+        ObjectPoints::Field { .. } => Err(crate::observations::elements_not_taken(
+            "estimate_robust (yet)",
+        )),
         ObjectPoints::Plane(object) => {
             check_inputs(object, image, &pp)?;
             opts.estimate.solve.check()?;

@@ -26,7 +26,8 @@
 use nalgebra::{Matrix2, Matrix3, SMatrix, Vector2, Vector3};
 
 use crate::error::{Arg, Degeneracy, Error, Result};
-use crate::homography::{givens_fold, DltFit};
+use crate::homography::dlt::givens_fold;
+use crate::homography::DltFit;
 
 /// The least number of points and lines on the plane for the homography.
 pub const MIN_ELEMENTS: usize = 4;
