@@ -17,8 +17,8 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
+use super::finish::finish;
 use super::options::{modes_for, DistortionModel, EstimateOptions};
-use super::pipeline::finish;
 use super::result::{ElementKind, ElementResidual, Estimate};
 use super::start::linear_start;
 use crate::camera::{check_principal_point, Camera, Distortion};

@@ -29,11 +29,13 @@
 //! Files: [`options`] (the options and the modes they imply), [`start`] (the linear start and
 //! the fallback search), [`fit`] (the maximum-likelihood / a-posteriori loop), [`noise`] (the
 //! pixel noise and its degrees of freedom), [`covariance`], [`warnings`], [`result`], and
-//! [`pipeline`] (the entry points), [`field`] (lines, circles and points off the plane with
+//! [`finish`] (the fit, covariance and warnings of a start), [`pipeline`] (the entry
+//! points), [`field`] (lines, circles and points off the plane with
 //! the plane points: their checks, the joint start and the per-element residuals).
 
 pub mod covariance;
 pub mod field;
+pub mod finish;
 pub mod fit;
 pub mod noise;
 pub mod options;

@@ -2,85 +2,24 @@
 //! fit, [`super::fit`], its covariance and warnings) and [`estimate_pose`] (a calibrated
 //! camera: the pose from the homography, eq. 9, and its planar-ambiguity twin, both refined),
 //! over 2-D plane points or coplanar 3-D points, the plane coordinates centred on their
-//! centroid first.
+//! centroid first; a field's lines, circles and points off the plane go to [`super::field`].
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::covariance::covariance_matrix;
 use super::field::estimate_field;
-use super::fit::{fit, keep_valid};
+use super::finish::finish;
 use super::options::{invalid, modes_for, DistortionModel, EstimateOptions};
 use super::result::{Estimate, Start};
 use super::start::{check_fold, linear_start, undistort_all};
-use super::warnings::determination;
 use crate::camera::{Camera, Distortion};
 use crate::checks::check_inputs;
 use crate::error::{Arg, Degeneracy, Error, Result};
 use crate::homography::homography_about;
 use crate::interrupt::Interrupt;
-use crate::observations::Elements;
 use crate::observations::ObjectPoints;
 use crate::plane::PlaneFrame;
-use crate::refine::{Modes, Pose, Problem, ViewData};
+use crate::refine::{Modes, Pose};
 use crate::solvers::planar_pose::{flipped_pose, in_front, pose_from_homography};
-
-/// Refines from a start and computes the covariance, estimating the pixel noise where it is not
-/// given (see the module docs of [`super`]).
-pub(crate) fn finish(
-    (camera, pose, start): (Camera, Pose, Start),
-    (modes, covariance_modes): (Modes, Modes),
-    (object, image, elements): (&[Vector2<f64>], &[Vector2<f64>], &[Elements]),
-    opts: &EstimateOptions,
-    mut warnings: Vec<String>,
-    interrupt: &dyn Interrupt,
-) -> Result<Estimate> {
-    let views = [ViewData { object, image }];
-    // Residuals per point (2 each; a curve pixel counts one half).
-    let n = 0.5
-        * Problem::new(&views, modes, 1.0)
-            .with_elements(elements)
-            .residuals() as f64;
-    let mut fitted = fit(&views, elements, (camera, pose), modes, opts, interrupt)?;
-    keep_valid(
-        &mut fitted,
-        (camera, pose),
-        &views,
-        elements,
-        modes,
-        &mut warnings,
-    )?;
-    if opts.refine && !fitted.converged {
-        warnings.push(format!(
-            "the refinement did not converge in {} iterations",
-            opts.max_iterations
-        ));
-    }
-    let covariance = covariance_matrix(
-        &views,
-        elements,
-        &fitted,
-        (modes, covariance_modes),
-        &mut warnings,
-    );
-    determination(&fitted.camera, &covariance, &modes, opts, &mut warnings);
-    let (camera, pose) = (fitted.camera, fitted.pose);
-    Ok(Estimate {
-        intrinsics: camera.intrinsics,
-        distortion: camera.distortion,
-        rotation: pose.rotation,
-        translation: pose.translation,
-        covariance,
-        modes: covariance_modes,
-        pixel_sigma: fitted.sigma.unwrap_or(f64::NAN),
-        reprojection_rms: (fitted.cost / n).sqrt(),
-        iterations: fitted.iterations,
-        converged: fitted.converged,
-        start,
-        warnings,
-        plane: None,
-        element_residuals: Vec::new(),
-    })
-}
 
 /// The centroid of plane points and the points relative to it.
 fn centred(object: &[Vector2<f64>]) -> (Vector2<f64>, Vec<Vector2<f64>>) {
@@ -164,7 +103,10 @@ fn estimate_centred(
 ///
 /// - [`ObjectPoints::Plane`]: plane coordinates (x, y) on the world plane z = 0;
 /// - [`ObjectPoints::Space`]: coplanar 3-D points in any frame: their plane is fitted and the
-///   result (pose and covariance) expressed in their frame.
+///   result (pose and covariance) expressed in their frame;
+/// - [`ObjectPoints::Field`]: plane points (possibly none) with lines, circles and points off
+///   the plane ([`super::field`]: at least 4 points or plane lines in general position for the
+///   start; per-element residuals in [`Estimate::element_residuals`]).
 ///
 /// `interrupt` is asked between refinement steps (`Err(Error::Interrupted)` when it says
 /// stop; pass [`crate::interrupt::Never`] when there is no way to stop): for very many points,
