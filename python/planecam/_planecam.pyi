@@ -224,10 +224,16 @@ class Estimate:
     def plane_origin(self) -> _F64 | None: ...
     @property
     def plane_axes(self) -> _F64 | None: ...
+    @property
+    def element_residuals(self) -> list[dict[str, str | int | float]]:
+        """With ``lines``/``circles``/``off_plane``: one dict per element, ``kind``
+        (``"points"``, ``"line"``, ``"circle"``, ``"off_plane"``), ``index`` (in its list; 0 for
+        points and off_plane), ``rms`` (px: pixel errors of points, distances of a curve's
+        pixels to the projected curve) and ``count`` (points or pixels); else empty."""
 
 def estimate(
-    object_points: _ArrayLike,
-    image_points: _ArrayLike,
+    object_points: _ArrayLike | None = None,
+    image_points: _ArrayLike | None = None,
     principal_point: _Pair | None = None,
     image_size: _Pair | None = None,
     *,
@@ -242,10 +248,23 @@ def estimate(
     max_iterations: int = 100,
     degeneracy_tol: float = ...,
     planarity_tol: float = ...,
+    lines: Sequence[tuple[_ArrayLike, _ArrayLike]] | None = None,
+    circles: Sequence[tuple[_ArrayLike, float, _ArrayLike]] | None = None,
+    off_plane: tuple[_ArrayLike, _ArrayLike] | None = None,
 ) -> Estimate:
     """f, alpha, R, t and, under Gaussian priors, the principal point and lens distortion, from
     N >= 4 coplanar points: the paper's linear solution (or a feasible fallback) refined by
     Levenberg-Marquardt, with its covariance.
+
+    Sports fields: ``lines=[(segment, pixels), ...]``, ``segment`` a (2, 2) array of two plane
+    points (object units) or (2, 3) of two 3-D points (a goal post), ``pixels`` (M >= 2, 2)
+    anywhere along the line's image (px); ``circles=[(centre, radius, pixels), ...]``, a circle
+    on the plane (centre (2,), radius > 0 in object units), ``pixels`` (M >= 3, 2) on its image
+    (arcs too); ``off_plane=(X, pixels)``, (K, 3) points off the plane in the plane's frame (z
+    along x cross y) and their (K, 2) pixels. ``object_points``/``image_points`` may then be
+    None or given too. The start needs 4 points or plane lines in general position (circles and
+    points off the plane enter the refinement only); each curve pixel's residual is its
+    distance in px to the projected curve, distortion included. See ``element_residuals``.
 
     ``alpha`` (fy / fx): ``"prior"``, square pixels under a log-normal prior with median 1 and
     ``alpha_sigma`` (std of ln alpha, default ``ALPHA_SIGMA`` = 0.005), the default when only

@@ -10,8 +10,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
 use crate::convert::{
-    fmt_vec, g, read_distortion, read_image_points, read_object_points, read_pair,
+    fmt_vec, g, read_distortion, read_image_points, read_object_points, read_pair, ObjectArray,
 };
+use crate::elements::read_elements;
 use crate::errors::to_py_err;
 use crate::options::solve_options;
 use crate::options::{detached, finish, flag, optional_number, whole, Given, Signals};
@@ -41,6 +42,25 @@ estimate_result_class!(PyEstimate, {
     #[getter]
     fn iterations(&self) -> usize {
         self.inner.iterations
+    }
+    /// With lines, circles or off_plane: one dict per element, {"kind": "points" | "line" |
+    /// "circle" | "off_plane", "index": its index in its list (0 for points and off_plane),
+    /// "rms": RMS residual in px (points: pixel errors; lines and circles: distances of their
+    /// pixels to the projected curve), "count": points or pixels}; empty otherwise.
+    #[getter]
+    fn element_residuals<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .element_residuals
+            .iter()
+            .map(|r| {
+                let d = PyDict::new(py);
+                d.set_item("kind", r.kind.name())?;
+                d.set_item("index", r.index)?;
+                d.set_item("rms", r.rms)?;
+                d.set_item("count", r.count)?;
+                Ok(d)
+            })
+            .collect()
     }
     fn __repr__(&self) -> String {
         let e = &self.inner;
@@ -209,14 +229,14 @@ pub(crate) fn principal_point_setup(
 /// f, alpha, R, t and, under priors, the principal point and distortion from N >= 4 coplanar
 /// points (see planecam.estimate).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=Given::ABSENT, sigma=None, max_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(signature = (object_points=None, image_points=None, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=Given::ABSENT, sigma=None, max_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT, lines=None, circles=None, off_plane=None))]
 #[pyo3(
-    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=True, sigma=None, max_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+    text_signature = "(object_points=None, image_points=None, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=True, sigma=None, max_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001, lines=None, circles=None, off_plane=None)"
 )]
 fn estimate(
     py: Python<'_>,
-    object_points: &Bound<'_, PyAny>,
-    image_points: &Bound<'_, PyAny>,
+    object_points: Option<&Bound<'_, PyAny>>,
+    image_points: Option<&Bound<'_, PyAny>>,
     principal_point: Option<&Bound<'_, PyAny>>,
     image_size: Option<&Bound<'_, PyAny>>,
     alpha: Option<&Bound<'_, PyAny>>,
@@ -230,6 +250,9 @@ fn estimate(
     max_iterations: Option<&Bound<'_, PyAny>>,
     degeneracy_tol: Given<'_>,
     planarity_tol: Given<'_>,
+    lines: Option<&Bound<'_, PyAny>>,
+    circles: Option<&Bound<'_, PyAny>>,
+    off_plane: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyEstimate> {
     let principal_point_sigma =
         optional_number(py, "principal_point_sigma", principal_point_sigma)?;
@@ -240,8 +263,40 @@ fn estimate(
     let sigma = optional_number(py, "sigma", sigma)?;
     let max_iterations = iterations(py, max_iterations)?;
     let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
-    let object = read_object_points(py, object_points)?;
-    let image = read_image_points(py, image_points)?;
+    let elements = read_elements(py, lines, circles, off_plane)?;
+    let (object_points, image_points) = (
+        object_points.filter(|o| !o.is_none()),
+        image_points.filter(|o| !o.is_none()),
+    );
+    let (object, image) = match (object_points, image_points) {
+        (Some(o), Some(i)) => (read_object_points(py, o)?, read_image_points(py, i)?),
+        (None, None) if !elements.is_empty() => (ObjectArray::Plane(Vec::new()), Vec::new()),
+        (o, _) => {
+            let arg = if o.is_none() {
+                Arg::ObjectPoints
+            } else {
+                Arg::ImagePoints
+            };
+            return Err(to_py_err(
+                py,
+                Error::InvalidValue {
+                    arg,
+                    problem: "is needed: pass object_points and image_points, or lines / circles / off_plane (or both)".into(),
+                },
+            ));
+        }
+    };
+    if !elements.is_empty() {
+        if let ObjectArray::Space(_) = object {
+            return Err(to_py_err(
+                py,
+                Error::InvalidValue {
+                    arg: Arg::ObjectPoints,
+                    problem: "must be (N, 2) plane coordinates together with lines, circles or off_plane (3-D points off the plane go in off_plane)".into(),
+                },
+            ));
+        }
+    }
     let (pp, pp_sigma, size) =
         principal_point_setup(py, principal_point, image_size, principal_point_sigma)?;
     let distortion = match distortion {
@@ -262,8 +317,18 @@ fn estimate(
     .with_image_size(size);
     // Ctrl-C is honoured between refinement steps (planecam::interrupt).
     let signals = Signals::default();
-    let result = run(py, image.len(), || {
-        planecam::estimate(object.points(), &image, pp, &opts, &signals)
+    let result = run(py, image.len(), || match &object {
+        ObjectArray::Plane(points) if !elements.is_empty() => planecam::estimate(
+            planecam::ObjectPoints::Field {
+                points,
+                elements: &elements,
+            },
+            &image,
+            pp,
+            &opts,
+            &signals,
+        ),
+        _ => planecam::estimate(object.points(), &image, pp, &opts, &signals),
     })?;
     finish(py, &signals, result).map(|inner| PyEstimate { inner })
 }

@@ -10,6 +10,7 @@ mod batch;
 mod calibrate;
 mod camera;
 mod convert;
+mod elements;
 mod errors;
 mod estimate;
 mod experiment;

@@ -1,0 +1,218 @@
+"""Lines, circles and points off the plane as observations of ``estimate`` (issue 18):
+exact recovery on simulated broadcast frames of the soccer pitch, the coverage of f, the
+per-element residuals and the errors of bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import planecam as pc
+import pytest
+from planecam.pitch import soccer_pitch
+
+PITCH = soccer_pitch()
+
+
+def _visible(frame: pc.BroadcastFrame, x: np.ndarray) -> np.ndarray:
+    """Pixels (K, 2) of the points (K, 3) of the pitch frame that are visible in `frame`
+    (in front of the camera and inside the image); NaN rows for the others."""
+    xc = x @ frame.R.T + frame.t
+    out = np.full((len(x), 2), np.nan)
+    front = xc[:, 2] > 1e-3
+    if front.any():
+        k = np.array(
+            [
+                [frame.f, 0, frame.principal_point[0]],
+                [0, frame.alpha * frame.f, frame.principal_point[1]],
+                [0, 0, 1],
+            ]
+        )
+        q = pc.project_points(x[front], k, frame.dist, frame.R, frame.t)
+        w, h = frame.image_size
+        inside = (q[:, 0] >= 0) & (q[:, 0] <= w - 1) & (q[:, 1] >= 0) & (q[:, 1] <= h - 1)
+        rows = np.flatnonzero(front)
+        out[rows[inside]] = q[inside]
+    return out
+
+
+def _spread(q: np.ndarray, n: int) -> np.ndarray:
+    """`n` of the visible pixels evenly spread (the visible ends and interior points)."""
+    q = q[~np.isnan(q[:, 0])]
+    if len(q) <= n:
+        return q
+    return q[np.round(np.linspace(0, len(q) - 1, n)).astype(int)]
+
+
+def field(
+    frame: pc.BroadcastFrame,
+    rng: np.random.Generator | None = None,
+    noise: float = 0.0,
+    per_line: int = 4,
+    per_circle: int = 8,
+) -> tuple[list, list, tuple[np.ndarray, np.ndarray] | None]:
+    """The frame's visible pitch lines (posts and crossbars as 3-D lines), circles and arcs and
+    goal-post points off the plane, sampled along their visible parts, with `noise` px."""
+
+    def noisy(q: np.ndarray) -> np.ndarray:
+        return q if rng is None else q + rng.normal(0.0, noise, q.shape)
+
+    lines = []
+    for seg in PITCH.segments.values():
+        s = np.linspace(0.0, 1.0, 300)[:, None]
+        q = _spread(_visible(frame, seg[0] + s * (seg[1] - seg[0])), per_line)
+        if len(q) >= 2 and np.ptp(q, axis=0).max() > 20:
+            lines.append((seg if seg[:, 2].any() else seg[:, :2], noisy(q)))
+    circles = []
+    for arc in PITCH.arcs.values():
+        q = _spread(_visible(frame, arc.points(400)), per_circle)
+        if len(q) >= 3 and np.ptp(q, axis=0).max() > 20:
+            circles.append((arc.centre[:2], arc.radius, noisy(q)))
+    off = np.array([v for v in PITCH.keypoints.values() if v[2] != 0.0])
+    q = _visible(frame, off)
+    keep = ~np.isnan(q[:, 0])
+    off_plane = (off[keep], noisy(q[keep])) if keep.any() else None
+    return lines, circles, off_plane
+
+
+def frames(n: int, seed: int = 0, **kw: object) -> list[pc.BroadcastFrame]:
+    return pc.simulate_broadcast(
+        seed, n, image_size=(1920, 1080), distortion=False, principal_point="centre", **kw
+    )  # type: ignore[arg-type]
+
+
+def assert_exact(e: pc.Estimate, fr: pc.BroadcastFrame, what: str) -> None:
+    assert abs(e.f / fr.f - 1) < 1e-8, (what, e.f, fr.f)
+    assert np.abs(e.R - fr.R).max() < 1e-8, what
+    assert np.linalg.norm(e.t - fr.t) < 1e-8 * np.linalg.norm(fr.t), what
+
+
+def test_exact_recovery_from_lines_circles_and_off_plane_points() -> None:
+    done = {"lines": 0, "circles": 0, "off_plane": 0, "points": 0}
+    for fr in frames(60, seed=3):
+        lines, circles, off_plane = field(fr)
+        plane_lines = [ln for ln in lines if ln[0].shape == (2, 2)]
+        if len(plane_lines) < 5:
+            continue
+        size = fr.image_size
+        try:
+            e = pc.estimate(image_size=size, lines=lines)
+        except pc.DegenerateError:
+            continue  # e.g. the touch line, the middle line and parallels only
+        assert_exact(e, fr, "lines")
+        assert all(r["rms"] < 1e-6 for r in e.element_residuals)
+        assert [r["kind"] for r in e.element_residuals] == ["line"] * len(lines)
+        done["lines"] += 1
+        if circles:
+            e = pc.estimate(image_size=size, lines=lines, circles=circles)
+            assert_exact(e, fr, "circles + lines")
+            assert e.element_residuals[-1]["kind"] == "circle"
+            done["circles"] += 1
+        if off_plane is not None:
+            e = pc.estimate(image_size=size, lines=lines, off_plane=off_plane)
+            assert_exact(e, fr, "lines + off-plane")
+            assert e.element_residuals[-1]["kind"] == "off_plane"
+            done["off_plane"] += 1
+        e = pc.estimate(fr.object_points, fr.image_points_exact, image_size=size, lines=lines[:2])
+        assert_exact(e, fr, "points + lines")
+        assert e.element_residuals[0] == {
+            "kind": "points",
+            "index": 0,
+            "rms": e.element_residuals[0]["rms"],
+            "count": len(fr.object_points),
+        }
+        done["points"] += 1
+    assert min(done.values()) >= 3, done
+
+
+def test_f_is_covered_by_two_std_on_noisy_frames() -> None:
+    rng = np.random.default_rng(11)
+    inside = total = 0
+    for fr in frames(420, seed=5):
+        lines, circles, _ = field(fr, rng, noise=1.0)
+        if sum(ln[0].shape == (2, 2) for ln in lines) < 4:
+            continue
+        try:
+            e = pc.estimate(image_size=fr.image_size, lines=lines, circles=circles)
+        except (pc.DegenerateError, pc.NoRealSolutionError):
+            continue
+        std = e.std["f"]
+        if not math.isfinite(std):
+            continue
+        total += 1
+        inside += abs(e.f - fr.f) <= 2 * std
+        if total == 300:
+            break
+    assert total == 300, total
+    assert 0.92 <= inside / total <= 0.98, inside / total
+
+
+def good_field() -> tuple[pc.BroadcastFrame, list, list]:
+    for fr in frames(60, seed=3):
+        lines, circles, _ = field(fr)
+        if len(lines) >= 5 and circles:
+            return fr, lines, circles
+    raise AssertionError("no frame")
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (
+            lambda ls, cs: ls.__setitem__(3, (ls[3][0], ls[3][1][:1])),
+            "lines[3]: needs at least 2 pixels; got 1",
+        ),
+        (
+            lambda ls, cs: ls.__setitem__(1, (np.zeros((2, 2)), ls[1][1])),
+            "lines[1]: its segment has zero length",
+        ),
+        (
+            lambda ls, cs: cs.__setitem__(0, (cs[0][0], 0.0, cs[0][2])),
+            "circles[0]: needs a positive, finite radius; got 0",
+        ),
+        (
+            lambda ls, cs: cs.__setitem__(0, (cs[0][0], cs[0][1], cs[0][2][:2])),
+            "circles[0]: needs at least 3 pixels; got 2",
+        ),
+        (lambda ls, cs: ls[0][1].__setitem__((1, 0), np.nan), "lines[0]: pixel 1 is NaN"),
+        (
+            lambda ls, cs: ls.__setitem__(2, (np.zeros(3), ls[2][1])),
+            "lines[2]: segment must be a (2, 2) array",
+        ),
+        (
+            lambda ls, cs: ls.__setitem__(2, (ls[2][0],)),
+            "lines[2]: must be a tuple (segment, pixels)",
+        ),
+        (
+            lambda ls, cs: cs.__setitem__(0, (cs[0][0], "big", cs[0][2])),
+            "circles[0]: radius must be a number",
+        ),
+    ],
+)
+def test_bad_elements_raise_naming_the_element(change, message) -> None:  # type: ignore[no-untyped-def]
+    fr, lines, circles = good_field()
+    lines = [(s.copy(), q.copy()) for s, q in lines]
+    circles = [(c.copy(), r, q.copy()) for c, r, q in circles]
+    change(lines, circles)
+    with pytest.raises(pc.InvalidInputError) as e:
+        pc.estimate(image_size=fr.image_size, lines=lines, circles=circles)
+    assert str(e.value).startswith(message), str(e.value)
+
+
+def test_too_little_is_a_typed_error_saying_what_is_missing() -> None:
+    fr, lines, circles = good_field()
+    plane = [ln for ln in lines if ln[0].shape == (2, 2)]
+    with pytest.raises(pc.InvalidInputError, match=r"3 line\(s\) on the plane.*add 1 more"):
+        pc.estimate(image_size=fr.image_size, lines=plane[:3], circles=circles)
+    with pytest.raises(pc.InvalidInputError, match="object_points is needed"):
+        pc.estimate(image_size=fr.image_size)
+    star = [
+        (
+            np.array([[0.0, 0.0], [math.cos(a), math.sin(a)]]),
+            np.array([[10.0 + 5 * k, 10.0], [20.0 + 5 * k, 30.0 + k]]),
+        )
+        for k, a in enumerate([0.1, 0.7, 1.3, 2.0])
+    ]
+    with pytest.raises(pc.DegenerateError) as e:
+        pc.estimate(image_size=(640, 480), lines=star)
+    assert e.value.reason == "elements_not_in_general_position"
