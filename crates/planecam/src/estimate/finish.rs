@@ -13,7 +13,7 @@ use crate::camera::Camera;
 use crate::error::Result;
 use crate::interrupt::Interrupt;
 use crate::observations::Elements;
-use crate::refine::{Modes, Pose, Problem, ViewData};
+use crate::refine::{Modes, Pose, ViewData};
 
 /// Refines from a start and computes the covariance, estimating the pixel noise where it is not
 /// given (see the module docs of [`super`]).
@@ -26,11 +26,14 @@ pub(crate) fn finish(
     interrupt: &dyn Interrupt,
 ) -> Result<Estimate> {
     let views = [ViewData { object, image }];
-    // Residuals per point (2 each; a curve pixel counts one half).
-    let n = 0.5
-        * Problem::new(&views, modes, 1.0)
-            .with_elements(elements)
-            .residuals() as f64;
+    // The observations: points (on the plane or off it) and curve pixels; the RMS error is
+    // over them (a point's error its distance to its projection, a curve pixel's its distance
+    // to the projected curve).
+    let n = (object.len()
+        + elements
+            .iter()
+            .map(|e| e.residuals() - e.off_plane.len())
+            .sum::<usize>()) as f64;
     let mut fitted = fit(&views, elements, (camera, pose), modes, opts, interrupt)?;
     keep_valid(
         &mut fitted,

@@ -58,7 +58,8 @@ pub struct Estimate {
     /// The pixel noise used for the covariance: the given `sigma`, or the estimate from the
     /// residuals (NaN when there is no degree of freedom to estimate it).
     pub pixel_sigma: f64,
-    /// RMS reprojection error, px.
+    /// RMS reprojection error, px (with lines and circles: over the points and the curve
+    /// pixels, a curve pixel's error its distance to the projected curve).
     pub reprojection_rms: f64,
     /// Accepted refinement steps.
     pub iterations: usize,
