@@ -13,7 +13,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::scalar::{add_off_plane, add_row, off_plane_residuals, project, row_of, Projection};
+use super::scalar::{add_off_plane, add_row, off_plane_residuals, project, project_point, row_of};
 use super::system::ViewSystem;
 use super::types::Pose;
 use crate::camera::Camera;
@@ -23,8 +23,10 @@ use crate::observations::{Circle, Elements, Line};
 /// pixels of the curve).
 const MAX_STEPS: usize = 50;
 
-/// Converged when a step moves the foot by less than this, pixels.
-const STEP_TOL: f64 = 1e-11;
+/// Converged when a step moves the foot by less than this, pixels: the distance is
+/// stationary at the foot, so an error of 1e-7 px along the curve (less, after the step)
+/// changes the residual at the 1e-14 px level only.
+const STEP_TOL: f64 = 1e-7;
 
 /// A curve in the world frame, by its parameter s.
 #[derive(Debug, Clone, Copy)]
@@ -70,7 +72,14 @@ impl Curve {
     fn back_projected(&self, camera: &Camera, pose: &Pose, q: &Vector2<f64>) -> Option<f64> {
         let k = &camera.intrinsics;
         let d = Vector2::new((q.x - k.cx) / k.f, (q.y - k.cy) / k.fy());
-        let n = camera.distortion.undistort(&d).unwrap_or(d);
+        // Two fixed-point steps of the radial inversion: a start only (the search does the
+        // rest), far cheaper than the full undistortion.
+        let dist = &camera.distortion;
+        let mut n = d;
+        for _ in 0..2 {
+            let r2 = n.norm_squared();
+            n = d / (1.0 + r2 * (dist.k1 + r2 * (dist.k2 + r2 * dist.k3)));
+        }
         let rt = pose.rotation.transpose();
         let centre = -(rt * pose.translation);
         let ray = rt * Vector3::new(n.x, n.y, 1.0);
@@ -109,30 +118,29 @@ impl Curve {
 pub(crate) struct Foot {
     /// R P(s*).
     pub xr: Vector3<f64>,
-    pub projection: Projection,
     /// The unit normal of the projected curve at s*.
     pub normal: Vector2<f64>,
     /// n . (pi(P(s*)) - q), pixels.
     pub residual: f64,
 }
 
-/// The point at s: R P(s), its projection and the image tangent d pi(P(s)) / ds.
+/// The point at s: R P(s), its pixel and the image tangent d pi(P(s)) / ds.
 fn evaluate(
     camera: &Camera,
     pose: &Pose,
     curve: &Curve,
     s: f64,
-) -> Option<(Vector3<f64>, Projection, Vector2<f64>)> {
+) -> Option<(Vector3<f64>, Vector2<f64>, Vector2<f64>)> {
     let xr = pose.rotation * curve.at(s);
-    let p = project(camera, &(xr + pose.translation))?;
-    let tangent = p.along(&(pose.rotation * curve.tangent(s)));
-    Some((xr, p, tangent))
+    let (pixel, ju, jv) = project_point(camera, &(xr + pose.translation))?;
+    let d = pose.rotation * curve.tangent(s);
+    Some((xr, pixel, Vector2::new(ju.dot(&d), jv.dot(&d))))
 }
 
 /// The foot point of `q` on the projected `curve` (see the module docs); `None` if no point
 /// of the curve near it is in front of the camera.
 pub(crate) fn foot(camera: &Camera, pose: &Pose, curve: &Curve, q: &Vector2<f64>) -> Option<Foot> {
-    let dist = |p: &Projection| (p.pixel - q).norm_squared();
+    let dist = |p: &Vector2<f64>| (p - q).norm_squared();
     let start = curve
         .back_projected(camera, pose, q)
         .and_then(|s| evaluate(camera, pose, curve, s).map(|e| (s, e)));
@@ -144,7 +152,7 @@ pub(crate) fn foot(camera: &Camera, pose: &Pose, curve: &Curve, q: &Vector2<f64>
             .min_by(|a, b| dist(&a.1 .1).total_cmp(&dist(&b.1 .1)))?,
     };
     for _ in 0..MAX_STEPS {
-        let e = p.pixel - q;
+        let e = p - q;
         let h = tangent.norm_squared();
         if !(h > 0.0) {
             break;
@@ -174,9 +182,8 @@ pub(crate) fn foot(camera: &Camera, pose: &Pose, curve: &Curve, q: &Vector2<f64>
     let normal = Vector2::new(-tangent.y, tangent.x) / len;
     Some(Foot {
         xr,
-        projection: p,
         normal,
-        residual: normal.dot(&(p.pixel - q)),
+        residual: normal.dot(&(p - q)),
     })
 }
 
@@ -225,7 +232,8 @@ pub(crate) fn add_elements(
     for (curve, pixels) in curves(el) {
         for q in pixels {
             let f = foot(camera, pose, &curve, q)?;
-            let row = row_of(&f.projection, &f.normal, &f.xr, free);
+            let p = project(camera, &(f.xr + pose.translation))?;
+            let row = row_of(&p, &f.normal, &f.xr, free);
             add_row(s, &row, f.residual, free.len(), weight);
         }
     }

@@ -24,13 +24,6 @@ pub(crate) struct Projection {
     pub jv: Vector3<f64>,
 }
 
-impl Projection {
-    /// d pixel / d X_cam applied to a direction in the camera frame.
-    pub fn along(&self, d: &Vector3<f64>) -> Vector2<f64> {
-        Vector2::new(self.ju.dot(d), self.jv.dot(d))
-    }
-}
-
 /// The projection of a point in the camera frame and its derivatives; `None` unless it is in
 /// front (z > 0).
 #[inline]
@@ -63,6 +56,36 @@ pub(crate) fn project(camera: &Camera, xc: &Vector3<f64>) -> Option<Projection> 
         ju: row(f, jn[(0, 0)], jn[(0, 1)]),
         jv: row(fy, jn[(1, 0)], jn[(1, 1)]),
     })
+}
+
+/// The pixel of a point in the camera frame and its derivatives by that point only (rows u
+/// and v); `None` unless it is in front. The cheap part of [`project`], for searches.
+#[inline]
+pub(crate) fn project_point(
+    camera: &Camera,
+    xc: &Vector3<f64>,
+) -> Option<(Vector2<f64>, Vector3<f64>, Vector3<f64>)> {
+    if !(xc.z > 0.0) {
+        return None;
+    }
+    let k = &camera.intrinsics;
+    let (f, fy) = (k.f, k.fy());
+    let iz = 1.0 / xc.z;
+    let n = Vector2::new(xc.x * iz, xc.y * iz);
+    let (d, jn) = if camera.distortion.is_zero() {
+        (n, nalgebra::Matrix2::identity())
+    } else {
+        let (d, jn, _) = camera.distortion.apply_with_jacobians(&n);
+        (d, jn)
+    };
+    let row = |s: f64, j0: f64, j1: f64| {
+        Vector3::new(s * j0 * iz, s * j1 * iz, -s * (j0 * n.x + j1 * n.y) * iz)
+    };
+    Some((
+        Vector2::new(k.cx + f * d.x, k.cy + fy * d.y),
+        row(f, jn[(0, 0)], jn[(0, 1)]),
+        row(fy, jn[(1, 0)], jn[(1, 1)]),
+    ))
 }
 
 /// The Jacobian row of the residual n . pixel (a weighted sum of the pixel's rows) in the
