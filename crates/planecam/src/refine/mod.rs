@@ -347,7 +347,18 @@ pub fn refine_interruptible(
             continue;
         };
         let (cand_camera, cand_poses) = apply(problem, &camera, &poses, &dc, &dp);
-        let costs = problem.costs(&cand_camera, &cand_poses);
+        // With lines or circles, a candidate's normal equations cost little more than its cost
+        // (the foot points dominate both): form them at once, and reuse them if it is taken.
+        let mut candidate = problem
+            .elements
+            .iter()
+            .any(|e| !e.is_empty())
+            .then(|| assemble(problem, &cand_camera, &cand_poses))
+            .flatten();
+        let costs = match &candidate {
+            Some(s) => Some((s.views.iter().map(|v| v.pixel_cost).sum(), s.cost)),
+            None => problem.costs(&cand_camera, &cand_poses),
+        };
         let next = costs.map(|(_, cost)| cost);
         match costs {
             Some((next_pixel, next)) if next.is_finite() && next <= current => {
@@ -412,7 +423,10 @@ pub fn refine_interruptible(
                         system: Some(system),
                     });
                 }
-                match assemble(problem, &camera, &poses) {
+                match candidate
+                    .take()
+                    .or_else(|| assemble(problem, &camera, &poses))
+                {
                     Some(s) => system = s,
                     None => {
                         // Not reachable in exact arithmetic (the cost was finite); stop safely.
