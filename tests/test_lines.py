@@ -75,10 +75,12 @@ def field(
     return lines, circles, off_plane
 
 
-def frames(n: int, seed: int = 0, **kw: object) -> list[pc.BroadcastFrame]:
+def frames(n: int, seed: int = 0, principal_point: str = "centre") -> list[pc.BroadcastFrame]:
+    """Broadcast frames at 1920 x 1080 without distortion; the principal point at the image
+    centre (exact recovery: the prior's mean is the truth) or drawn from the prior."""
     return pc.simulate_broadcast(
-        seed, n, image_size=(1920, 1080), distortion=False, principal_point="centre", **kw
-    )  # type: ignore[arg-type]
+        seed, n, image_size=(1920, 1080), distortion=False, principal_point=principal_point
+    )
 
 
 def assert_exact(e: pc.Estimate, fr: pc.BroadcastFrame, what: str) -> None:
@@ -128,7 +130,9 @@ def test_exact_recovery_from_lines_circles_and_off_plane_points() -> None:
 def test_f_is_covered_by_two_std_on_noisy_frames() -> None:
     rng = np.random.default_rng(11)
     inside = total = 0
-    for fr in frames(420, seed=5):
+    # The principal point drawn from the prior that estimate assumes (at the centre, the prior
+    # would be right by construction and the std too wide: 97.8 % on 1000 frames).
+    for fr in frames(420, seed=5, principal_point="prior"):
         lines, circles, _ = field(fr, rng, noise=1.0)
         if sum(ln[0].shape == (2, 2) for ln in lines) < 4:
             continue
