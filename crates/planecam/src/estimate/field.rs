@@ -7,7 +7,8 @@
 //!   with alpha known under the square-pixel prior or fixed, or free), through four
 //!   correspondences it implies (the corners of the elements' bounding box and their images
 //!   under H). Circles, lines off the plane and points off the plane enter the refinement
-//!   only.
+//!   only. With known distortion (`DistortionModel::Fixed`) the start is on the distorted
+//!   pixels (the refinement, distortion included, does the rest).
 //! - The refinement: every residual together (2 per point, 1 per curve pixel: its distance to
 //!   the projected curve), the pixel noise estimated from all of them
 //!   ([`crate::refine::Problem::with_elements`]); then the residuals per element.
@@ -22,7 +23,7 @@ use super::options::{modes_for, DistortionModel, EstimateOptions};
 use super::result::{ElementKind, ElementResidual, Estimate};
 use super::start::linear_start;
 use crate::camera::{check_principal_point, Camera, Distortion};
-use crate::error::{Arg, Error, Result};
+use crate::error::{Arg, Degeneracy, Error, Result};
 use crate::homography::apply;
 use crate::interrupt::Interrupt;
 use crate::observations::{Circle, Elements, Line};
@@ -228,14 +229,18 @@ fn implied_correspondences(
     );
     let corners = [lo, Vector2::new(hi.x, lo.y), hi, Vector2::new(lo.x, hi.y)];
     let pixels: Option<Vec<_>> = corners.iter().map(|p| apply(&h, p)).collect();
-    match pixels {
-        Some(q) if q.iter().all(finite) => Ok((corners.to_vec(), q)),
-        // A corner maps to infinity: the anchors themselves.
-        _ => {
-            let q: Option<Vec<_>> = a.iter().map(|p| apply(&h, p)).collect();
-            Ok((a, q.unwrap_or_default()))
-        }
+    if let Some(q) = pixels.filter(|q| q.iter().all(finite)) {
+        return Ok((corners.to_vec(), q));
     }
+    // A corner maps to infinity (the box reaches the horizon): the anchors that do not.
+    let (object, image): Correspondences = a
+        .iter()
+        .filter_map(|p| apply(&h, p).filter(finite).map(|q| (*p, q)))
+        .unzip();
+    if object.len() < 4 {
+        return Err(Error::Degenerate(Degeneracy::PlaneThroughCentre));
+    }
+    Ok((object, image))
 }
 
 /// The residuals of each element at a camera and pose (in the caller's frame).
