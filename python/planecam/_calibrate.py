@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._calibrate_args import as_points, image_size_pair, normalize_views
+from ._calibrate_args import as_points, check_options, image_size_pair, normalize_views
 from ._calibration import (
     INTRINSIC_NAMES,
     Calibration,
@@ -103,12 +103,13 @@ def calibrate_start(
     view's pose (eq. 9). Exact on noise-free data; no distortion."""
     objs, imgs = normalize_views(views)
     size = image_size_pair(image_size)
+    alpha, pp = check_options(fix_alpha=fix_alpha, principal_point=principal_point)
     d = _calibration_start(
         objs,
         imgs,
         size,
-        principal_point=principal_point,
-        fix_alpha=fix_alpha,
+        principal_point=pp,
+        fix_alpha=alpha,
         planarity_tol=planarity_tol,
         degeneracy_tol=degeneracy_tol,
     )
@@ -134,6 +135,8 @@ def calibrate(
     *,
     model: str = "k1k2p1p2",
     principal_point: Any = None,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
     fix_alpha: float | None = None,
     uncertainty: str = "larger",
     reject_outliers: bool = False,
@@ -149,19 +152,24 @@ def calibrate(
     ``views``: a list of ``(object_points, image_points)`` pairs, or one pair
     ``(object_points, [image_points, ...])`` of shared object points; object points ``(N, 2)``
     plane coordinates or ``(N, 3)`` coplanar points. ``image_size`` = (width, height).
-    ``model``: ``"none"``, ``"k1"``, ``"k1k2"``, ``"k1k2p1p2"`` (default, OpenCV's default
-    minus k3) or ``"k1k2p1p2k3"``. ``principal_point=(cx, cy)`` and ``fix_alpha=`` keep those
-    fixed. ``uncertainty``: which covariance ``std`` reports, ``"larger"`` (default: per
+    ``model``: ``"none"``, ``"k1"``, ``"k1k2"``, ``"k1k2p1p2"`` (default, OpenCV's default minus k3)
+    or ``"k1k2p1p2k3"``. ``principal_point=(cx, cy)`` keeps it fixed. ``alpha`` (fy / fx): free by
+    default (as ``cv2.calibrateCamera``), ``"prior"`` (square pixels: a log-normal prior of median 1
+    and std ``alpha_sigma`` in ln alpha, default 0.005) or a number (fixed; ``fix_alpha=`` is its
+    older spelling). ``uncertainty``: which covariance ``std`` reports, ``"larger"`` (default: per
     parameter the larger of the two below), ``"noise"`` (white pixel noise propagated) or
-    ``"jackknife"`` (over views). ``reject_outliers=True`` leaves out the flagged views and
-    corners and solves again. ``names`` labels the views in the output.
+    ``"jackknife"`` (over views). ``reject_outliers=True`` leaves out the flagged views and corners
+    and solves again. ``names`` labels the views in the output.
     """
     objs, imgs = normalize_views(views)
     size = image_size_pair(image_size)
-    if names is not None and len(names) != len(imgs):
-        raise InvalidInputError(
-            f"names has {len(names)} entries for {len(imgs)} views", argument="names"
-        )
+    fixed, pp = check_options(
+        fix_alpha=fix_alpha,
+        principal_point=principal_point,
+        model=model,
+        names=names,
+        n_views=len(imgs),
+    )
     if model not in MODELS:
         raise InvalidInputError(
             f"model must be one of {', '.join(MODELS)}; got {model!r}", argument="model"
@@ -171,8 +179,10 @@ def calibrate(
         imgs,
         size,
         model=model,
-        principal_point=principal_point,
-        fix_alpha=fix_alpha,
+        principal_point=pp,
+        alpha=alpha,
+        alpha_sigma=alpha_sigma,
+        fix_alpha=fixed,
         uncertainty=uncertainty,
         reject_outliers=reject_outliers,
         outlier_threshold=outlier_threshold,

@@ -1,6 +1,7 @@
 """The ``planecam`` command line tool: the argument parser, one sub-command per module
-(:mod:`.solve`, :mod:`.experiment`, :mod:`.calibrate`, :mod:`.ui`, each with ``add_parser`` and
-``run``), and :func:`main`, which maps the library's errors to exit codes (:mod:`._common`)."""
+(:mod:`.solve`, :mod:`.experiment`, :mod:`.calibrate`, :mod:`.pitch`, :mod:`.ui`, each with
+``add_parser`` and ``run``), and :func:`main`, which maps the library's errors to exit codes
+(:mod:`._common`)."""
 
 from __future__ import annotations
 
@@ -11,13 +12,14 @@ from collections.abc import Sequence
 from .._errors import DegenerateError, NoRealSolutionError, PlanecamError
 from .._planecam import __version__
 from .._serialize import Result, solution_to_dict
-from . import calibrate, experiment, solve, ui
+from . import calibrate, experiment, pitch, solve, ui
 from ._common import (
     EXIT_DEGENERATE,
     EXIT_INPUT,
     EXIT_INTERNAL,
     EXIT_INTERRUPTED,
     EXIT_NO_REAL_SOLUTION,
+    OutputError,
 )
 from .solve import format_solution
 
@@ -35,7 +37,7 @@ __all__ = [
 ]
 
 #: The sub-commands, in the order ``planecam --help`` lists them.
-COMMANDS = (solve, experiment, calibrate, ui)
+COMMANDS = (solve, experiment, calibrate, pitch, ui)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -68,6 +70,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INPUT
     except BrokenPipeError:
         return 0
+    except OutputError as e:
+        print(f"planecam: {e}", file=sys.stderr)
+        return EXIT_INPUT
     except OSError as e:
         print(f"planecam: cannot read input: {e}", file=sys.stderr)
         return EXIT_INPUT

@@ -25,7 +25,7 @@ from .._planecam import (
 )
 from .._serialize import Result, solution_to_dict
 from ..io import Problem, read_problem
-from ._common import add_image_size, add_json, add_principal_point, plus_minus
+from ._common import add_image_size, add_json, add_principal_point, alpha_option, plus_minus
 
 
 def _fmt_row(v: Iterable[float]) -> str:
@@ -62,16 +62,15 @@ def format_solution(s: Result, problem: Problem) -> str:
     cx, cy = s.principal_point
     r = s.R
     sd: dict[str, float] = {} if isinstance(s, Solution) else s.std
-    method = (
-        "linear solver (Hu, Lei & Wu 2001)"
-        if isinstance(s, Solution)
-        else f"maximum likelihood, {s.iterations} iterations from the {s.start} start"
-    )
-    if isinstance(s, RobustEstimate):
+    if isinstance(s, Solution):
+        method = "linear solver (Hu, Lei & Wu 2001)"
+    elif isinstance(s, RobustEstimate):
         method = (
-            f"robust: {s.n_inliers} inliers after {s.iterations} samples, maximum likelihood "
+            f"robust: {s.n_inliers} inliers after {s.samples} samples, maximum likelihood "
             f"on them ({s.refine_iterations} iterations)"
         )
+    else:
+        method = f"maximum likelihood, {s.iterations} iterations from the {s.start} start"
     lines = [
         f"planecam {__version__}: {problem.name or 'input'}, {n} points, {method}",
         f"  f                 {plus_minus(s.f, '.3f', sd.get('f'))} px",
@@ -116,19 +115,6 @@ def _distortion_option(text: str) -> str | list[float]:
             "--distortion must be auto, none, k1, k1k2 or five numbers k1,k2,p1,p2,k3; "
             f"got {text!r}",
             argument="distortion",
-        ) from None
-
-
-def _alpha_option(text: str | None) -> str | float | None:
-    """--alpha: prior, free, or a number (alpha fixed there)."""
-    if text is None or text in ("prior", "free"):
-        return text
-    try:
-        return float(text)
-    except ValueError:
-        raise InvalidInputError(
-            f"--alpha must be prior, free or a number (alpha = fy/fx fixed); got {text!r}",
-            argument="alpha",
         ) from None
 
 
@@ -182,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
             principal_point=pp,
             image_size=None if pp else size,
             threshold=args.threshold,
-            alpha=_alpha_option(args.alpha),
+            alpha=alpha_option(args.alpha),
             alpha_sigma=args.alpha_sigma,
             fix_alpha=args.fix_alpha,
             sigma=args.sigma,
@@ -195,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
             image_size=size,
             principal_point_sigma=args.principal_point_sigma,
             distortion=None if args.distortion is None else _distortion_option(args.distortion),
-            alpha=_alpha_option(args.alpha),
+            alpha=alpha_option(args.alpha),
             alpha_sigma=args.alpha_sigma,
             fix_alpha=args.fix_alpha,
             sigma=args.sigma,
