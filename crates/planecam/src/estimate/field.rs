@@ -4,9 +4,9 @@
 //! - The checks name the element ("lines[3]: needs at least 2 pixels; got 1").
 //! - The start: the homography from the plane points and the plane lines together
 //!   ([`crate::solvers::dlt_lines`]); the camera from it as for points ([`super::start`], eq. 10
-//!   with alpha known under the square-pixel prior or fixed, or free), through four
-//!   correspondences it implies (the corners of the elements' bounding box and their images
-//!   under H). Circles, lines off the plane and points off the plane enter the refinement
+//!   with alpha known under the square-pixel prior or fixed, or free), through the
+//!   correspondences it implies (the points, and the plane lines' end pixels with their plane
+//!   points under H^-1). Circles, lines off the plane and points off the plane enter the refinement
 //!   only. With known distortion (`DistortionModel::Fixed`) the start is on the distorted
 //!   pixels (the refinement, distortion included, does the rest).
 //! - The refinement: every residual together (2 per point, 1 per curve pixel: its distance to
@@ -199,18 +199,17 @@ fn anchors(points: &[Vector2<f64>], el: &Elements) -> Vec<Vector2<f64>> {
 /// Plane points and their pixels.
 type Correspondences = (Vec<Vector2<f64>>, Vec<Vector2<f64>>);
 
-/// Four plane points and their pixels under the homography of the points and plane lines:
-/// the corners of the anchors' bounding box (an exact homography of four points in general
-/// position gives H back in [`linear_start`]).
+/// Correspondences implied by the homography of the points and plane lines: the points
+/// themselves, and for each plane line its first and last pixels with their plane points
+/// under H^-1 (points that are seen, so in front of the camera: the sign of eq. 9 is that of
+/// the observations; the exact correspondences of H give H back in [`linear_start`]).
 fn implied_correspondences(
     points: &[Vector2<f64>],
     image: &[Vector2<f64>],
     el: &Elements,
 ) -> Result<Correspondences> {
-    let lines: Vec<LineMatch<'_>> = el
-        .lines
-        .iter()
-        .filter(|l| l.a.z == 0.0 && l.b.z == 0.0)
+    let plane_lines = || el.lines.iter().filter(|l| l.a.z == 0.0 && l.b.z == 0.0);
+    let lines: Vec<LineMatch<'_>> = plane_lines()
         .map(|l| LineMatch {
             a: l.a.xy(),
             b: l.b.xy(),
@@ -219,28 +218,21 @@ fn implied_correspondences(
         .collect();
     let h: Matrix3<f64> =
         homography_points_lines_about(points, image, &lines, &Vector2::zeros())?.h;
-    let a = anchors(points, el);
-    let (lo, hi) = a.iter().fold(
-        (
-            Vector2::repeat(f64::INFINITY),
-            Vector2::repeat(f64::NEG_INFINITY),
-        ),
-        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-    );
-    let corners = [lo, Vector2::new(hi.x, lo.y), hi, Vector2::new(lo.x, hi.y)];
-    let pixels: Option<Vec<_>> = corners.iter().map(|p| apply(&h, p)).collect();
-    if let Some(q) = pixels.filter(|q| q.iter().all(finite)) {
-        return Ok((corners.to_vec(), q));
+    let degenerate = || Error::Degenerate(Degeneracy::PlaneThroughCentre);
+    let inverse = h.try_inverse().ok_or_else(degenerate)?;
+    let (mut object, mut pixels) = (points.to_vec(), image.to_vec());
+    for l in plane_lines() {
+        for q in [l.pixels[0], l.pixels[l.pixels.len() - 1]] {
+            if let Some(p) = apply(&inverse, &q).filter(finite) {
+                object.push(p);
+                pixels.push(q);
+            }
+        }
     }
-    // A corner maps to infinity (the box reaches the horizon): the anchors that do not.
-    let (object, image): Correspondences = a
-        .iter()
-        .filter_map(|p| apply(&h, p).filter(finite).map(|q| (*p, q)))
-        .unzip();
     if object.len() < 4 {
-        return Err(Error::Degenerate(Degeneracy::PlaneThroughCentre));
+        return Err(degenerate());
     }
-    Ok((object, image))
+    Ok((object, pixels))
 }
 
 /// The residuals of each element at a camera and pose (in the caller's frame).
