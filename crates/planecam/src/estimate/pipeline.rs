@@ -2,16 +2,15 @@
 //! fit, [`super::fit`], its covariance and warnings) and [`estimate_pose`] (a calibrated
 //! camera: the pose from the homography, eq. 9, and its planar-ambiguity twin, both refined),
 //! over 2-D plane points or coplanar 3-D points, the plane coordinates centred on their
-//! centroid first.
+//! centroid first; a field's lines, circles and points off the plane go to [`super::field`].
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::covariance::covariance_matrix;
-use super::fit::{fit, keep_valid};
+use super::field::estimate_field;
+use super::finish::finish;
 use super::options::{invalid, modes_for, DistortionModel, EstimateOptions};
 use super::result::{Estimate, Start};
 use super::start::{check_fold, linear_start, undistort_all};
-use super::warnings::determination;
 use crate::camera::{Camera, Distortion};
 use crate::checks::check_inputs;
 use crate::error::{Arg, Degeneracy, Error, Result};
@@ -19,49 +18,8 @@ use crate::homography::homography_about;
 use crate::interrupt::Interrupt;
 use crate::observations::ObjectPoints;
 use crate::plane::PlaneFrame;
-use crate::refine::{Modes, Pose, ViewData};
+use crate::refine::{Modes, Pose};
 use crate::solvers::planar_pose::{flipped_pose, in_front, pose_from_homography};
-
-/// Refines from a start and computes the covariance, estimating the pixel noise where it is not
-/// given (see the module docs of [`super`]).
-fn finish(
-    (camera, pose, start): (Camera, Pose, Start),
-    (modes, covariance_modes): (Modes, Modes),
-    object: &[Vector2<f64>],
-    image: &[Vector2<f64>],
-    opts: &EstimateOptions,
-    mut warnings: Vec<String>,
-    interrupt: &dyn Interrupt,
-) -> Result<Estimate> {
-    let views = [ViewData { object, image }];
-    let n = object.len();
-    let mut fitted = fit(&views, (camera, pose), modes, opts, interrupt)?;
-    keep_valid(&mut fitted, (camera, pose), &views, modes, &mut warnings)?;
-    if opts.refine && !fitted.converged {
-        warnings.push(format!(
-            "the refinement did not converge in {} iterations",
-            opts.max_iterations
-        ));
-    }
-    let covariance = covariance_matrix(&views, &fitted, (modes, covariance_modes), &mut warnings);
-    determination(&fitted.camera, &covariance, &modes, opts, &mut warnings);
-    let (camera, pose) = (fitted.camera, fitted.pose);
-    Ok(Estimate {
-        intrinsics: camera.intrinsics,
-        distortion: camera.distortion,
-        rotation: pose.rotation,
-        translation: pose.translation,
-        covariance,
-        modes: covariance_modes,
-        pixel_sigma: fitted.sigma.unwrap_or(f64::NAN),
-        reprojection_rms: (fitted.cost / n as f64).sqrt(),
-        iterations: fitted.iterations,
-        converged: fitted.converged,
-        start,
-        warnings,
-        plane: None,
-    })
-}
 
 /// The centroid of plane points and the points relative to it.
 fn centred(object: &[Vector2<f64>]) -> (Vector2<f64>, Vec<Vector2<f64>>) {
@@ -132,8 +90,7 @@ fn estimate_centred(
     finish(
         (camera, pose, start),
         (modes, covariance_modes),
-        object,
-        image,
+        (object, image, &[]),
         opts,
         warnings,
         interrupt,
@@ -146,7 +103,10 @@ fn estimate_centred(
 ///
 /// - [`ObjectPoints::Plane`]: plane coordinates (x, y) on the world plane z = 0;
 /// - [`ObjectPoints::Space`]: coplanar 3-D points in any frame: their plane is fitted and the
-///   result (pose and covariance) expressed in their frame.
+///   result (pose and covariance) expressed in their frame;
+/// - [`ObjectPoints::Field`]: plane points (possibly none) with lines, circles and points off
+///   the plane ([`super::field`]: at least 4 points or plane lines in general position for the
+///   start; per-element residuals in [`Estimate::element_residuals`]).
 ///
 /// `interrupt` is asked between refinement steps (`Err(Error::Interrupted)` when it says
 /// stop; pass [`crate::interrupt::Never`] when there is no way to stop): for very many points,
@@ -159,6 +119,12 @@ pub fn estimate<'a>(
     interrupt: &dyn Interrupt,
 ) -> Result<Estimate> {
     match object.into() {
+        ObjectPoints::Field { points, elements } if elements.is_empty() => {
+            estimate_plane(points, image, pp, opts, interrupt)
+        }
+        ObjectPoints::Field { points, elements } => {
+            estimate_field(points, image, elements, pp, opts, interrupt)
+        }
         ObjectPoints::Plane(object) => estimate_plane(object, image, pp, opts, interrupt),
         ObjectPoints::Space(object) => lift_3d(object, image, &pp, opts, |plane| {
             estimate_plane(plane, image, pp, opts, interrupt)
@@ -194,6 +160,12 @@ pub fn estimate_pose<'a>(
     interrupt: &dyn Interrupt,
 ) -> Result<Estimate> {
     match object.into() {
+        ObjectPoints::Field { points, elements } if elements.is_empty() => {
+            estimate_pose_plane(points, image, camera, opts, interrupt)
+        }
+        ObjectPoints::Field { .. } => Err(crate::observations::elements_not_taken(
+            "estimate_pose (yet)",
+        )),
         ObjectPoints::Plane(object) => estimate_pose_plane(object, image, camera, opts, interrupt),
         ObjectPoints::Space(object) => lift_3d(
             object,
@@ -247,8 +219,7 @@ fn estimate_pose_plane(
                 finish(
                     (*camera, pose, Start::Homography),
                     (Modes::FIXED, Modes::FIXED),
-                    object,
-                    image,
+                    (object, image, &[]),
                     opts,
                     Vec::new(),
                     interrupt,
