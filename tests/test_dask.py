@@ -56,8 +56,9 @@ def point_rows(match: str, frame: int, xy: Any, uv: Any, names: Any = None) -> p
 
 
 def bad_frames(good: pd.DataFrame) -> pd.DataFrame:
-    """Match "bad": frame 0 a NaN pixel, 1 three points, 2 a line (lines= not in the core yet),
-    3 an unknown kind, 4 two image sizes, 5 a good frame (a copy of sim-000's frame 0)."""
+    """Match "bad": frame 0 a NaN pixel, 1 three points, 2 points and a line (solved: the core
+    takes lines), 3 an unknown kind, 4 two image sizes, 5 a good frame (a copy of sim-000's
+    frame 0)."""
     f0 = good[(good["match"] == "sim-000") & (good["frame"] == 0)]
     xy, uv = f0[["x", "y"]].to_numpy(), f0[["u", "v"]].to_numpy()
     nan_uv = uv.copy()
@@ -159,13 +160,16 @@ def test_row_order_does_not_matter(observations: pd.DataFrame, serial: pd.DataFr
 def test_bad_frames_are_failed_rows(serial: pd.DataFrame) -> None:
     bad = serial[serial["match"] == "bad"].set_index("frame")
     assert list(bad.index) == [0, 1, 2, 3, 4, 5]
-    assert list(bad["status"]) == ["InvalidInputError"] * 5 + ["ok"]
+    failed_frames = [0, 1, 3, 4]
+    assert list(bad["status"]) == ["InvalidInputError"] * 2 + ["ok"] + ["InvalidInputError"] * 2 + [
+        "ok"
+    ]
     assert "image_points" in bad.loc[0, "message"] or "finite" in bad.loc[0, "message"]
     assert "4" in bad.loc[1, "message"]
-    assert "lines=" in bad.loc[2, "message"] and "issue 18" in bad.loc[2, "message"]
+    assert math.isfinite(bad.loc[2, "f"])  # points and a line: the line enters the solve
     assert "'ellipse'" in bad.loc[3, "message"]
     assert "image_width" in bad.loc[4, "message"]
-    failed = bad.loc[[0, 1, 2, 3, 4]]
+    failed = bad.loc[failed_frames]
     assert failed[list(pcd.RESULT_COLUMNS[4:-2])].isna().all().all()
     assert failed["iterations"].isna().all() and failed["converged"].isna().all()
     good = serial[(serial["match"] == "sim-000") & (serial["frame"] == 0)].iloc[0]
@@ -205,7 +209,7 @@ def test_frames_to_observations_points(observations: pd.DataFrame) -> None:
     order = np.argsort(np.array(fr.names), kind="stable")  # the canonical order: by element
     np.testing.assert_array_equal(kwargs["object_points"], fr.object_points[order])
     np.testing.assert_array_equal(kwargs["image_points"], fr.image_points[order])
-    with pytest.raises(pc.InvalidInputError, match="match 'bad' frame 2: line observations"):
+    with pytest.raises(pc.InvalidInputError, match="match 'bad' frame 3: unknown kind"):
         pcd.frames_to_observations(observations[observations["match"] == "bad"])
 
 
@@ -334,7 +338,7 @@ def test_dask_equals_serial_after_shuffle(
     assert not pcd.partitioned_by_match(ddf)
     out = pcd.estimate_frames(ddf).compute()
     pd.testing.assert_frame_equal(by_frame(out), serial, check_exact=True)
-    assert (out["status"] != "ok").sum() == 5 and not math.isnan(out["f"].max())
+    assert (out["status"] != "ok").sum() == 4 and not math.isnan(out["f"].max())
 
 
 def test_import_planecam_does_not_import_dask() -> None:
