@@ -5,6 +5,8 @@
 use nalgebra::{DMatrix, DVector, Vector2, Vector3, Vector6};
 
 use super::curves::{foot, Curve};
+use super::normal::view_block;
+use super::system::Vec9;
 use super::*;
 use crate::camera::{Distortion, Intrinsics};
 use crate::sim::{general_scene, GeneralSceneSpec, Rng};

@@ -17,24 +17,26 @@
 //! complement on the pose blocks (Triggs et al. 2000, section 6.1), so the work per iteration is
 //! linear in the number of views.
 
+mod covariance;
 mod curves;
 mod dense;
+mod normal;
 mod scalar;
 mod system;
 mod types;
 
-use nalgebra::{Matrix6, SMatrix, Vector2, Vector3, Vector6};
+use nalgebra::Vector2;
 
 use crate::camera::Camera;
 pub use crate::camera::INTRINSIC_NAMES;
 use crate::error::Result;
 use crate::interrupt::{Interrupt, Never, Throttle};
 pub use crate::observations::{Circle, Elements, Line};
-use crate::rotation::rvec_to_rotation;
+pub use covariance::{covariance, leave_one_out, Covariance};
 pub use curves::curve_residuals;
-use curves::{add_elements, elements_cost};
-use dense::Cholesky;
-use system::{prior_terms, view_cost, view_system, Mat9, Mat96, Vec9};
+use curves::elements_cost;
+use normal::{apply, assemble, step, step_size, System};
+use system::{prior_terms, view_cost};
 pub use types::{Mode, Modes, Pose, Problem, ViewData, POSE_NAMES};
 
 impl Problem<'_> {
@@ -97,184 +99,8 @@ impl Refined {
     /// refined, from the normal equations the refinement already formed at its last point (no
     /// pass over the points).
     pub fn covariance(&self, problem: &Problem<'_>) -> Option<Covariance> {
-        covariance_of(self.system.as_ref()?, problem, &self.camera)
+        covariance::covariance_of(self.system.as_ref()?, problem, &self.camera)
     }
-}
-
-/// The normal equations summed over views, with the prior terms: the reduced (Schur) system
-/// needs them all.
-#[derive(Debug, Clone, PartialEq)]
-struct System {
-    u: Mat9,
-    g_c: Vec9,
-    views: Vec<system::ViewSystem>,
-    cost: f64,
-}
-
-fn assemble(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Option<System> {
-    let mut u = Mat9::zeros();
-    let mut g_c = Vec9::zeros();
-    let mut views = Vec::with_capacity(poses.len());
-    let mut pixel_cost = 0.0;
-    for (i, pose) in poses.iter().enumerate() {
-        let s = view_block(problem, camera, pose, i)?;
-        u += s.u;
-        g_c += s.g_c;
-        pixel_cost += s.pixel_cost;
-        views.push(s);
-    }
-    let (diag, grad, prior_cost) = prior_terms(problem, camera);
-    for k in 0..problem.free.len() {
-        u[(k, k)] += diag[k];
-    }
-    g_c += grad;
-    Some(System {
-        u,
-        g_c,
-        views,
-        cost: pixel_cost * problem.weight() + prior_cost,
-    })
-}
-
-/// One view's normal equations: its points by the vectorised path, then its other elements
-/// (lines, circles, points off the plane) by the scalar one, into the same blocks.
-fn view_block(
-    problem: &Problem<'_>,
-    camera: &Camera,
-    pose: &Pose,
-    view: usize,
-) -> Option<system::ViewSystem> {
-    let mut s = view_system(problem, camera, pose, view)?;
-    if let Some(el) = problem.elements.get(view).filter(|el| !el.is_empty()) {
-        add_elements(
-            &mut s,
-            camera,
-            pose,
-            el,
-            problem.free.indices(),
-            problem.weight(),
-        )?;
-    }
-    Some(s)
-}
-
-/// Eliminates one view's pose block V (positive definite, else `None`) from the reduced
-/// system over the first `nc` rows (the rows of fixed intrinsics are zero: skipping them saves
-/// most of the work when few intrinsics are free). With V = L L^T, y = L^-1 W^T (one column
-/// per free intrinsic) and z = L^-1 g_p: S -= y^T y (= W V^-1 W^T) and b += y^T z
-/// (= W V^-1 g_p). Returns (L, y, z).
-fn eliminate(
-    s: &mut Mat9,
-    b: &mut Vec9,
-    v: &Matrix6<f64>,
-    w: &Mat96,
-    g_p: &Vector6<f64>,
-    nc: usize,
-) -> Option<(Cholesky<6>, [Vector6<f64>; 9], Vector6<f64>)> {
-    let c = Cholesky::<6>::new(v, 6)?;
-    let z = c.forward(g_p);
-    let mut y = [Vector6::zeros(); 9];
-    for (a, ya) in y.iter_mut().enumerate().take(nc) {
-        *ya = c.forward(&Vector6::from_fn(|l, _| w[(a, l)]));
-    }
-    for a in 0..nc {
-        for cc in 0..=a {
-            let d = y[a].dot(&y[cc]);
-            s[(a, cc)] -= d;
-            if cc != a {
-                s[(cc, a)] -= d;
-            }
-        }
-        b[a] += y[a].dot(&z);
-    }
-    Some((c, y, z))
-}
-
-/// One damped step: (intrinsics step in the compact order, pose steps); `None` if the damped
-/// system is not positive definite.
-fn step(system: &System, nc: usize, lambda: f64) -> Option<(Vec9, Vec<Vector6<f64>>)> {
-    let damp = |d: f64| lambda * d.max(1e-12);
-    let mut s = system.u;
-    for k in 0..nc {
-        s[(k, k)] += damp(system.u[(k, k)]);
-    }
-    let mut b = -system.g_c;
-    // Each view's damped pose block eliminated; its pose step is then -L^-T (z + y dc).
-    let mut parts = Vec::with_capacity(system.views.len());
-    for v in &system.views {
-        let mut vd = v.v;
-        for k in 0..6 {
-            vd[(k, k)] += damp(v.v[(k, k)]);
-        }
-        parts.push(eliminate(&mut s, &mut b, &vd, &v.w, &v.g_p, nc)?);
-    }
-    let dc = Cholesky::<9>::new(&s, nc)?.solve(&b);
-    let dp = parts
-        .iter()
-        .map(|(c, y, z)| -c.backward(&(0..nc).fold(*z, |acc, a| acc + y[a] * dc[a])))
-        .collect();
-    Some((dc, dp))
-}
-
-/// The camera moved by an intrinsics step (compact order).
-fn apply_intrinsics(problem: &Problem<'_>, camera: &Camera, dc: &Vec9) -> Camera {
-    let mut params = camera.params();
-    for (k, &index) in problem.free.indices().iter().enumerate() {
-        if index < 2 {
-            params[index] *= dc[k].exp();
-        } else {
-            params[index] += dc[k];
-        }
-    }
-    Camera::from_params(&params)
-}
-
-/// The camera and poses moved by a step (compact intrinsics order).
-fn apply(
-    problem: &Problem<'_>,
-    camera: &Camera,
-    poses: &[Pose],
-    dc: &Vec9,
-    dp: &[Vector6<f64>],
-) -> (Camera, Vec<Pose>) {
-    let poses = poses
-        .iter()
-        .zip(dp)
-        .map(|(pose, d)| Pose {
-            rotation: rvec_to_rotation(&Vector3::new(d[0], d[1], d[2])) * pose.rotation,
-            translation: pose.translation + Vector3::new(d[3], d[4], d[5]),
-        })
-        .collect();
-    (apply_intrinsics(problem, camera, dc), poses)
-}
-
-/// The largest step component, relative where the parameter has a scale: log f and log alpha
-/// as they are, cx, cy relative to f, distortion as it is, rotation in radians, t relative to
-/// |t|.
-fn step_size(
-    problem: &Problem<'_>,
-    camera: &Camera,
-    poses: &[Pose],
-    dc: &Vec9,
-    dp: &[Vector6<f64>],
-) -> f64 {
-    let f = camera.intrinsics.f;
-    let mut size = 0.0f64;
-    for (k, &index) in problem.free.indices().iter().enumerate() {
-        let s = if index == 2 || index == 3 {
-            dc[k] / f
-        } else {
-            dc[k]
-        };
-        size = size.max(s.abs());
-    }
-    for (pose, d) in poses.iter().zip(dp) {
-        let tnorm = pose.translation.norm().max(1e-300);
-        size = size
-            .max(d[0].abs().max(d[1].abs()).max(d[2].abs()))
-            .max(d.fixed_rows::<3>(3).norm() / tnorm);
-    }
-    size
 }
 
 /// Levenberg-Marquardt from `camera` and `poses` (one per view of the problem). Work is bounded:
@@ -475,131 +301,6 @@ pub fn refine_interruptible(
         iterations,
         converged,
         system: Some(system),
-    })
-}
-
-/// The intrinsics with each view left out in turn, by one Gauss-Newton step from the solution
-/// of all views (the one-step jackknife): leaving view j out takes its share
-/// S_j = U_j - W_j V_j^-1 W_j^T out of the reduced system S and its reduced gradient
-/// r_j = g_j - W_j V_j^-1 g_pj out of the (zero) total, so the intrinsics move by
-/// (S - S_j)^-1 r_j. One assembly of the normal equations instead of one refinement per view.
-/// `None` if a reduced system is singular or a point is not in front of the camera.
-pub fn leave_one_out(
-    problem: &Problem<'_>,
-    camera: &Camera,
-    poses: &[Pose],
-) -> Option<Vec<[f64; 9]>> {
-    let system = assemble(problem, camera, poses)?;
-    let nc = problem.free.len();
-    let mut shares = Vec::with_capacity(poses.len());
-    let mut s = system.u;
-    for v in &system.views {
-        // share = U_j - W_j V_j^-1 W_j^T; reduced = g_j - W_j V_j^-1 g_pj.
-        let (mut share, mut b) = (v.u, -v.g_c);
-        eliminate(&mut share, &mut b, &v.v, &v.w, &v.g_p, nc)?;
-        s -= v.u - share;
-        shares.push((share, -b));
-    }
-    shares
-        .iter()
-        .map(|(share, reduced)| {
-            let dc = Cholesky::<9>::new(&(s - share), nc)?.solve(reduced);
-            Some(apply_intrinsics(problem, camera, &dc).params())
-        })
-        .collect()
-}
-
-/// The covariance of the estimate: the inverse of J^T W J (W = 1 / pixel_sigma^2 on the pixel
-/// residuals, 1 on the whitened priors) in the physical parametrisation (f and alpha, not
-/// their logs), by blocks.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Covariance {
-    /// The intrinsics, in [`INTRINSIC_NAMES`] order; zero rows and columns for fixed ones.
-    pub intrinsics: SMatrix<f64, 9, 9>,
-    /// Each view's pose, in [`POSE_NAMES`] order.
-    pub poses: Vec<Matrix6<f64>>,
-    /// Intrinsics (rows) against each view's pose (columns).
-    pub cross: Vec<SMatrix<f64, 9, 6>>,
-}
-
-impl Covariance {
-    /// Every block times `factor` (a covariance for another pixel noise: factor = the ratio
-    /// of the variances, when no parameter is under a prior).
-    pub fn scaled(&self, factor: f64) -> Covariance {
-        Covariance {
-            intrinsics: self.intrinsics * factor,
-            poses: self.poses.iter().map(|m| m * factor).collect(),
-            cross: self.cross.iter().map(|m| m * factor).collect(),
-        }
-    }
-}
-
-/// The covariance at `camera`, `poses` (see [`Covariance`]); `None` if the information matrix
-/// is singular (some parameter is not determined) or a point is not in front of the camera.
-pub fn covariance(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -> Option<Covariance> {
-    covariance_of(&assemble(problem, camera, poses)?, problem, camera)
-}
-
-fn covariance_of(system: &System, problem: &Problem<'_>, camera: &Camera) -> Option<Covariance> {
-    let nc = problem.free.len();
-    let mut s = system.u;
-    let mut unused = Vec9::zeros();
-    let mut blocks = Vec::with_capacity(system.views.len());
-    for v in &system.views {
-        let (c, y, _) = eliminate(&mut s, &mut unused, &v.v, &v.w, &v.g_p, nc)?;
-        // V^-1 and the rows of W V^-1 (= L^-T y, V being symmetric).
-        let wvi: [Vector6<f64>; 9] = std::array::from_fn(|a| c.backward(&y[a]));
-        blocks.push((c.inverse(), wvi));
-    }
-    // Scale to unit diagonal for a well-conditioned inversion (of the free rows only).
-    let d = Vec9::from_fn(|i, _| 1.0 / s[(i, i)].max(1e-300).sqrt());
-    let scaled = Mat9::from_fn(|i, j| s[(i, j)] * d[i] * d[j]);
-    let inv = Cholesky::<9>::new(&scaled, nc)?.inverse();
-    let s_inv = Mat9::from_fn(|i, j| {
-        if i < nc && j < nc {
-            inv[(i, j)] * d[i] * d[j]
-        } else {
-            0.0
-        }
-    });
-    // Compact log parametrisation -> physical, full intrinsics order.
-    let params = camera.params();
-    let free = problem.free.indices();
-    let jac = |k: usize| if free[k] < 2 { params[free[k]] } else { 1.0 };
-    let mut intrinsics = SMatrix::<f64, 9, 9>::zeros();
-    for a in 0..nc {
-        for b in 0..nc {
-            intrinsics[(free[a], free[b])] = s_inv[(a, b)] * jac(a) * jac(b);
-        }
-    }
-    let mut pose_blocks = Vec::with_capacity(system.views.len());
-    let mut cross = Vec::with_capacity(system.views.len());
-    for (vi, y) in &blocks {
-        // [S^-1, -S^-1 W V^-1; ., V^-1 + V^-1 W^T S^-1 W V^-1], over the free rows only:
-        // y = W V^-1 and t = S^-1 y are nc x 6.
-        let mut t = [[0.0f64; 6]; 9];
-        for (a, row) in t.iter_mut().enumerate().take(nc) {
-            for (j, out) in row.iter_mut().enumerate() {
-                *out = (0..nc).map(|b| s_inv[(a, b)] * y[b][j]).sum();
-            }
-        }
-        pose_blocks.push(Matrix6::from_fn(|i, j| {
-            vi[(i, j)] + (0..nc).map(|a| y[a][i] * t[a][j]).sum::<f64>()
-        }));
-        let mut full = SMatrix::<f64, 9, 6>::zeros();
-        for (a, &index) in free.iter().enumerate() {
-            for j in 0..6 {
-                full[(index, j)] = -t[a][j] * jac(a);
-            }
-        }
-        cross.push(full);
-    }
-    let finite = intrinsics.iter().all(|v| v.is_finite())
-        && pose_blocks.iter().all(|m| m.iter().all(|v| v.is_finite()));
-    finite.then_some(Covariance {
-        intrinsics,
-        poses: pose_blocks,
-        cross,
     })
 }
 

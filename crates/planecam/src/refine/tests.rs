@@ -1,8 +1,10 @@
 use nalgebra::{DMatrix, DVector, Vector2, Vector6};
 
-use super::system::view_system;
+use super::normal::{apply, assemble};
+use super::system::{view_system, Vec9};
 use super::*;
 use crate::camera::{Distortion, Intrinsics};
+use crate::rotation::rvec_to_rotation;
 use crate::sim::{general_scene, GeneralSceneSpec, Rng};
 
 const LENS: Distortion = Distortion {
