@@ -61,10 +61,15 @@ def truth_solver(frames: list[PitchObservations]) -> object:
 
 
 def test_without_line_support_every_frame_fails_clearly(
-    tmp_path: Path, frames: list[PitchObservations], capsys: pytest.CaptureFixture[str]
+    tmp_path: Path,
+    frames: list[PitchObservations],
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    if has_lines:
-        pytest.skip("this planecam solves lines")
+    """An estimate without lines= (an older core) makes every frame fail with one clear line."""
+    import planecam.pitch._solve as solve_module
+
+    monkeypatch.setattr(solve_module, "has_line_observations", lambda: False)
     with pytest.raises(pc.InvalidInputError, match="no line observations yet"):
         solve_frame(frames[0])
     write_folder(tmp_path / "ann", frames[:3])
