@@ -76,7 +76,8 @@ def _markings(xy: F64, dist: F64, ray: F64, f: float) -> npt.NDArray[np.bool_]:
     def half(n: F64) -> F64:
         c = n @ along.T if n.ndim == 1 else np.einsum("ij,ij->i", n, along)
         foot = dist / f * np.sqrt(c**2 / sin_e**2 + 1 - c**2)
-        return np.maximum(LINE_WIDTH / 2, 0.5 * foot)
+        out: F64 = np.maximum(LINE_WIDTH / 2, 0.5 * foot)
+        return out
 
     on = np.zeros(len(xy), bool)
     for seg in pitch.segments.values():
@@ -133,7 +134,7 @@ def render(cam: pc.pitch.PitchCamera, seed: int) -> object:
     big = Image.fromarray(img, "RGB")
     # The goals: posts and crossbars, 12 cm thick, drawn from their (distorted) projections.
     draw = ImageDraw.Draw(big)
-    for name, seg in pitch.segments.items():
+    for seg in pitch.segments.values():
         if not seg[:, 2].any():
             continue
         pts = seg[0] + np.linspace(0, 1, 24)[:, None] * (seg[1] - seg[0])

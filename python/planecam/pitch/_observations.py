@@ -113,10 +113,13 @@ class PitchObservations:
         }
 
     def to_soccernet(self) -> dict[str, list[dict[str, float]]]:
-        """The observations as a SoccerNet annotation dict (normalised by (W - 1, H - 1))."""
+        """The observations as a SoccerNet annotation dict (normalised by (W - 1, H - 1)); a
+        keypoint is a list of its one point (as :func:`read_soccernet_annotation` reads it)."""
         w, h = self.image_size
         out: dict[str, list[dict[str, float]]] = {}
-        for name, px in [(n, p) for n, _, p in self.lines] + [(c[0], c[3]) for c in self.circles]:
+        elements = [(n, p) for n, _, p in self.lines] + [(c[0], c[3]) for c in self.circles]
+        elements += [(n, p.reshape(1, 2)) for n, _, p in self.keypoints]
+        for name, px in elements:
             out[name] = [{"x": float(u / (w - 1)), "y": float(v / (h - 1))} for u, v in px]
         return out
 

@@ -83,7 +83,7 @@ class PageCamera:
             t["xyz".index(name[1])] += d
         else:
             raise KeyError(name)
-        return PageCamera(f, alpha, (cx, cy), R, t, (self.w, self.h), dist)
+        return type(self)(f, alpha, (cx, cy), R, t, (self.w, self.h), dist)
 
     def project(self, X: F64) -> tuple[F64, F64]:
         """Pixels (NaN behind the camera) and depths of plane points (N, 2) or 3-D points
@@ -186,7 +186,7 @@ def nice_step(span: float) -> float:
     return float(max(m * p for m in (1, 2, 5) if m * p <= raw * 1.0000001))
 
 
-def _polylines(cam: PageCamera, pts: F64) -> list[list[list[float]]]:
+def image_polylines(cam: PageCamera, pts: F64) -> list[list[list[float]]]:
     """Projects a sampled line, split where it leaves the region the page can show (behind or
     near the camera's horizon, or far outside the photo)."""
     uv, z = cam.project(pts)
@@ -224,9 +224,9 @@ def plane_grid(cam: PageCamera, obj: F64) -> dict[str, Any]:
     lines: list[list[list[float]]] = []
     samples = np.linspace(0.0, 1.0, 60)
     for x in np.arange(a[0], b[0] + step / 2, step):
-        lines += _polylines(cam, np.c_[np.full(60, x), a[1] + (b[1] - a[1]) * samples])
+        lines += image_polylines(cam, np.c_[np.full(60, x), a[1] + (b[1] - a[1]) * samples])
     for y in np.arange(a[1], b[1] + step / 2, step):
-        lines += _polylines(cam, np.c_[a[0] + (b[0] - a[0]) * samples, np.full(60, y)])
+        lines += image_polylines(cam, np.c_[a[0] + (b[0] - a[0]) * samples, np.full(60, y)])
     ends = 2 * step * np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], np.float64)
     uv, z = cam.project(ends)
     zmin = 1e-3 * float(np.linalg.norm(cam.t))

@@ -3,13 +3,14 @@
 
 Routes: ``GET /`` the page, ``GET /static/NAME`` its files, ``GET /api/config`` the version and
 the photo given on the command line, ``GET /photo`` that photo (streamed from the file),
-``POST /api/solve`` (:func:`planecam.ui.api.solve`).
+``POST /api/solve`` (:func:`planecam.ui.api.solve`), and the pitch mode's ``POST /api/pitch``,
+``/api/pitch/template`` and ``/api/pitch/annotation`` (:mod:`planecam.ui.pitch`).
 
 What it promises (README, Reliability):
 
 - only this page talks to it: a Host header that is not this server's loopback address is
   refused (DNS rebinding), as is a request whose ``Origin`` (or, without one, ``Referer``) is
-  not this page's origin (403), and ``POST /api/solve`` takes ``Content-Type:
+  not this page's origin (403), and every ``POST`` takes ``Content-Type:
   application/json`` only (415), which a cross-origin form cannot send without a preflight;
 - every answer is JSON (the page's files and the photo aside), malformed requests included:
   4xx naming what is wrong, and one log line on the terminal per request, never a traceback
@@ -38,7 +39,7 @@ from urllib.parse import urlsplit
 from .._errors import InvalidInputError, PlanecamError
 from .._planecam import __version__
 from ..io import check_input_file, parse_json
-from . import api
+from . import api, pitch
 
 #: The largest request body, bytes (10 000 points of JSON take about 400 kB).
 MAX_BODY = 4 << 20
@@ -52,6 +53,14 @@ MAX_CONNECTIONS = 32
 LISTEN_BACKLOG = 64
 
 PHOTO_TYPES = {".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".png": "image/png"}
+
+#: The JSON endpoints (``POST``): the rectangle and grid modes' and the pitch mode's.
+ROUTES = {
+    "/api/solve": api.solve,
+    "/api/pitch": pitch.solve_pitch,
+    "/api/pitch/template": pitch.template_answer,
+    "/api/pitch/annotation": pitch.annotation_elements,
+}
 
 #: Errors of a client that went away: not worth a line, never a traceback.
 DISCONNECTS = (ConnectionError, TimeoutError, socket.timeout)
@@ -369,7 +378,7 @@ class Handler(BaseHTTPRequestHandler):
             self._request_read()
             return
         path = urlsplit(self.path).path
-        if path != "/api/solve":
+        if path not in ROUTES:
             self._request_read()
             self.close_connection = True
             self._json(HTTPStatus.NOT_FOUND, _error("NotFound", f"no such endpoint: {path[:200]}"))
@@ -392,7 +401,7 @@ class Handler(BaseHTTPRequestHandler):
                     f"the request is not valid JSON (not UTF-8 at byte {e.start})", "body"
                 ) from None
             request = parse_json(text, "the request", "body")
-            self._json(HTTPStatus.OK, api.solve(request))
+            self._json(HTTPStatus.OK, ROUTES[path](request))
         except _HTTPError as e:
             self._json(e.status, _error(e.status.phrase.replace(" ", ""), str(e), e.field))
         except PlanecamError as e:

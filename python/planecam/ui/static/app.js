@@ -61,7 +61,8 @@
 
   function drawOverlay(c, map, scale) {
     const res = state.result;
-    if (res && $("show-grid").checked) {
+    if (P && P.active()) P.drawOverlay(c, map);
+    else if (res && $("show-grid").checked) {
       c.lineWidth = 1;
       c.strokeStyle = "rgba(0, 230, 255, 0.55)";
       for (const line of res.lines) polyline(c, line, map);
@@ -109,7 +110,7 @@
       c.fillStyle = c.strokeStyle;
       c.fillText(String(i + 1), x + 8, y + 16);
     });
-    if (res && $("show-reproj").checked) {
+    if (res && res.reprojected && $("show-reproj").checked) {
       c.lineWidth = 2;
       c.strokeStyle = "#ff00ff";
       for (const [u, v] of res.reprojected) {
@@ -186,7 +187,7 @@
     const kind = $("plane-kind").value;
     if (kind === "rectangle") return 4;
     if (kind === "grid") return Math.max(0, +$("grid-cols").value * +$("grid-rows").value);
-    return Infinity;
+    return Infinity; // points, pitch
   }
   function snapshot() {
     state.undo.push(JSON.stringify(state.points));
@@ -239,13 +240,17 @@
       changed();
       return;
     }
-    if (state.points.length >= maxPoints()) {
-      showError({ type: "", message: `all ${maxPoints()} points are placed: drag one to move it, or delete it first` });
-      return;
+    if (P && P.active()) {
+      if (!P.addPoint(u, v)) return;
+    } else {
+      if (state.points.length >= maxPoints()) {
+        showError({ type: "", message: `all ${maxPoints()} points are placed: drag one to move it, or delete it first` });
+        return;
+      }
+      snapshot();
+      state.points.push({ u, v, x: null, y: null });
+      state.selected = state.points.length - 1;
     }
-    snapshot();
-    state.points.push({ u, v, x: null, y: null });
-    state.selected = state.points.length - 1;
     state.drag = { i: state.selected, du: 0, dv: 0 };
     changed();
   });
@@ -316,6 +321,9 @@
       if (ev.key === "ArrowUp") p.v -= d;
       if (ev.key === "ArrowDown") p.v += d;
       changed(false);
+    } else if (P && P.active() && (ev.key === "n" || ev.key === "N") && !ev.ctrlKey && !ev.metaKey) {
+      ev.preventDefault(); // the next element (Shift: the previous)
+      P.nextElement(ev.key === "N" ? -1 : 1);
     }
   });
   function undo() {
@@ -365,7 +373,8 @@
     const body = $("points").tBodies[0];
     body.replaceChildren();
     const editable = $("plane-kind").value === "points";
-    const xy = planeCoords();
+    const pitch = P && P.active();
+    const xy = pitch ? [] : planeCoords();
     state.points.forEach((p, i) => {
       const tr = body.insertRow();
       if (i === state.selected) tr.className = "selected";
@@ -380,7 +389,13 @@
           changed(false);
         }));
       }
-      for (const k of [0, 1]) {
+      if (pitch) {
+        const td = tr.insertCell();
+        td.colSpan = 2;
+        td.className = "el";
+        td.textContent = p.el || "";
+      }
+      for (const k of pitch ? [] : [0, 1]) {
         const td = tr.insertCell();
         if (editable) {
           td.appendChild(numberInput(p[k ? "y" : "x"], (val) => {
@@ -417,7 +432,12 @@
         const el = tr.querySelector(`td.${key} input`);
         if (el && document.activeElement !== el) el.value = p[key].toFixed(2);
       }
-      const e = res && res.residuals[i] !== undefined ? res.residuals[i].toFixed(2) : "";
+      let e = res && res.residuals && res.residuals[i] !== undefined ? res.residuals[i].toFixed(2) : "";
+      if (P && P.active()) {
+        const r = P.residual(p.el);
+        e = r && r.rms !== null ? r.rms.toFixed(2) : "";
+        tr.classList.toggle("flagged", Boolean(r && r.flagged));
+      }
       tr.querySelector("td.err").textContent = e;
     });
   }
@@ -433,11 +453,30 @@
       "points, then the next row. Any 4 or more, in that order.",
     points: "Click any 4 or more points on the plane and type their plane coordinates x, y " +
       "in the table (same unit on both axes).",
+    pitch: "Pick an element on the diagram, then click on the photo: 2 or more points " +
+      "anywhere along a line, 3 or more on a circle or arc, 1 on a keypoint. N: next element " +
+      "(Shift+N: previous); the err column is the element's residual RMS.",
   };
+  let pitchMode = false;
+  const saved = { points: [], undo: [] }; // the other mode's clicks
   function planeChanged() {
     const kind = $("plane-kind").value;
     for (const el of document.querySelectorAll("[data-plane]")) el.hidden = el.dataset.plane !== kind;
     $("plane-help").textContent = HELP[kind];
+    const pitch = kind === "pitch";
+    if (pitch !== pitchMode) { // the pitch's clicks and the plane's are kept apart
+      [saved.points, state.points] = [state.points, saved.points];
+      [saved.undo, state.undo] = [state.undo, saved.undo];
+      state.selected = -1;
+      state.result = null;
+      pitchMode = pitch;
+    }
+    $("export-input").hidden = pitch;
+    $("units").parentElement.hidden = pitch; // a pitch is in metres
+    const head = $("points").tHead.rows[0].cells;
+    head[3].textContent = pitch ? "element" : "x";
+    head[3].colSpan = pitch ? 2 : 1;
+    head[4].hidden = pitch;
     renderTable();
     draw();
     requestSolve();
@@ -463,6 +502,20 @@
   for (const id of ["solver", "pp-mode", "alpha-mode", "distortion"]) $(id).onchange = optionsChanged;
   for (const id of ["cx", "cy", "pp-sigma", "sigma"]) $(id).addEventListener("input", optionsChanged);
 
+  function options() {
+    const num = (id) => ($(id).value === "" ? null : +$(id).value);
+    const mode = $("pp-mode").value;
+    return {
+      solver: $("solver").value,
+      principal_point: mode,
+      cx: num("cx"),
+      cy: num("cy"),
+      principal_point_sigma: mode === "centre" ? null : num("pp-sigma"),
+      alpha: $("alpha-mode").value,
+      distortion: $("distortion").value,
+      sigma: num("sigma"),
+    };
+  }
   function request() {
     const kind = $("plane-kind").value;
     const plane = { kind };
@@ -476,24 +529,13 @@
     } else {
       plane.object_points = state.points.map((p) => [p.x, p.y]);
     }
-    const num = (id) => ($(id).value === "" ? null : +$(id).value);
-    const mode = $("pp-mode").value;
     return {
       image_points: state.points.map((p) => [p.u, p.v]),
       image_size: [state.image.naturalWidth, state.image.naturalHeight],
       plane,
       units: $("units").value.trim(),
       photo: state.name,
-      options: {
-        solver: $("solver").value,
-        principal_point: mode,
-        cx: num("cx"),
-        cy: num("cy"),
-        principal_point_sigma: mode === "centre" ? null : num("pp-sigma"),
-        alpha: $("alpha-mode").value,
-        distortion: $("distortion").value,
-        sigma: num("sigma"),
-      },
+      options: options(),
     };
   }
 
@@ -507,11 +549,13 @@
   async function send() {
     dirty = false;
     if (!state.image) return;
-    if (state.points.length < 4) {
+    const pitch = P && P.active();
+    const wait = pitch ? P.waiting() : state.points.length < 4 ? `${state.points.length} of at least 4 points placed.` : null;
+    if (wait) {
       setResult(null);
       showError(null);
       $("values").tBodies[0].replaceChildren();
-      $("method").textContent = `${state.points.length} of at least 4 points placed.`;
+      $("method").textContent = wait;
       document.body.dataset.solved = "none";
       return;
     }
@@ -519,17 +563,17 @@
     document.body.dataset.solved = "pending";
     let answer;
     try {
-      const r = await fetch("/api/solve", {
+      const r = await fetch(pitch ? "/api/pitch" : "/api/solve", {
         method: "POST",
         headers: { "Content-Type": "application/json" },
-        body: JSON.stringify(request()),
+        body: JSON.stringify(pitch ? P.request(options()) : request()),
       });
       answer = await r.json();
     } catch (e) {
       answer = { ok: false, error: { type: "", message: "the planecam server does not answer: is `planecam ui` still running?" } };
     }
     inFlight = false;
-    if (dirty) {
+    if (dirty || pitch !== Boolean(P && P.active())) {
       send();
       return;
     }
@@ -570,6 +614,7 @@
   function setResult(res) {
     state.result = res;
     for (const id of ["export-input", "export-result", "export-blender"]) $(id).disabled = !res;
+    if (P) P.setResult(P.active() ? res : null);
     updateTableCoords();
     draw();
     const body = $("values").tBodies[0];
@@ -601,8 +646,9 @@
       ["tilt", "tilt (0° = facing the plane)", ...pm(q.tilt, 2, "°")],
       ["rms", "reprojection RMS", ...pm(q.reprojection_error, 3, " px")],
       ["kappa", "conditioning κ (eq. 11)",
-        res.conditioning === null ? "—" : res.conditioning.toFixed(3), ""],
+        res.conditioning === null || res.conditioning === undefined ? "—" : res.conditioning.toFixed(3), ""],
     ];
+    if (P && P.active()) P.resultRows(rows, q, pm);
     for (const [id, label, value, spread] of rows) {
       const tr = body.insertRow();
       tr.id = `res-${id}`;
@@ -620,7 +666,7 @@
       (r.iterations !== undefined
         ? `, ${r.iterations} iteration${r.iterations === 1 ? "" : "s"} from the ${r.start} start`
         : "") +
-      `; grid step ${fmtNum(res.spacing)}${units}.`;
+      (res.spacing === undefined ? `, ${res.element_residuals.length} elements.` : `; grid step ${fmtNum(res.spacing)}${units}.`);
   }
 
   // --- exports ---------------------------------------------------------------------------------
@@ -674,9 +720,14 @@
   });
   window.addEventListener("resize", fit);
 
+  // The pitch mode (pitch.js) reaches the page through these.
+  const P = window.PlanecamPitch
+    ? window.PlanecamPitch({ $, state, draw, changed, snapshot, showError, polyline, download, stem })
+    : null;
   planeChanged();
   optionsChanged();
   fit();
+  if (P) P.start();
   fetch("/api/config").then((r) => r.json()).then((cfg) => {
     $("version").textContent = `planecam ${cfg.version}`;
     if (cfg.photo) loadPhoto(cfg.photo.url, cfg.photo.name);
