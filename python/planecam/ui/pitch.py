@@ -160,7 +160,10 @@ def elements(value: Any, t: Template) -> list[tuple[str, str, F64]]:
                 f"element {name!r} is given twice: send its clicks once", argument=name
             )
         seen.add(name)
-        px = pairs(el.get("points"), f"element {name!r}")
+        try:
+            px = pairs(el.get("points"), f"element {name!r}")
+        except InvalidInputError as e:
+            raise InvalidInputError(str(e), argument=name) from None
         kind = known[name]
         need = MIN_CLICKS[kind]
         if kind == "keypoint" and len(px) != 1:
