@@ -428,6 +428,7 @@
       if (!tr) return;
       tr.dataset.u = String(p.u); // full precision, for scripts and tests
       tr.dataset.v = String(p.v);
+      if (p.el) tr.dataset.el = p.el;
       for (const key of ["u", "v"]) {
         const el = tr.querySelector(`td.${key} input`);
         if (el && document.activeElement !== el) el.value = p[key].toFixed(2);
