@@ -113,6 +113,12 @@ def _value(pg: Any, row: str) -> tuple[float, float | None]:
     return float(m.group(1)), float(m.group(2)) if m.group(2) else None
 
 
+def _artifacts() -> Path:
+    out = Path(os.environ.get("PLANECAM_ARTIFACTS", ROOT / "test-artifacts"))
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
 def _estimate(held: dict[str, np.ndarray]) -> pc.Estimate:
     t = soccer_pitch()
     lines = [
@@ -199,10 +205,8 @@ def test_clicking_lines_and_circles_gives_the_estimate_and_the_truth(page):
     assert pg.locator("#pitch-diagram g.el.flagged").count() == 0
     drawn = pg.evaluate("document.body.dataset.solved")
     assert drawn == "ok"
-    out = Path(os.environ.get("PLANECAM_ARTIFACTS", ROOT / "test-artifacts"))
-    out.mkdir(parents=True, exist_ok=True)
     pg.mouse.move(0, 0)  # no loupe in the picture
-    pg.screenshot(path=str(out / "ui-pitch.png"))
+    pg.screenshot(path=str(_artifacts() / "ui-pitch.png"))
     if os.environ.get("PLANECAM_DOCS_SCREENSHOT") == "1":
         _docs_screenshot(pg, ROOT / "docs" / "ui-pitch.png")
 
@@ -306,3 +310,31 @@ def test_the_keyboard_next_element_undo_and_delete(page):
     pg.keyboard.press("Control+z")
     assert _solved(pg) == "ok"
     assert pg.locator("#pitch-residuals tr.flagged").count() == 0
+
+
+def test_the_other_modes_keep_their_own_clicks(page):
+    pg = page
+    n = pg.locator("#points tbody tr").count()
+    assert n > 0
+    pg.select_option("#plane-kind", "rectangle")
+    assert pg.locator("#points tbody tr").count() == 0
+    assert pg.locator("#pitch-diagram").is_hidden() and pg.locator("#export-input").is_visible()
+    _click(pg, 100, 100)
+    assert pg.locator("#points tbody tr").count() == 1
+    assert "1 of at least 4 points placed" in pg.locator("#method").inner_text()
+    pg.select_option("#plane-kind", "pitch")
+    assert pg.locator("#points tbody tr").count() == n and _solved(pg) == "ok"
+    assert pg.locator("#export-input").is_hidden()
+    # Another template: its own diagram (the clicks go; undo brings them back).
+    pg.select_option("#pitch-template", "basketball")
+    pg.wait_for_selector("#pitch-diagram g.el[data-name='Centre circle']", state="attached")
+    assert pg.locator("#points tbody tr").count() == 0
+    kinds = pg.evaluate(
+        "[...document.querySelectorAll('#pitch-diagram g.el')].map(g => g.dataset.kind)"
+    )
+    assert {"line", "circle", "keypoint"} <= set(kinds)
+    pg.locator("#pitch-diagram").screenshot(path=str(_artifacts() / "ui-pitch-basketball.png"))
+    pg.select_option("#pitch-template", "soccer")
+    pg.wait_for_selector("#pitch-diagram g.el[data-name='Middle line']", state="attached")
+    pg.keyboard.press("Control+z")
+    assert pg.locator("#points tbody tr").count() == n and _solved(pg) == "ok"
