@@ -338,3 +338,29 @@ def test_the_other_modes_keep_their_own_clicks(page):
     pg.wait_for_selector("#pitch-diagram g.el[data-name='Middle line']", state="attached")
     pg.keyboard.press("Control+z")
     assert pg.locator("#points tbody tr").count() == n and _solved(pg) == "ok"
+
+
+def test_a_template_file(page, tmp_path):
+    pg = page
+    mine = tmp_path / "five.json"
+    mine.write_text(
+        json.dumps(
+            {
+                "name": "five-a-side 40 x 20 m",
+                "segments": {"Half": [[0, -10], [0, 10]], "Side": [[-20, 10], [20, 10]]},
+                "arcs": {"Centre": {"centre": [0, 0], "radius": 3}},
+                "keypoints": {"SPOT": [0, 0, 0]},
+            }
+        )
+    )
+    pg.set_input_files("#pitch-template-file", str(mine))
+    pg.wait_for_selector("#pitch-diagram g.el[data-name='Half']", state="attached")
+    assert pg.locator("#pitch-diagram g.el").count() == 4
+    assert pg.locator("#pitch-template").input_value() == "file"
+    assert pg.locator("#pitch-template-name").inner_text() == "five-a-side 40 x 20 m"
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"segments": {"Half": [[0, 0], [0, 0]]}}))
+    pg.set_input_files("#pitch-template-file", str(bad))
+    pg.wait_for_function("!document.getElementById('error').hidden")
+    assert "zero length" in pg.locator("#error").inner_text()
+    assert pg.locator("#pitch-diagram g.el").count() == 4  # the good one stays
