@@ -20,8 +20,9 @@ def add_parser(sub: Any) -> None:
         "ui",
         help="click points on a photo in the browser, get the camera, see it drawn back",
         description="Serves a local page on 127.0.0.1 (a free port unless --port) and opens it "
-        "in the default browser: load a photo, click the corners of a known rectangle or grid "
-        "or points of known plane coordinates, and read f, alpha and the pose. Ctrl-C stops it.",
+        "in the default browser: load a photo, click the corners of a known rectangle or grid, "
+        "points of known plane coordinates, or (pitch mode) the lines and circles of a sports "
+        "field template, and read f, alpha and the pose. Ctrl-C stops it.",
     )
     ui.add_argument("photo", nargs="?", metavar="PHOTO", help="a JPEG or PNG photo to open")
     ui.add_argument(

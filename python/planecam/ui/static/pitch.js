@@ -65,8 +65,10 @@ window.PlanecamPitch = (app) => {
   }
   $("pitch-template").onchange = () => {
     const v = $("pitch-template").value;
-    if (v === "file") $("pitch-template-file").click();
-    else loadTemplate(v, v);
+    if (v === "file") {
+      $("pitch-template").value = ps.name; // until a file is read
+      $("pitch-template-file").click();
+    } else loadTemplate(v, v);
   };
   $("pitch-template-file").onchange = async (ev) => {
     const file = ev.target.files[0];
