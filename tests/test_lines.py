@@ -220,3 +220,40 @@ def test_too_little_is_a_typed_error_saying_what_is_missing() -> None:
     with pytest.raises(pc.DegenerateError) as e:
         pc.estimate(image_size=(640, 480), lines=star)
     assert e.value.reason == "elements_not_in_general_position"
+
+
+def test_a_mislabelled_line_never_returns_a_camera_at_infinity():
+    """A line given the segment of its mirror image (Small rect. right -> left) fits best
+    with the camera walked off towards infinity (f 2e161 px before the check): the
+    refinement's answer is refused and the start returned, not converged, with a warning
+    that points at the mislabelled element."""
+    import json
+
+    from conftest import EXAMPLES
+    from planecam.broadcast import pitch_observations
+    from planecam.pitch import PitchCamera, soccer_pitch
+
+    truth = json.loads((EXAMPLES / "broadcast" / "truth.json").read_text())
+    cam = PitchCamera(
+        np.array(truth["K"]),
+        np.array(truth["R"]),
+        np.array(truth["t"]),
+        np.array(truth["dist"]),
+        (1280, 720),
+    )
+    template = soccer_pitch()
+    obs = pitch_observations(cam, template, np.random.default_rng(5), noise=0.3)
+    lines = []
+    for name, _, px in obs.lines:
+        name = "Small rect. left main" if name == "Small rect. right main" else name
+        seg = template.segments[name]
+        lines.append((seg if seg[:, 2].any() else seg[:, :2], px))
+    circles = [
+        (template.arcs[c[0]].centre[:2], template.arcs[c[0]].radius, c[3]) for c in obs.circles
+    ]
+    e = pc.estimate(image_size=(1280, 720), lines=lines, circles=circles, sigma=0.5)
+    f_true = truth["K"][0][0]
+    assert 0.1 < e.f / f_true < 10, e.f
+    assert np.linalg.norm(e.t) < 1e3
+    assert not e.converged
+    assert any("estimate_robust" in w for w in e.warnings), e.warnings

@@ -35,7 +35,7 @@ pub(crate) fn finish(
             .map(|e| e.residuals() - e.off_plane.len())
             .sum::<usize>()) as f64;
     let mut fitted = fit(&views, elements, (camera, pose), modes, opts, interrupt)?;
-    keep_valid(
+    let fell_back = keep_valid(
         &mut fitted,
         (camera, pose),
         &views,
@@ -43,7 +43,7 @@ pub(crate) fn finish(
         modes,
         &mut warnings,
     )?;
-    if opts.refine && !fitted.converged {
+    if opts.refine && !fitted.converged && !fell_back {
         warnings.push(format!(
             "the refinement did not converge in {} iterations",
             opts.max_iterations

@@ -121,10 +121,15 @@ pub(crate) fn fit(
     })
 }
 
+/// How far the refinement may move f from its start (as a factor either way) before its
+/// answer counts as diverged ([`keep_valid`]): far beyond any start's error (the linear
+/// starts are within a few per cent on consistent data, a factor 2 to 5 on poor data).
+pub(crate) const MAX_F_RATIO: f64 = 100.0;
+
 /// Either a valid camera or a typed error, never garbage: on correspondences that fit no
 /// camera the refinement can run to alpha or f at 0 or infinity, or lose points behind the
 /// camera. Then the start (`initial`) is returned if it is valid (with a warning), else the
-/// error.
+/// error. Returns whether the start was returned (then `converged` is false).
 pub(crate) fn keep_valid(
     fitted: &mut Fitted,
     initial: (Camera, Pose),
@@ -132,12 +137,17 @@ pub(crate) fn keep_valid(
     elements: &[Elements],
     modes: Modes,
     warnings: &mut Vec<String>,
-) -> Result<()> {
+) -> Result<bool> {
+    // A fit that ran f (and with it the distance) off by more than MAX_F_RATIO from its start
+    // has walked towards the affine limit of a camera at infinity: inconsistent observations
+    // (a mislabelled line) fit there better than anywhere, and the numbers are garbage.
+    let f0 = initial.0.intrinsics.f;
     let valid = |camera: &Camera, pose: &Pose, cost: f64| {
         let k = &camera.intrinsics;
         cost.is_finite()
             && k.f.is_normal()
             && k.f > 0.0
+            && (f0 <= 0.0 || !f0.is_finite() || (k.f / f0 < MAX_F_RATIO && f0 / k.f < MAX_F_RATIO))
             && k.alpha.is_normal()
             && (1e-6..=1e6).contains(&k.alpha)
             && pose.translation.iter().all(|v| v.is_finite())
@@ -153,9 +163,11 @@ pub(crate) fn keep_valid(
             return Err(Error::Degenerate(Degeneracy::NoConsistentCamera));
         }
         warnings.push(
-            "the refinement ran out of valid cameras (f or alpha at 0 or infinity, or points behind the camera): the start is returned, unrefined; the correspondences may not come from one camera".into(),
+            "the refinement ran out of valid cameras (f or alpha at 0 or infinity, f moved more than 100 times from its start, or points behind the camera): the start is returned, unrefined; the correspondences may not come from one camera (a mislabelled element? try estimate_robust)".into(),
         );
         (fitted.camera, fitted.pose, fitted.cost) = (c0, p0, cost0);
+        fitted.converged = false;
+        return Ok(true);
     }
-    Ok(())
+    Ok(false)
 }
