@@ -6,8 +6,8 @@ cd "$(dirname "$0")/.."
 
 step() { printf '\n== %s\n' "$*"; }
 
-step "install the package with its test extras (builds the Rust extension)"
-python3 -m pip install --quiet --disable-pip-version-check ".[dev]"
+step "install the package with its test and documentation extras (builds the Rust extension)"
+python3 -m pip install --quiet --disable-pip-version-check ".[dev,docs]"
 
 step "cargo fmt / clippy"
 cargo fmt --all --check
@@ -25,6 +25,11 @@ python3 -m ruff check python tests benchmarks
 python3 -m ruff format --check python tests benchmarks
 python3 -m mypy
 python3 -m mypy.stubtest planecam._planecam
+
+step "the documentation site (mkdocs.yml; any warning fails: dead links, missing anchors)"
+site_dir="$(mktemp -d)"
+NO_MKDOCS_2_WARNING=1 python3 -m mkdocs build --strict --quiet --site-dir "$site_dir"
+rm -rf "$site_dir"
 
 step "chromium for the browser test of planecam ui (tests/test_ui_browser.py)"
 if command -v chromium >/dev/null || command -v chromium-browser >/dev/null; then

@@ -61,16 +61,23 @@ def solve_p4p_batch(
     degeneracy_tol: float = DEFAULT_DEGENERACY_TOL,
     planarity_tol: float = DEFAULT_PLANARITY_TOL,
 ) -> BatchResult:
-    """:func:`planecam.solve_p4p` for B problems with N points each, in one call.
+    """`planecam.solve_p4p` for B problems with N points each, in one call.
 
-    object_points: (N, 2|3) shared by all problems, or (B, N, 2|3).
-    image_points: (B, N, 2) pixels.
-    principal_point: (cx, cy) shared, or (B, 2).
+    Each row's result equals `solve_p4p` on that row bit for bit. A row that fails gets its
+    `Status` and NaN results, never an exception; `InvalidInputError` is raised only for arrays
+    of the wrong shape (or options out of range). From 4096 problems on, the batch runs on all
+    cores with the GIL released.
 
-    Each row's result equals ``solve_p4p`` on that row bit for bit. A row that fails gets its
-    :class:`Status` and NaN results, never an exception; ``InvalidInputError`` is raised only
-    for arrays of the wrong shape (or options out of range). Large batches run on all cores
-    with the GIL released.
+    Args:
+        object_points: (N, 2|3) shared by all problems, or (B, N, 2|3).
+        image_points: (B, N, 2) pixels.
+        principal_point: (cx, cy) in pixels shared, or (B, 2).
+        degeneracy_tol: as in `solve_p4p` (default DEFAULT_DEGENERACY_TOL).
+        planarity_tol: as in `solve_p4p` (default DEFAULT_PLANARITY_TOL).
+
+    Returns:
+        The `BatchResult`: (B,) f, alpha, reprojection_error, conditioning, ok and status,
+        (B, 3, 3) R and (B, 3) t.
     """
     f, alpha, r, t, rms, kappa, status = _planecam._solve_p4p_batch(
         object_points,

@@ -84,6 +84,7 @@ class CalibrationStart:
 
     @property
     def K(self) -> F64:
+        """The calibration matrix [[f, 0, cx], [0, alpha f, cy], [0, 0, 1]] (pixels)."""
         cx, cy = self.principal_point
         return np.array([[self.f, 0.0, cx], [0.0, self.alpha * self.f, cy], [0.0, 0.0, 1.0]])
 
@@ -147,19 +148,50 @@ def calibrate(
     planarity_tol: float = DEFAULT_PLANARITY_TOL,
     degeneracy_tol: float = DEFAULT_DEGENERACY_TOL,
 ) -> Calibration:
-    """Calibrates one camera from several views of a plane.
+    """Calibrates one camera (intrinsics and lens distortion) from several views of a plane:
+    a closed-form start from all views (`calibrate_start`), the joint Levenberg-Marquardt over
+    the shared intrinsics and every pose, bad views and corners flagged, and an uncertainty that
+    survives cross-validation.
 
-    ``views``: a list of ``(object_points, image_points)`` pairs, or one pair
-    ``(object_points, [image_points, ...])`` of shared object points; object points ``(N, 2)``
-    plane coordinates or ``(N, 3)`` coplanar points. ``image_size`` = (width, height).
-    ``model``: ``"none"``, ``"k1"``, ``"k1k2"``, ``"k1k2p1p2"`` (default, OpenCV's default minus k3)
-    or ``"k1k2p1p2k3"``. ``principal_point=(cx, cy)`` keeps it fixed. ``alpha`` (fy / fx): free by
-    default (as ``cv2.calibrateCamera``), ``"prior"`` (square pixels: a log-normal prior of median 1
-    and std ``alpha_sigma`` in ln alpha, default 0.005) or a number (fixed; ``fix_alpha=`` is its
-    older spelling). ``uncertainty``: which covariance ``std`` reports, ``"larger"`` (default: per
-    parameter the larger of the two below), ``"noise"`` (white pixel noise propagated) or
-    ``"jackknife"`` (over views). ``reject_outliers=True`` leaves out the flagged views and corners
-    and solves again. ``names`` labels the views in the output.
+    Args:
+        views: a list of `(object_points, image_points)` pairs (each view may see part of the
+            board), or one pair `(object_points, [image_points, ...])` of shared object points;
+            object points (N, 2) plane coordinates or (N, 3) coplanar points, image points
+            (N, 2) pixels.
+        image_size: (width, height) in pixels.
+        model: the distortion estimated: "none", "k1", "k1k2", "k1k2p1p2" (OpenCV's default
+            minus k3) or "k1k2p1p2k3" (default "k1k2p1p2").
+        principal_point: (cx, cy) in pixels, kept fixed (None: estimated; needs 3 views).
+        alpha: fy / fx: None or "free" (estimated, as `cv2.calibrateCamera`), "prior" (square
+            pixels: a log-normal prior of median 1 and std `alpha_sigma` in ln alpha), or a
+            number (fixed).
+        alpha_sigma: std of ln alpha under the prior (None: ALPHA_SIGMA = 0.005).
+        fix_alpha: the older spelling of `alpha=<number>`, 0.001 to 1000.
+        uncertainty: which covariance `std` reports: "larger" (per parameter the larger of the
+            two below), "noise" (white pixel noise propagated) or "jackknife" (over views)
+            (default "larger").
+        reject_outliers: leave out the flagged views and corners and solve again (their
+            residuals are still reported) (default False).
+        outlier_threshold: a corner is flagged when its residual exceeds this many robust std
+            of the other views' residuals (default 5.0).
+        view_threshold: a view is flagged when its median residual exceeds this many times the
+            views' median (and 5 robust std above it) (default 2.5).
+        max_iterations: the most Levenberg-Marquardt steps (default 100).
+        names: one label per view, for the output (None: none).
+        planarity_tol: the largest distance of a 3-D object point from its view's fitted
+            plane, relative to the points' RMS spread (default DEFAULT_PLANARITY_TOL).
+        degeneracy_tol: the smallest conditioning kappa of eq. (11) accepted in a view's start
+            (default DEFAULT_DEGENERACY_TOL).
+
+    Returns:
+        The `Calibration`: K, f, alpha, principal point, dist (always 5), the poses, RMS, the
+        per-view RMS and residuals, `std` and `covariance`, flagged and failed views.
+
+    Raises:
+        InvalidInputError: naming the view (`"views[2]: object_points has 35 points but
+            image_points has 34: ..."`), or too few views.
+        DegenerateError: views that all show the board with the same orientation
+            (`dependent_views`).
     """
     objs, imgs = normalize_views(views)
     size = image_size_pair(image_size)

@@ -78,14 +78,17 @@ class Calibration:
 
     @property
     def fx(self) -> float:
+        """Horizontal focal length in pixels (= f)."""
         return self.f
 
     @property
     def fy(self) -> float:
+        """Vertical focal length in pixels (= alpha f)."""
         return self.alpha * self.f
 
     @property
     def K(self) -> F64:
+        """The calibration matrix [[f, 0, cx], [0, alpha f, cy], [0, 0, 1]] (pixels)."""
         cx, cy = self.principal_point
         return np.array([[self.f, 0.0, cx], [0.0, self.fy, cy], [0.0, 0.0, 1.0]])
 
@@ -111,6 +114,7 @@ class Calibration:
         return calibration_to_dict(self)
 
     def to_json(self, indent: int | None = 2) -> str:
+        """`to_dict()` as JSON text, indented by `indent` spaces (default 2; None: one line)."""
         return json.dumps(self.to_dict(), indent=indent)
 
 

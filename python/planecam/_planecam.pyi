@@ -298,10 +298,10 @@ class Estimate:
         normal); plane coordinates are axes.T @ (X - origin). None otherwise."""
     @property
     def element_residuals(self) -> list[dict[str, str | int | float]]:
-        """With ``lines``/``circles``/``off_plane``: one dict per element, ``kind``
-        (``"points"``, ``"line"``, ``"circle"``, ``"off_plane"``), ``index`` (in its list; 0 for
-        points and off_plane), ``rms`` (px: pixel errors of points, distances of a curve's
-        pixels to the projected curve) and ``count`` (points or pixels); else empty."""
+        """With lines, circles or off_plane: one dict per element, {"kind": "points" | "line" |
+        "circle" | "off_plane", "index": its index in its list (0 for points and off_plane),
+        "rms": RMS residual in px (points: pixel errors; lines and circles: distances of their
+        pixels to the projected curve), "count": points or pixels}; empty otherwise."""
 
 def estimate(
     object_points: _ArrayLike | None = None,

@@ -144,6 +144,8 @@ class CrossValidation:
         return out
 
     def median_abs(self, size: int | None = None) -> dict[str, float]:
+        """Per parameter, the median |z| over the splits (of one set size, or pooled) where
+        both calibrations succeeded; about 0.67 for honest std."""
         out = {}
         for p in self.params:
             z = self.z[p] if size is None else self.z[p][self.size == size]
@@ -152,6 +154,8 @@ class CrossValidation:
         return out
 
     def summary(self) -> dict[str, Any]:
+        """A JSON-ready summary: `label`, `params`, per set size and pooled the splits, the
+        fraction with |z| <= 2 and the median |z|, and the failures per set size."""
         sizes = sorted({int(s) for s in self.size})
         rows: dict[str, Any] = {}
         for s in [*sizes, None]:

@@ -186,6 +186,7 @@ class Detections:
 
     @property
     def names(self) -> list[str]:
+        """The names of the photos where the pattern was found, in order."""
         return list(self.image_points)
 
     def views(self) -> tuple[F64, list[F64]]:

@@ -229,6 +229,8 @@ def points(
 
 
 def read_json(path: Path, view: str | None = None) -> Problem:
+    """The `Problem` of a JSON file: one view, or the view named `view` of a file with several
+    (`{"object_points": ..., "views": {NAME: {"image_points": ..., "image_size": ...}}}`)."""
     source = str(path)
     data = load_json(path)
     if not isinstance(data, dict):
@@ -277,6 +279,8 @@ def read_json(path: Path, view: str | None = None) -> Problem:
 
 
 def read_csv(path: Path) -> Problem:
+    """The `Problem` of a CSV file: columns x, y, u, v or x, y, z, u, v, with a header naming
+    them (any order) or without one in that order."""
     source = str(path)
     text = read_text(path)
     try:

@@ -58,6 +58,7 @@ class Arc:
 
     @property
     def is_circle(self) -> bool:
+        """Whether the arc is the full circle (it spans 2 pi)."""
         return self.end - self.start >= 2.0 * math.pi - 1e-12
 
     def points(self, n: int) -> F64:
