@@ -27,11 +27,11 @@ markdown_extensions:
   - tables
   - admonition
   - pymdownx.superfences
-  - pymdownx.snippets:
-      # The benchmark tables are included from benchmarks/*.md (the files the scripts write),
-      # so the site always shows the last measured numbers.
-      base_path: ["."]
-      check_paths: true
+
+# The benchmark tables are included from benchmarks/*.md (the files the scripts write), so the
+# site shows the last measured numbers: `--8<-- "benchmarks/NAME.md"` on a line of its own.
+hooks:
+  - scripts/mkdocs_hooks.py
 
 plugins:
   - search

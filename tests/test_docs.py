@@ -301,3 +301,13 @@ def test_every_page_is_in_the_site_navigation():
     pages = {p.name for p in DOCS.glob("*.md")}
     assert pages - listed == set(), "add these pages to the nav of mkdocs.yml"
     assert listed - pages == set(), "the nav lists pages that do not exist"
+
+
+def test_every_benchmark_table_is_on_the_measurements_page():
+    # docs/measurements.md includes benchmarks/*.md as they are (scripts/mkdocs_hooks.py).
+    text = (DOCS / "measurements.md").read_text(encoding="utf-8")
+    included = set(re.findall(r'^--8<-- "([^"]+)"\s*$', text, re.M))
+    for target in included:
+        assert (ROOT / target).is_file(), target
+    tables = {f"benchmarks/{p.name}" for p in (ROOT / "benchmarks").glob("*.md")}
+    assert tables - included == set(), "include these in docs/measurements.md"
