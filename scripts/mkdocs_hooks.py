@@ -3,7 +3,10 @@
 `--8<-- "benchmarks/NAME.md"` alone on a line of a page is replaced by that file (a path from the
 repository root), its headings moved three levels down, so that a benchmark's table file, with
 its own `# Title`, sits under the page's `## Section` without breaking the table of contents.
-A missing file fails the build."""
+A missing file fails the build.
+
+A fence ```` ```python no-run ```` (a block tests/test_docs.py does not run) is shown as
+```` ```python ````: Python-Markdown's fences take the language alone."""
 
 from __future__ import annotations
 
@@ -13,6 +16,7 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 INCLUDE = re.compile(r'^--8<-- "([^"]+)"\s*$', re.M)
+NO_RUN = re.compile(r"^(\s*```python) no-run\s*$", re.M)
 
 
 def demoted(text: str, levels: int = 3) -> str:
@@ -36,4 +40,4 @@ def include(match: re.Match[str]) -> str:
 
 
 def on_page_markdown(markdown: str, **kwargs: Any) -> str:
-    return INCLUDE.sub(include, markdown)
+    return NO_RUN.sub(r"\1", INCLUDE.sub(include, markdown))
