@@ -261,3 +261,18 @@ def test_constants_quoted_in_docstrings_are_the_cores():
     assert quoted, "the stub quotes ALPHA_SIGMA = 0.005"
     for name, value in quoted:
         assert getattr(_planecam, name) == float(value), (name, value)
+
+
+def test_the_constants_table_of_the_reference_has_the_values():
+    page = (Path(__file__).resolve().parent.parent / "docs" / "api.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| `([A-Z_]+)` \| (.*?) \|", page, re.M)
+    assert len(rows) >= 6
+    checked = 0
+    for name, shown in rows:
+        assert hasattr(planecam, name), name
+        if "..." in shown:
+            continue  # abridged
+        value = ast.literal_eval(shown.strip("`"))
+        assert same(value, getattr(planecam, name)), (name, shown, getattr(planecam, name))
+        checked += 1
+    assert checked >= 6
