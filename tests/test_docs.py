@@ -2,7 +2,7 @@
 of one page in order, in one namespace, in a scratch folder that sees `examples/` and
 `tests/data/`), and whatever a statement prints must be what its ``# prints ...`` comment says
 (numbers to the last digit shown); every relative link and anchor resolves; every page is in the
-site's navigation.
+site's navigation; every `planecam ...` line of a bash block parses.
 
 Conventions for writers (docs/index.md says the same):
 
@@ -311,3 +311,33 @@ def test_every_benchmark_table_is_on_the_measurements_page():
         assert (ROOT / target).is_file(), target
     tables = {f"benchmarks/{p.name}" for p in (ROOT / "benchmarks").glob("*.md")}
     assert tables - included == set(), "include these in docs/measurements.md"
+
+
+def command_lines() -> list[tuple[str, str]]:
+    """(where, line) for each `planecam ...` line of the pages' bash blocks (usage lines with
+    [OPTIONAL] placeholders aside)."""
+    out = []
+    for page in PAGES:
+        for b in fenced_blocks(page):
+            if b.info not in ("bash", "sh", "console"):
+                continue
+            for line in b.code.split("\n"):
+                for part in line.split("&&"):
+                    part = part.strip()
+                    if part.startswith("planecam ") and "[" not in part:
+                        out.append((name(page), part))
+    return out
+
+
+def test_every_command_line_shown_parses():
+    import shlex
+
+    from planecam.cli import build_parser
+
+    lines = command_lines()
+    assert len(lines) >= 5, lines
+    for where, line in lines:
+        try:
+            build_parser().parse_args(shlex.split(line)[1:])
+        except SystemExit as e:  # argparse's error, already on stderr
+            raise AssertionError(f"{where}: {line!r} does not parse") from e
