@@ -31,6 +31,7 @@ ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
 PAGES = [ROOT / "README.md", *sorted(DOCS.glob("*.md"))]
 MAX_NO_RUN = 6  # blocks that do not run, over all pages
+OPTIONAL = {"cv2", "dask", "distributed", "pandas", "pyarrow"}  # extras a page may need
 
 
 @dataclass
@@ -162,7 +163,12 @@ def run_page(page: Path) -> int:
             ast.increment_lineno(code, block.line - 1)  # tracebacks point into the page
             out = io.StringIO()
             with contextlib.redirect_stdout(out):
-                exec(compile(code, name(page), "exec"), namespace)
+                try:
+                    exec(compile(code, name(page), "exec"), namespace)
+                except ModuleNotFoundError as e:
+                    if (e.name or "").split(".")[0] not in OPTIONAL:
+                        raise
+                    pytest.skip(f"{where} needs {e.name} (an optional extra; CI has it)")
             printed = out.getvalue()
             if expected is None:
                 assert not printed, f"{where} prints {printed!r} without a '# prints' comment"
