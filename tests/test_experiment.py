@@ -241,10 +241,9 @@ def test_command_errors_are_one_line_with_exit_code_2(tmp_path, args, message):
     assert not (tmp_path / "experiment.json").exists()
 
 
-def test_readme_table_and_figure_are_those_of_the_default_run(default_run):
+def test_docs_table_and_figure_are_those_of_the_default_run(default_run):
     root = Path(__file__).parent.parent
-    text = (root / "README.md").read_text()
-    section = text.split("## The paper's experiment", 1)[1].split("\n## ", 1)[0]
+    section = (root / "docs" / "experiment.md").read_text()
     rows = [r.split("|")[1:-1] for r in section.splitlines() if re.match(r"\| \d\.\d\d \|", r)]
     levels = json.loads((default_run / "experiment.json").read_text())["levels"]
     assert len(rows) == len(levels) == 21
@@ -252,5 +251,5 @@ def test_readme_table_and_figure_are_those_of_the_default_run(default_run):
         cells = [c.strip() for c in row]
         assert cells[:3] == [f"{lv['noise']:.2f}", str(lv["solved"]), str(lv["no_real_solution"])]
         assert cells[4] == f"{lv['f_median']:.2f}" and cells[7] == f"{lv['alpha_median']:.4f}"
-    assert "](docs/experiment.png)" in section
+    assert "](experiment.png)" in section
     assert (root / "docs" / "experiment.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
