@@ -72,10 +72,10 @@ nav:
       - Many problems at once: batches.md
       - A season on Dask: dask.md
       - Click on a photo (the page): page.md
+      - The page's pitch mode: ui-pitch.md
       - The command line: cli.md
       # How-to pages: one line per page, e.g.
       # - Sequences and shots: sequences.md        (reserved: helper seq)
-      # - The page's pitch mode: ui-pitch.md       (reserved: helper ui)
   - Concepts:
       - Camera model and conventions: conventions.md
       - What is estimated, under which prior: estimation.md

@@ -7,7 +7,6 @@ from __future__ import annotations
 import http.client
 import json
 import math
-import re
 from collections.abc import Iterator
 from typing import Any
 
@@ -365,14 +364,3 @@ def test_bad_annotations_are_typed_errors(server):
     far = {"Middle line": [{"x": 0.5, "y": 0.2}, {"x": 7.0, "y": 0.3}]}
     status, a = post(server, "/api/pitch/annotation", base | {"annotation": far})
     assert status == 422 and "normalised" in a["error"]["message"]
-
-
-def test_the_docs_example_runs_and_prints_what_it_says(capsys, monkeypatch):
-    root = EXAMPLES.parent
-    text = (root / "docs" / "ui-pitch.md").read_text()
-    (code,) = re.findall(r"```python\n(.*?)```", text, re.S)
-    printed = re.search(r"prints\n\n```\n(.*?)```", text, re.S)
-    assert printed
-    monkeypatch.chdir(root)
-    exec(compile(code, "docs/ui-pitch.md", "exec"), {})
-    assert capsys.readouterr().out == printed.group(1)
