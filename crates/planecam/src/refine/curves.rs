@@ -252,3 +252,20 @@ pub fn curve_residuals(camera: &Camera, pose: &Pose, el: &Elements) -> Option<Ve
         })
         .collect()
 }
+
+/// The RMS residual of each line, then each circle (px), for scoring elements one by one (the
+/// robust estimator): infinite for a curve with a pixel whose foot point is not in front.
+pub fn curve_rms(camera: &Camera, pose: &Pose, el: &Elements) -> Vec<f64> {
+    curves(el)
+        .map(|(curve, pixels)| {
+            let mut sum = 0.0;
+            for q in pixels {
+                match foot(camera, pose, &curve, q) {
+                    Some(f) => sum += f.residual * f.residual,
+                    None => return f64::INFINITY,
+                }
+            }
+            (sum / pixels.len().max(1) as f64).sqrt()
+        })
+        .collect()
+}

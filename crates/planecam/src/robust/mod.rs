@@ -10,7 +10,9 @@
 //!   eq. (10), f or alpha outside a plausible range;
 //! - [`scoring`]: MSAC, the truncated quadratic cost of the reprojection errors in pixels;
 //! - [`lo`]: local optimization of every so-far-the-best hypothesis by iteratively
-//!   reweighted refits on its inliers.
+//!   reweighted refits on its inliers;
+//! - [`field`]: the same for a sports field, over elements (points, lines, circles, points off
+//!   the plane), each an inlier or an outlier as a whole.
 //!
 //! The loop stops when the probability of having drawn at least one all-inlier sample reaches
 //! `confidence` (the standard bound k = log(1 - confidence) / log(1 - w^4), w the best inlier
@@ -26,6 +28,7 @@
 //! Deterministic: one seed, the crate's portable generator, one thread; the same input and
 //! seed give the same bits.
 
+pub mod field;
 pub mod lo;
 pub mod model;
 pub mod options;
@@ -58,9 +61,18 @@ pub struct RobustEstimate {
     /// The maximum-likelihood estimate on the inliers (its reprojection error and covariance
     /// are over the inliers).
     pub estimate: Estimate,
-    /// Per input point: the points the final estimate used (within the threshold of the
-    /// local-optimized model, or of the previous estimate when more than 1 % changed).
+    /// Per input point (of a field: per plane point): the points the final estimate used
+    /// (within the threshold of the local-optimized model, or of the previous estimate when
+    /// more than 1 % changed).
     pub inliers: Vec<bool>,
+    /// Per line of a field (empty without): the lines the final estimate used (their RMS
+    /// distance to the projected line within the threshold).
+    pub inlier_lines: Vec<bool>,
+    /// Per circle of a field (empty without), as the lines.
+    pub inlier_circles: Vec<bool>,
+    /// Per point off the plane of a field (empty without), as the points.
+    pub inlier_off_plane: Vec<bool>,
+    /// The number of inliers (of a field: inlier elements of every kind).
     pub n_inliers: usize,
     /// Samples drawn (named `iterations` before; the Python binding keeps that name as a
     /// deprecated alias).
@@ -101,6 +113,9 @@ fn finish(
                 estimate: e,
                 n_inliers: selected.len(),
                 inliers: mask,
+                inlier_lines: Vec::new(),
+                inlier_circles: Vec::new(),
+                inlier_off_plane: Vec::new(),
                 samples: found.samples,
                 rejections: found.rejections,
                 local_optimizations: found.local_optimizations,
@@ -119,7 +134,12 @@ fn finish(
 /// - [`ObjectPoints::Plane`]: plane coordinates (the world plane z = 0);
 /// - [`ObjectPoints::Space`]: coplanar 3-D points in any frame: the plane is fitted to all
 ///   object points (they are the known model, so they must be coplanar; outliers are in the
-///   correspondences), and the final estimate returns the pose in their frame.
+///   correspondences), and the final estimate returns the pose in their frame;
+/// - [`ObjectPoints::Field`]: plane points with lines, circles and points off the plane, each
+///   one element, an inlier or an outlier as a whole ([`field`]: samples of four points or
+///   plane lines, every element scored; the masks in [`RobustEstimate::inlier_lines`],
+///   [`RobustEstimate::inlier_circles`], [`RobustEstimate::inlier_off_plane`]; `scores` are
+///   refused).
 pub fn estimate_robust<'a>(
     object: impl Into<ObjectPoints<'a>>,
     image: &[Vector2<f64>],
@@ -129,9 +149,12 @@ pub fn estimate_robust<'a>(
     interrupt: &dyn Interrupt,
 ) -> Result<RobustEstimate> {
     match object.into() {
-        ObjectPoints::Field { .. } => Err(crate::observations::elements_not_taken(
-            "estimate_robust (yet)",
-        )),
+        ObjectPoints::Field { points, elements } if elements.is_empty() => {
+            estimate_robust(points, image, pp, scores, opts, interrupt)
+        }
+        ObjectPoints::Field { points, elements } => {
+            field::estimate_robust_field(points, image, elements, pp, scores, opts, interrupt)
+        }
         ObjectPoints::Plane(object) => {
             check_inputs(object, image, &pp)?;
             opts.estimate.solve.check()?;

@@ -42,7 +42,7 @@ pub(crate) struct Search {
 }
 
 /// Samples needed for `confidence` with `inliers` of `n` points.
-fn needed(inliers: usize, n: usize, confidence: f64) -> usize {
+pub(super) fn needed(inliers: usize, n: usize, confidence: f64) -> usize {
     let w = inliers as f64 / n as f64;
     let p = w.powi(SAMPLE_SIZE as i32);
     if p >= 1.0 {
@@ -58,7 +58,7 @@ fn needed(inliers: usize, n: usize, confidence: f64) -> usize {
 
 /// The default plausible focal lengths: [`DEFAULT_F_RANGE_RADII`] times the RMS distance of
 /// the image points from the principal point (at least 1 px).
-fn default_f_range(image: &[Vector2<f64>], pp: &Vector2<f64>) -> (f64, f64) {
+pub(super) fn default_f_range(image: &[Vector2<f64>], pp: &Vector2<f64>) -> (f64, f64) {
     let n = image.len() as f64;
     let r = (image.iter().map(|q| (q - pp).norm_squared()).sum::<f64>() / n)
         .sqrt()
