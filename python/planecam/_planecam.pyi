@@ -351,6 +351,12 @@ class RobustEstimate:
     @property
     def inliers(self) -> npt.NDArray[np.bool_]: ...
     @property
+    def inlier_lines(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def inlier_circles(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def inlier_off_plane(self) -> npt.NDArray[np.bool_]: ...
+    @property
     def n_inliers(self) -> int: ...
     @property
     def samples(self) -> int: ...
@@ -376,8 +382,8 @@ class RobustEstimate:
     def plane_axes(self) -> _F64 | None: ...
 
 def estimate_robust(
-    object_points: _ArrayLike,
-    image_points: _ArrayLike,
+    object_points: _ArrayLike | None = None,
+    image_points: _ArrayLike | None = None,
     principal_point: _Pair | None = None,
     image_size: _Pair | None = None,
     *,
@@ -397,6 +403,9 @@ def estimate_robust(
     refine_iterations: int = 100,
     degeneracy_tol: float = ...,
     planarity_tol: float = ...,
+    lines: Sequence[tuple[_ArrayLike, _ArrayLike]] | None = None,
+    circles: Sequence[tuple[_ArrayLike, float, _ArrayLike]] | None = None,
+    off_plane: tuple[_ArrayLike, _ArrayLike] | None = None,
 ) -> RobustEstimate:
     """f, alpha (``alpha=`` as in :func:`estimate`: the square-pixel prior by default with only
     ``image_size``, free with ``principal_point``, or fixed), R, t from N >= 4 coplanar
@@ -407,7 +416,17 @@ def estimate_robust(
     alpha_range (0.5, 2.0), min_inliers 8, f_range 0.1 to 100 times the RMS distance of the
     image points from the principal point. Raises NoModelError when no camera has min_inliers
     inliers within threshold pixels; a min_inliers given larger than N is an InvalidInputError
-    (the default 8 is lowered to N)."""
+    (the default 8 is lowered to N).
+
+    Sports fields: ``lines=``, ``circles=``, ``off_plane=`` as in :func:`estimate` (with or
+    without points); each plane point, line, circle and point off the plane is one element, an
+    inlier or an outlier as a whole: samples of 4 points or plane lines (the joint normalised
+    DLT), a line or circle scored by the RMS distance of its pixels to the projected curve
+    (inlier below ``threshold``), circles and points off the plane scored and masked though
+    never sampled. The masks: ``inliers`` (plane points), ``inlier_lines``,
+    ``inlier_circles``, ``inlier_off_plane``; ``n_inliers`` counts inlier elements; the least
+    consensus is ``min_inliers`` elements capped at max(5, half the elements); ``scores`` are
+    refused."""
 
 def paper_setup() -> dict[str, Any]:
     """The paper's set-up (section 5) and the experiment's defaults: ``f``, ``alpha``,

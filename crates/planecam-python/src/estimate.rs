@@ -226,6 +226,51 @@ pub(crate) fn principal_point_setup(
     ))
 }
 
+/// The object and image points of `estimate` / `estimate_robust` beside their elements: both
+/// given, or both absent when there are lines, circles or points off the plane; plane
+/// coordinates only together with elements.
+pub(crate) fn read_observed(
+    py: Python<'_>,
+    object_points: Option<&Bound<'_, PyAny>>,
+    image_points: Option<&Bound<'_, PyAny>>,
+    elements: &planecam::Elements,
+) -> PyResult<(ObjectArray, Vec<Vector2<f64>>)> {
+    let (object_points, image_points) = (
+        object_points.filter(|o| !o.is_none()),
+        image_points.filter(|o| !o.is_none()),
+    );
+    let (object, image) = match (object_points, image_points) {
+        (Some(o), Some(i)) => (read_object_points(py, o)?, read_image_points(py, i)?),
+        (None, None) if !elements.is_empty() => (ObjectArray::Plane(Vec::new()), Vec::new()),
+        (o, _) => {
+            let arg = if o.is_none() {
+                Arg::ObjectPoints
+            } else {
+                Arg::ImagePoints
+            };
+            return Err(to_py_err(
+                py,
+                Error::InvalidValue {
+                    arg,
+                    problem: "is needed: pass object_points and image_points, or lines / circles / off_plane (or both)".into(),
+                },
+            ));
+        }
+    };
+    if !elements.is_empty() {
+        if let ObjectArray::Space(_) = object {
+            return Err(to_py_err(
+                py,
+                Error::InvalidValue {
+                    arg: Arg::ObjectPoints,
+                    problem: "must be (N, 2) plane coordinates together with lines, circles or off_plane (3-D points off the plane go in off_plane)".into(),
+                },
+            ));
+        }
+    }
+    Ok((object, image))
+}
+
 /// f, alpha, R, t and, under priors, the principal point and distortion from N >= 4 coplanar
 /// points (see planecam.estimate).
 #[pyfunction]
@@ -264,39 +309,7 @@ fn estimate(
     let max_iterations = iterations(py, max_iterations)?;
     let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
     let elements = read_elements(py, lines, circles, off_plane)?;
-    let (object_points, image_points) = (
-        object_points.filter(|o| !o.is_none()),
-        image_points.filter(|o| !o.is_none()),
-    );
-    let (object, image) = match (object_points, image_points) {
-        (Some(o), Some(i)) => (read_object_points(py, o)?, read_image_points(py, i)?),
-        (None, None) if !elements.is_empty() => (ObjectArray::Plane(Vec::new()), Vec::new()),
-        (o, _) => {
-            let arg = if o.is_none() {
-                Arg::ObjectPoints
-            } else {
-                Arg::ImagePoints
-            };
-            return Err(to_py_err(
-                py,
-                Error::InvalidValue {
-                    arg,
-                    problem: "is needed: pass object_points and image_points, or lines / circles / off_plane (or both)".into(),
-                },
-            ));
-        }
-    };
-    if !elements.is_empty() {
-        if let ObjectArray::Space(_) = object {
-            return Err(to_py_err(
-                py,
-                Error::InvalidValue {
-                    arg: Arg::ObjectPoints,
-                    problem: "must be (N, 2) plane coordinates together with lines, circles or off_plane (3-D points off the plane go in off_plane)".into(),
-                },
-            ));
-        }
-    }
+    let (object, image) = read_observed(py, object_points, image_points, &elements)?;
     let (pp, pp_sigma, size) =
         principal_point_setup(py, principal_point, image_size, principal_point_sigma)?;
     let distortion = match distortion {

@@ -11,8 +11,10 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
-use crate::convert::{fmt_vec, g, read_array, read_image_points, read_object_points, read_pair};
+use crate::convert::{fmt_vec, g, read_array, read_pair, ObjectArray};
+use crate::elements::read_elements;
 use crate::errors::{shape_error, to_py_err};
+use crate::estimate::read_observed;
 use crate::options::solve_options;
 use crate::options::{detached, finish, flag, optional_number, whole, Given, Signals};
 use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
@@ -78,12 +80,29 @@ impl HasCamera for PyRobustEstimate {
 }
 
 estimate_result_class!(PyRobustEstimate, {
-    /// Per input point: True for the inliers the final estimate used.
+    /// Per input point (with lines or circles: per plane point): True for the inliers the
+    /// final estimate used.
     #[getter]
     fn inliers<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
         Array1::from_vec(self.inner.inliers.clone()).into_pyarray(py)
     }
-    /// The number of inliers.
+    /// Per line given (empty without lines): True for the lines the final estimate used.
+    #[getter]
+    fn inlier_lines<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        Array1::from_vec(self.inner.inlier_lines.clone()).into_pyarray(py)
+    }
+    /// Per circle given (empty without circles): True for the circles the final estimate used.
+    #[getter]
+    fn inlier_circles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        Array1::from_vec(self.inner.inlier_circles.clone()).into_pyarray(py)
+    }
+    /// Per point off the plane given (empty without off_plane): True for the points the final
+    /// estimate used.
+    #[getter]
+    fn inlier_off_plane<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        Array1::from_vec(self.inner.inlier_off_plane.clone()).into_pyarray(py)
+    }
+    /// The number of inliers (with lines or circles: inlier elements of every kind).
     #[getter]
     fn n_inliers(&self) -> usize {
         self.inner.n_inliers
@@ -145,7 +164,10 @@ estimate_result_class!(PyRobustEstimate, {
             fmt_vec(&e.translation),
             g(e.reprojection_rms),
             r.n_inliers,
-            r.inliers.len(),
+            r.inliers.len()
+                + r.inlier_lines.len()
+                + r.inlier_circles.len()
+                + r.inlier_off_plane.len(),
             r.samples,
         )
     }
@@ -176,17 +198,17 @@ fn range(
     }
 }
 
-/// f, alpha, R, t from N >= 4 coplanar correspondences with outliers (see
-/// planecam.estimate_robust).
+/// f, alpha, R, t from N >= 4 coplanar correspondences, or lines, circles and points off the
+/// plane, with outliers (see planecam.estimate_robust).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, threshold=Given::ABSENT, confidence=Given::ABSENT, max_iterations=None, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=None, min_inliers=None, local_optimization=Given::ABSENT, sigma=None, refine_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT))]
+#[pyo3(signature = (object_points=None, image_points=None, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, threshold=Given::ABSENT, confidence=Given::ABSENT, max_iterations=None, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=None, min_inliers=None, local_optimization=Given::ABSENT, sigma=None, refine_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT, lines=None, circles=None, off_plane=None))]
 #[pyo3(
-    text_signature = "(object_points, image_points, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, threshold=3.0, confidence=0.9999, max_iterations=100000, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=(0.5, 2.0), min_inliers=8, local_optimization=True, sigma=None, refine_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001)"
+    text_signature = "(object_points=None, image_points=None, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, threshold=3.0, confidence=0.9999, max_iterations=100000, seed=None, scores=None, fix_alpha=None, f_range=None, alpha_range=(0.5, 2.0), min_inliers=8, local_optimization=True, sigma=None, refine_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001, lines=None, circles=None, off_plane=None)"
 )]
 fn estimate_robust(
     py: Python<'_>,
-    object_points: &Bound<'_, PyAny>,
-    image_points: &Bound<'_, PyAny>,
+    object_points: Option<&Bound<'_, PyAny>>,
+    image_points: Option<&Bound<'_, PyAny>>,
     principal_point: Option<&Bound<'_, PyAny>>,
     image_size: Option<&Bound<'_, PyAny>>,
     alpha: Option<&Bound<'_, PyAny>>,
@@ -205,6 +227,9 @@ fn estimate_robust(
     refine_iterations: Option<&Bound<'_, PyAny>>,
     degeneracy_tol: Given<'_>,
     planarity_tol: Given<'_>,
+    lines: Option<&Bound<'_, PyAny>>,
+    circles: Option<&Bound<'_, PyAny>>,
+    off_plane: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyRobustEstimate> {
     let threshold = threshold.number(py, "threshold", DEFAULT_THRESHOLD)?;
     let confidence = confidence.number(py, "confidence", DEFAULT_CONFIDENCE)?;
@@ -247,17 +272,18 @@ fn estimate_robust(
         &what,
     )?;
     let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
-    let object = read_object_points(py, object_points)?;
-    let image = read_image_points(py, image_points)?;
-    if min_inliers_given && min_inliers > image.len() {
+    let elements = read_elements(py, lines, circles, off_plane)?;
+    let (object, image) = read_observed(py, object_points, image_points, &elements)?;
+    let n = image.len() + elements.lines.len() + elements.circles.len() + elements.off_plane.len();
+    if min_inliers_given && min_inliers > n {
         // A support larger than the data can never be reached: say so rather than lower it.
         return Err(to_py_err(
             py,
             Error::InvalidOption {
                 option: "min_inliers",
                 problem: format!(
-                    "must be at most the number of correspondences ({}); got {min_inliers}",
-                    image.len()
+                    "must be at most the number of correspondences (with lines, circles or \
+                     off_plane: of elements) ({n}); got {min_inliers}"
                 ),
             },
         ));
@@ -290,8 +316,19 @@ fn estimate_robust(
     let scores = scores.as_deref();
     // Ctrl-C is honoured during the sampling and the final refinement (planecam::interrupt).
     let signals = Signals::default();
-    let result = detached(py, "estimate_robust", || {
-        planecam::estimate_robust(object.points(), &image, pp, scores, &opts, &signals)
+    let result = detached(py, "estimate_robust", || match &object {
+        ObjectArray::Plane(points) if !elements.is_empty() => planecam::estimate_robust(
+            planecam::ObjectPoints::Field {
+                points,
+                elements: &elements,
+            },
+            &image,
+            pp,
+            scores,
+            &opts,
+            &signals,
+        ),
+        _ => planecam::estimate_robust(object.points(), &image, pp, scores, &opts, &signals),
     })?;
     match result {
         Err(Error::Interrupted) => {

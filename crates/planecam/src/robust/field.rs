@@ -14,13 +14,22 @@
 //!   end pixels with their plane points under H^-1), and the same plausibility tests.
 //! - **Scoring** (MSAC over elements, Torr & Zisserman 2000): the error of a point is its
 //!   reprojection error, that of a line or a circle the RMS distance of its pixels to the
-//!   projected curve (a line: the image line through its projected ends; a circle: the foot
-//!   points of [`crate::refine::curve_rms`]); an element is an inlier when its error is below
-//!   `threshold`, and costs min(e^2, T^2). Circles, lines off the plane and points off the
-//!   plane never enter a sample, but are scored and masked like the others.
+//!   projected curve; an element is an inlier when its error is below `threshold`, and costs
+//!   min(e^2, T^2). Everything on the plane (points, lines, circles) is projected by the
+//!   sample's homography H itself (eight parameters, exact for an exact sample), not by the
+//!   camera made from it: with the principal point at its prior mean and square pixels that
+//!   camera has seven, and where the true principal point is off the centre by tens of pixels
+//!   (broadcast zooms, f of thousands of pixels) its image of the plane misses by more than
+//!   the threshold. A line's image is H^-T l, a circle's point c + r (cos s, sin s) maps by H
+//!   and its foot point is found by Gauss-Newton in s. Lines and points off the plane need
+//!   the camera (as for points, the camera of H). Circles, lines off the plane and points off
+//!   the plane never enter a sample, but are scored and masked like the others.
 //! - **Local optimisation** of every so-far-the-best hypothesis: refits of the homography to
 //!   all its inlier points and plane lines within shrinking radii
-//!   ([`super::lo::LO_THRESHOLD_MULTIPLIERS`]), each kept if it scores better.
+//!   ([`super::lo::LO_THRESHOLD_MULTIPLIERS`]), each kept if it scores better; then the full
+//!   estimate on the elements within the widest radius, scored with its camera (distortion
+//!   included), kept if better (LO with the full model, as Lebeda, Matas & Chum 2012 suggest
+//!   for non-minimal models).
 //! - **The final estimate** ([`crate::estimate`]) on the inlier elements; they are then
 //!   re-selected with its camera (distortion included, curves by their foot points) and the
 //!   estimate repeated while more than 1 % of them change (at most [`super::FINAL_ROUNDS`]).
@@ -29,229 +38,41 @@
 //! sample and one more) and half of the elements, and at their number: a frame of six lines
 //! with one mislabelled still has a model with the default of eight.
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 
-use crate::camera::{check_principal_point, Camera, Distortion};
+use crate::camera::check_principal_point;
 use crate::error::{Arg, Error, Rejections, Result};
+use crate::estimate::estimate;
 use crate::estimate::field::check_field;
-use crate::estimate::{estimate, Estimate};
-use crate::homography::apply;
 use crate::interrupt::{Interrupt, Throttle};
 use crate::observations::{Elements, ObjectPoints};
-use crate::refine::{curve_rms, Pose};
-use crate::solvers::dlt_lines::{homography_points_lines_about, LineMatch, MIN_ELEMENTS};
+use crate::solvers::dlt_lines::MIN_ELEMENTS;
 
+use super::field_elements::{score, Field, FieldHypothesis};
 use super::lo::LO_THRESHOLD_MULTIPLIERS;
-use super::model::{camera_from_homography, minimal, Plausible, Rejection};
+use super::model::{Plausible, Rejection};
 use super::options::RobustOptions;
-use super::sampler::{Sampler, SAMPLE_SIZE};
-use super::scoring::{Hypothesis, Score};
+use super::options::{FINAL_CHANGE_DIVISOR, FINAL_ROUNDS};
+use super::result::RobustEstimate;
+use super::sampler::{every_sample, Sampler, SAMPLE_SIZE};
+use super::scoring::Score;
 use super::search::{default_f_range, needed};
-use super::{RobustEstimate, FINAL_CHANGE_DIVISOR, FINAL_ROUNDS};
 
 /// Samples between two questions to the interrupt (a field sample costs a few microseconds).
 const INTERRUPT_EVERY: usize = 16;
 
-/// An element that can enter a minimal sample.
-#[derive(Debug, Clone, Copy)]
-enum Sampleable {
-    Point(usize),
-    Line(usize),
-}
-
-/// The observations of one field with what the scoring needs prepared once. Elements are
-/// numbered points, lines, circles, points off the plane, in that order.
-struct Field<'a> {
-    points: &'a [Vector2<f64>],
-    image: &'a [Vector2<f64>],
-    el: &'a Elements,
-    /// The circles alone (their foot points under a hypothesis).
-    circles: Elements,
-    sampleable: Vec<Sampleable>,
-}
-
-impl<'a> Field<'a> {
-    fn new(points: &'a [Vector2<f64>], image: &'a [Vector2<f64>], el: &'a Elements) -> Self {
-        let on_plane = el
-            .lines
-            .iter()
-            .enumerate()
-            .filter(|(_, l)| l.a.z == 0.0 && l.b.z == 0.0)
-            .map(|(i, _)| Sampleable::Line(i));
-        Field {
-            points,
-            image,
-            el,
-            circles: Elements {
-                circles: el.circles.clone(),
-                ..Elements::default()
-            },
-            sampleable: (0..points.len())
-                .map(Sampleable::Point)
-                .chain(on_plane)
-                .collect(),
-        }
-    }
-
-    fn len(&self) -> usize {
-        self.points.len() + self.el.lines.len() + self.el.circles.len() + self.el.off_plane.len()
-    }
-
-    /// The flat index of a sampleable element.
-    fn flat(&self, s: Sampleable) -> usize {
-        match s {
-            Sampleable::Point(i) => i,
-            Sampleable::Line(i) => self.points.len() + i,
-        }
-    }
-
-    /// The squared error of every element under a pinhole hypothesis, into `out`.
-    fn errors2(&self, h: &Hypothesis, out: &mut Vec<f64>) {
-        out.clear();
-        out.extend(
-            self.points
-                .iter()
-                .zip(self.image)
-                .map(|(p, q)| h.error2(p, q)),
-        );
-        let k = h.intrinsics.k();
-        let cam = |x: &Vector3<f64>| k * (h.rotation * x + h.translation);
-        for l in &self.el.lines {
-            let (xa, xb) = (cam(&l.a), cam(&l.b));
-            if !(xa.z > 0.0 || xb.z > 0.0) {
-                out.push(f64::INFINITY);
-                continue;
-            }
-            let m = xa.cross(&xb);
-            let n2 = m.x * m.x + m.y * m.y;
-            let sum: f64 = l
-                .pixels
-                .iter()
-                .map(|q| (m.x * q.x + m.y * q.y + m.z).powi(2))
-                .sum();
-            let e2 = sum / (n2 * l.pixels.len() as f64);
-            out.push(if e2.is_finite() { e2 } else { f64::INFINITY });
-        }
-        if !self.circles.circles.is_empty() {
-            let camera = Camera {
-                intrinsics: h.intrinsics,
-                distortion: Distortion::ZERO,
-            };
-            let pose = Pose {
-                rotation: h.rotation,
-                translation: h.translation,
-            };
-            out.extend(
-                curve_rms(&camera, &pose, &self.circles)
-                    .iter()
-                    .map(|e| e * e),
-            );
-        }
-        for (x, q) in self.el.off_plane.iter().zip(&self.el.off_plane_image) {
-            let p = cam(x);
-            out.push(if p.z > 0.0 {
-                (Vector2::new(p.x / p.z, p.y / p.z) - q).norm_squared()
-            } else {
-                f64::INFINITY
-            });
-        }
-    }
-
-    /// The squared error of every element under a final estimate (distortion included).
-    fn errors2_of(&self, e: &Estimate) -> Vec<f64> {
-        let camera = e.camera();
-        let pose = Pose {
-            rotation: e.rotation,
-            translation: e.translation,
-        };
-        let project = |x: &Vector3<f64>, q: &Vector2<f64>| {
-            camera
-                .project(&(e.rotation * x + e.translation))
-                .map_or(f64::INFINITY, |p| (p - q).norm_squared())
-        };
-        let mut out: Vec<f64> = self
-            .points
-            .iter()
-            .zip(self.image)
-            .map(|(p, q)| project(&Vector3::new(p.x, p.y, 0.0), q))
-            .collect();
-        out.extend(curve_rms(&camera, &pose, self.el).iter().map(|e| e * e));
-        out.extend(
-            self.el
-                .off_plane
-                .iter()
-                .zip(&self.el.off_plane_image)
-                .map(|(x, q)| project(x, q)),
-        );
-        out
-    }
-
-    /// The hypothesis of the sampleable elements `chosen`, or why there is none.
-    fn hypothesis(
-        &self,
-        chosen: impl Iterator<Item = Sampleable> + Clone,
-        plausible: &Plausible,
-    ) -> std::result::Result<Hypothesis, Rejection> {
-        let (mut object, mut image, mut lines) = (Vec::new(), Vec::new(), Vec::new());
-        for s in chosen.clone() {
-            match s {
-                Sampleable::Point(i) => {
-                    object.push(self.points[i]);
-                    image.push(self.image[i]);
-                }
-                Sampleable::Line(i) => {
-                    let l = &self.el.lines[i];
-                    lines.push(LineMatch {
-                        a: l.a.xy(),
-                        b: l.b.xy(),
-                        pixels: &l.pixels,
-                    });
-                }
-            }
-        }
-        if lines.is_empty() && object.len() == SAMPLE_SIZE {
-            let o: [Vector2<f64>; SAMPLE_SIZE] = std::array::from_fn(|k| object[k]);
-            let q: [Vector2<f64>; SAMPLE_SIZE] = std::array::from_fn(|k| image[k]);
-            return minimal(&o, &q, plausible);
-        }
-        let pp = plausible.pp;
-        let hc = homography_points_lines_about(&object, &image, &lines, &pp)
-            .map_err(|_| Rejection::Degenerate)?
-            .h;
-        // The correspondences the homography implies: the points, and each line's end pixels
-        // at their plane points (seen, so in front of the camera: the sign of the pose).
-        let inverse = hc.try_inverse().ok_or(Rejection::Degenerate)?;
-        for l in &lines {
-            for q in [l.pixels[0], l.pixels[l.pixels.len() - 1]] {
-                if let Some(p) = apply(&inverse, &(q - pp)) {
-                    object.push(p);
-                }
-            }
-        }
-        camera_from_homography(&hc, &object, plausible)
-    }
-}
-
-/// The MSAC score of squared errors, and the inliers among the sampleable elements.
-fn score(field: &Field<'_>, e2: &[f64], t2: f64) -> (Score, usize) {
-    let cost = e2.iter().map(|&e| e.min(t2)).sum();
-    let inliers = e2.iter().filter(|&&e| e < t2).count();
-    let sampleable = field
-        .sampleable
-        .iter()
-        .filter(|&&s| e2[field.flat(s)] < t2)
-        .count();
-    (Score { cost, inliers }, sampleable)
-}
+/// With at most this many samples of four (25 elements give 12 650), each is tried once
+/// in a seeded order rather than drawn at random.
+pub const EVERY_SAMPLE_LIMIT: usize = 20_000;
 
 /// Local optimisation: refits to the inlier points and plane lines within shrinking radii.
 fn optimize(
     field: &Field<'_>,
-    mut best: (Hypothesis, Score, usize),
+    mut best: (FieldHypothesis, Score, usize),
     t2: f64,
     plausible: &Plausible,
     e2: &mut Vec<f64>,
-) -> (Hypothesis, Score, usize) {
+) -> (FieldHypothesis, Score, usize) {
     let mut current = best.0;
     for mult in LO_THRESHOLD_MULTIPLIERS {
         let c2 = t2 * mult * mult;
@@ -271,6 +92,53 @@ fn optimize(
         }
     }
     best
+}
+
+/// The last step of the local optimisation: the full estimate (distortion and the principal
+/// point as the options say) on the elements within the widest radius of the local
+/// optimisation of the best hypothesis (squared errors `e2`), repeated on those within it of
+/// the new camera while they grow (at most [`FINAL_ROUNDS`] estimates), and every element's
+/// squared error under the last; `None` when there are too few of them or the estimate fails. A pinhole
+/// homography misses a line near the border of a zoomed, distorted frame by several pixels,
+/// so that its consensus alone may stay below `min_inliers`; the estimate, with the lens,
+/// fits it.
+fn refit(
+    field: &Field<'_>,
+    e2: &[f64],
+    t2: f64,
+    pp: Vector2<f64>,
+    opts: &RobustOptions,
+    interrupt: &dyn Interrupt,
+) -> Result<Option<Vec<f64>>> {
+    let c2 = t2 * LO_THRESHOLD_MULTIPLIERS[0].powi(2);
+    let mut mask: Vec<bool> = e2.iter().map(|&e| e < c2).collect();
+    let mut out = None;
+    for _ in 0..FINAL_ROUNDS {
+        let usable = field.sampleable.iter().filter(|&&s| mask[field.flat(s)]);
+        if usable.count() < SAMPLE_SIZE {
+            break;
+        }
+        let (p, q, sel) = selected(field, &mask);
+        let object = ObjectPoints::Field {
+            points: &p,
+            elements: &sel,
+        };
+        let errors = match estimate(object, &q, pp, &opts.estimate, interrupt) {
+            Ok(e) => field.errors2_of(&e),
+            Err(Error::Interrupted) => return Err(Error::Interrupted),
+            Err(_) => break,
+        };
+        // Again while the radius takes in more (an element the homography's extrapolation
+        // missed, fitted once the lens is).
+        let next: Vec<bool> = errors.iter().map(|&e| e < c2).collect();
+        let grew = next.iter().zip(&mask).any(|(&a, &b)| a && !b);
+        out = Some(errors);
+        if !grew {
+            break;
+        }
+        mask = next;
+    }
+    Ok(out)
 }
 
 /// The elements whose flag in `mask` (flat order) is set: plane points, their pixels and the
@@ -364,19 +232,34 @@ pub(crate) fn estimate_robust_field(
         .min((SAMPLE_SIZE + 1).max(n.div_ceil(2)))
         .min(n);
     let mut throttle = Throttle::new(interrupt);
+    // Few elements: every sample once, in a seeded order; else uniform draws.
+    let listed = every_sample(opts.seed, n_s, EVERY_SAMPLE_LIMIT.min(opts.max_iterations));
     let mut sampler = Sampler::new(opts.seed, n_s, None);
     let mut rejections = Rejections::default();
-    let mut best: Option<(Hypothesis, Score, usize)> = None;
+    // The best so far: its score, inliers among the sampleable elements, and every
+    // element's squared error.
+    let mut best: Option<(Score, usize, Vec<f64>)> = None;
+    let mut best_sample = f64::INFINITY;
+    let t2_wide = t2 * LO_THRESHOLD_MULTIPLIERS[0].powi(2);
     let (mut local_optimizations, mut samples) = (0, 0);
-    let mut limit = opts.max_iterations;
+    let total = listed.as_ref().map_or(opts.max_iterations, Vec::len);
+    // The adaptive bound counts the samples that made a hypothesis or were refused as
+    // implausible: a degenerate sample (three parallel pitch lines, common) says nothing of
+    // the inlier ratio, and counting it would stop the search before an all-inlier sample in
+    // general position was likely drawn.
+    let mut limit = total;
     let mut idx = [0usize; SAMPLE_SIZE];
     let mut e2 = Vec::with_capacity(n);
-    while samples < limit {
+    let informative = |r: &Rejections, samples: usize| samples - r.degenerate - r.collinear;
+    while samples < total && informative(&rejections, samples) < limit {
         if samples % INTERRUPT_EVERY == 0 {
             throttle.check()?;
         }
+        match &listed {
+            Some(all) => idx = all[samples],
+            None => sampler.next(&mut idx),
+        }
         samples += 1;
-        sampler.next(&mut idx);
         let h = match field.hypothesis(idx.iter().map(|&i| field.sampleable[i]), &plausible) {
             Ok(h) => h,
             Err(why) => {
@@ -386,36 +269,54 @@ pub(crate) fn estimate_robust_field(
         };
         rejections.scored += 1;
         field.errors2(&h, &mut e2);
-        let (s, inl) = score(&field, &e2, t2);
-        if !best.as_ref().is_none_or(|b| s.cost < b.1.cost) {
+        // The local optimisation runs on every so-far-the-best sample, by the sample's own
+        // score within the local optimisation's widest radius: a pinhole homography misses
+        // correct elements of a distorted frame by up to several thresholds, so its score at
+        // the threshold ranks samples poorly; and a refit, lens included, scores better than
+        // any sample, so that comparing samples with it would shut out a better sample found
+        // after a wrong refit.
+        let (wide, _) = score(&field, &e2, t2_wide);
+        if !(wide.cost < best_sample) {
             continue;
         }
-        let found = if opts.local_optimization && inl > SAMPLE_SIZE {
+        best_sample = wide.cost;
+        let (s, inl) = score(&field, &e2, t2);
+        let mut found = (s, inl, e2.clone());
+        if opts.local_optimization {
             local_optimizations += 1;
-            optimize(&field, (h, s, inl), t2, &plausible, &mut e2)
-        } else {
-            (h, s, inl)
-        };
-        if found.1.inliers >= min_inliers {
-            limit = limit.min(needed(found.2, n_s, opts.confidence));
+            if inl > SAMPLE_SIZE {
+                let (h, s, inl) = optimize(&field, (h, s, inl), t2, &plausible, &mut e2);
+                field.errors2(&h, &mut e2);
+                found = (s, inl, e2.clone());
+            }
+            if let Some(full) = refit(&field, &found.2, t2, pp, opts, interrupt)? {
+                let (s, inl) = score(&field, &full, t2);
+                if s.cost < found.0.cost {
+                    found = (s, inl, full);
+                }
+            }
+        }
+        if best.as_ref().is_some_and(|b| b.0.cost <= found.0.cost) {
+            continue;
+        }
+        if found.0.inliers >= min_inliers {
+            limit = limit.min(needed(found.1, n_s, opts.confidence));
         }
         best = Some(found);
     }
-    let best = match best {
-        Some(b) if b.1.inliers >= min_inliers => b.0,
+    let mut mask: Vec<bool> = match best {
+        Some(b) if b.0.inliers >= min_inliers => b.2.iter().map(|&e| e < t2).collect(),
         other => {
             return Err(Error::NoModelFound {
                 points: n,
                 iterations: samples,
-                best_inliers: other.map_or(0, |b| b.1.inliers),
+                best_inliers: other.map_or(0, |b| b.0.inliers),
                 min_inliers,
                 threshold: opts.threshold,
                 rejections,
             })
         }
     };
-    field.errors2(&best, &mut e2);
-    let mut mask: Vec<bool> = e2.iter().map(|&e| e < t2).collect();
     let mut round = 0;
     loop {
         round += 1;

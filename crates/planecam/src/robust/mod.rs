@@ -29,9 +29,11 @@
 //! seed give the same bits.
 
 pub mod field;
+mod field_elements;
 pub mod lo;
 pub mod model;
 pub mod options;
+pub mod result;
 pub mod sampler;
 pub mod scoring;
 pub mod search;
@@ -51,39 +53,10 @@ pub use options::{
     DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_INLIERS, DEFAULT_THRESHOLD, FINAL_CHANGE_DIVISOR,
     FINAL_ROUNDS, PROSAC_MIN_SET,
 };
+pub use result::RobustEstimate;
 use sampler::SAMPLE_SIZE;
 use scoring::inlier_mask;
 use search::{search, Search};
-
-/// The result of [`estimate_robust`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct RobustEstimate {
-    /// The maximum-likelihood estimate on the inliers (its reprojection error and covariance
-    /// are over the inliers).
-    pub estimate: Estimate,
-    /// Per input point (of a field: per plane point): the points the final estimate used
-    /// (within the threshold of the local-optimized model, or of the previous estimate when
-    /// more than 1 % changed).
-    pub inliers: Vec<bool>,
-    /// Per line of a field (empty without): the lines the final estimate used (their RMS
-    /// distance to the projected line within the threshold).
-    pub inlier_lines: Vec<bool>,
-    /// Per circle of a field (empty without), as the lines.
-    pub inlier_circles: Vec<bool>,
-    /// Per point off the plane of a field (empty without), as the points.
-    pub inlier_off_plane: Vec<bool>,
-    /// The number of inliers (of a field: inlier elements of every kind).
-    pub n_inliers: usize,
-    /// Samples drawn (named `iterations` before; the Python binding keeps that name as a
-    /// deprecated alias).
-    pub samples: usize,
-    /// Samples refused by cause, and scored.
-    pub rejections: Rejections,
-    /// Local optimizations run.
-    pub local_optimizations: usize,
-    /// The focal range used for the plausibility test, pixels.
-    pub f_range: (f64, f64),
-}
 
 /// The final maximum-likelihood estimate on the inliers, re-selecting them with its model
 /// until they are stable. `err2(e, i)` is the squared error of point i under estimate e.

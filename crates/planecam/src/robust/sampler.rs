@@ -135,6 +135,36 @@ impl Sampler {
     }
 }
 
+/// Every sample of four of `n` indices, in an order shuffled by the seed (Fisher-Yates), when
+/// there are at most `limit` of them; `None` otherwise. For few elements (a field of a dozen
+/// lines has a few hundred samples) drawing at random repeats samples and, when none is good,
+/// runs to the sample limit; the list ends the search after each sample was tried once.
+pub fn every_sample(seed: u64, n: usize, limit: usize) -> Option<Vec<[usize; SAMPLE_SIZE]>> {
+    let count = (n as u128
+        * n.saturating_sub(1) as u128
+        * n.saturating_sub(2) as u128
+        * n.saturating_sub(3) as u128)
+        / 24;
+    if count > limit as u128 {
+        return None;
+    }
+    let mut all = Vec::with_capacity(count as usize);
+    for a in 0..n {
+        for b in a + 1..n {
+            for c in b + 1..n {
+                for d in c + 1..n {
+                    all.push([a, b, c, d]);
+                }
+            }
+        }
+    }
+    let mut rng = Rng::new(seed);
+    for i in (1..all.len()).rev() {
+        all.swap(i, below(&mut rng, i + 1));
+    }
+    Some(all)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,6 +190,23 @@ mod tests {
             counts.iter().all(|&c| (700..900).contains(&c)),
             "{counts:?}"
         );
+    }
+
+    #[test]
+    fn every_sample_lists_each_combination_once_in_a_seeded_order() {
+        let a = every_sample(3, 7, 1000).unwrap();
+        assert_eq!(a.len(), 35);
+        let mut sorted = a.clone();
+        sorted.sort();
+        sorted.dedup();
+        assert_eq!(sorted.len(), 35);
+        assert!(a
+            .iter()
+            .all(|s| s.windows(2).all(|w| w[0] < w[1]) && s[3] < 7));
+        assert_eq!(every_sample(3, 7, 1000).unwrap(), a);
+        assert_ne!(every_sample(4, 7, 1000).unwrap(), a);
+        assert!(every_sample(3, 7, 34).is_none());
+        assert_eq!(every_sample(0, 3, 10).unwrap().len(), 0);
     }
 
     #[test]
