@@ -79,9 +79,9 @@ def test_mislabelled_lines_and_a_wrong_circle_are_outliers_on_an_exact_frame() -
 def test_wrong_elements_are_found_on_noisy_broadcast_frames() -> None:
     """1 px noise, the lens of the broadcast generator, the principal point drawn from its
     prior; frames with 7 or more plane lines; one line given another's segment and, where
-    there is one, the first circle moved 11 m. Measured: the wrong elements found in 197 of the first 200
-    such frames of seed 0 (98.5 %; one frame without a model, the others two lines of a
-    parallel pair that swap), 0.3 % of the correct elements called outliers."""
+    there is one, the first circle moved 11 m. Measured: the wrong elements found in 197 of
+    the first 200 such frames of seed 0 (98.5 %; one frame without a model, the others two
+    lines of a parallel pair that swap), 0.3 % of the correct elements called outliers."""
     rng = np.random.default_rng(5)
     found = total = false_outliers = correct = 0
     for o in pc.simulate_pitch_frames(0, 400):
