@@ -59,7 +59,6 @@ from _machine import machine
 from planecam.pitch import (
     PitchCamera,
     PitchObservations,
-    has_line_observations,
     jac,
     soccer_pitch,
     solve_frame,
@@ -393,12 +392,6 @@ def main() -> None:
         "centre, no distortion": {"principal_point": "centre", "distortion": False},
         "prior (pp offset, k1)": {"principal_point": "prior", "distortion": True},
     }
-    has_lines = has_line_observations()
-    if not has_lines:
-        print(
-            "note: planecam_fit skipped: planecam.estimate has no lines= parameter yet "
-            "(issue 18); rerun once the core has line observations"
-        )
     results: dict[str, dict[str, dict[str, Any]]] = {}
     stats: dict[str, Any] = {}
     for config, kwargs in configs.items():
@@ -413,9 +406,6 @@ def main() -> None:
         }
         results[config] = {}
         for name, fit in METHODS.items():
-            if fit is planecam_fit and not has_lines:
-                results[config][name] = {"skipped": "pc.estimate has no lines= yet"}
-                continue
             results[config][name] = evaluate(fit, frames)
             print(config, name, json.dumps(results[config][name]))
     text = table(results)
@@ -453,13 +443,6 @@ def main() -> None:
         + ".",
         "",
     ]
-    if not has_lines:
-        md += [
-            "`planecam_fit` (the planned `pc.estimate(..., lines=, circles=)` through "
-            "`planecam.pitch.solve_frame`) is skipped: this planecam's `estimate` has no "
-            "`lines=` yet. Rerun the script once the core has line observations.",
-            "",
-        ]
     (args.out / "pitch.md").write_text("\n".join(md))
 
 

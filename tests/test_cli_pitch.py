@@ -1,5 +1,6 @@
 """``planecam pitch``: reading annotation folders, writing SoccerNet cameras, the CSV and the
-overlays; solving waits for the core's line observations (issue 18)."""
+overlays; solving frames from their lines and circles, and frames with too little listed as
+failed (issue 18)."""
 
 from __future__ import annotations
 
@@ -16,16 +17,10 @@ from planecam.cli.pitch import run_frames, write_overlay
 from planecam.pitch import (
     FrameSolution,
     PitchObservations,
-    has_line_observations,
     jac,
     read_soccernet_camera,
     soccer_pitch,
     solve_frame,
-)
-
-has_lines = has_line_observations()
-needs_lines = pytest.mark.skipif(
-    not has_lines, reason="planecam.estimate has no lines=/circles= yet (issue 18)"
 )
 
 
@@ -60,26 +55,27 @@ def truth_solver(frames: list[PitchObservations]) -> object:
     return solve
 
 
-def test_without_line_support_every_frame_fails_clearly(
+def test_a_frame_with_too_little_fails_clearly_and_the_others_solve(
     tmp_path: Path,
     frames: list[PitchObservations],
     capsys: pytest.CaptureFixture[str],
-    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """An estimate without lines= (an older core) makes every frame fail with one clear line."""
-    import planecam.pitch._solve as solve_module
-
-    monkeypatch.setattr(solve_module, "has_line_observations", lambda: False)
-    with pytest.raises(pc.InvalidInputError, match="no line observations yet"):
-        solve_frame(frames[0])
-    write_folder(tmp_path / "ann", frames[:3])
+    """A frame with two plane lines only: solve_frame raises the core's typed error saying
+    what is missing; in a folder run it is listed as failed and the others solve."""
+    o = frames[0]
+    plane = tuple(ln for ln in o.lines if ln[1].shape == (2, 2))[:2]
+    thin = PitchObservations(lines=plane, circles=(), image_size=o.image_size)
+    with pytest.raises(pc.InvalidInputError, match=r"2 line\(s\) on the plane.*add 2 more"):
+        solve_frame(thin)
+    write_folder(tmp_path / "ann", [frames[1], thin, frames[2]])
     code = main(["pitch", str(tmp_path / "ann"), "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
-    assert code == 2
-    assert "3 of 3 frames failed" in err and err.count("no line observations yet") == 3
+    assert code == 0  # bad frames are listed, not fatal
+    assert "1 of 3 frames failed" in err and err.count("add 2 more") == 1
     rows = list(csv.DictReader(open(tmp_path / "out" / "cameras.csv")))
     assert [r["frame"] for r in rows] == ["00000", "00001", "00002"]
-    assert all(r["status"] == "failed" and "line observations" in r["error"] for r in rows)
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
+    assert "add 2 more" in rows[1]["error"]
 
 
 def test_writer_paths(tmp_path: Path, frames: list[PitchObservations]) -> None:
@@ -173,7 +169,6 @@ def test_custom_template_file(tmp_path: Path) -> None:
     assert load_template("basketball").name.startswith("basketball")
 
 
-@needs_lines
 def test_solve_simulated_frames(tmp_path: Path, frames: list[PitchObservations]) -> None:
     good = 0
     for o in frames:

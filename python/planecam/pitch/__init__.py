@@ -33,7 +33,7 @@ from ._soccernet import (
     read_soccernet_camera,
     soccernet_camera,
 )
-from ._solve import FrameSolution, has_line_observations, solve_frame
+from ._solve import FrameSolution, solve_frame
 from ._template import Arc, Template
 from .basketball import basketball_court
 from .soccer import soccer_pitch
@@ -51,7 +51,6 @@ __all__ = [
     "Template",
     "basketball_court",
     "fit_image_line",
-    "has_line_observations",
     "jac",
     "jac_summary",
     "pan_tilt_roll",

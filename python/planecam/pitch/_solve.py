@@ -1,36 +1,16 @@
-"""One frame's camera from its line, circle and point observations, through the planned
-``planecam.estimate(..., lines=, circles=, off_plane=)`` of issue 18.
-
-Until the core accepts lines and circles, :func:`has_line_observations` is False and
-:func:`solve_frame` raises InvalidInputError saying so; nothing else changes when it lands.
-"""
+"""One frame's camera from its line, circle and point observations, through
+``planecam.estimate(..., lines=, circles=, off_plane=)``."""
 
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from .._errors import InvalidInputError
 from .._planecam import estimate
 from ._observations import PitchCamera, PitchObservations
-
-NO_LINES_MESSAGE = (
-    "this planecam has no line observations yet: planecam.estimate takes no lines= or circles= "
-    "(issue 18); update planecam, or solve from keypoints with planecam.estimate"
-)
-
-
-def has_line_observations(function: Callable[..., Any] = estimate) -> bool:
-    """Whether `function` (default :func:`planecam.estimate`) takes ``lines=`` and
-    ``circles=`` (read from its signature)."""
-    try:
-        params = inspect.signature(function).parameters
-    except (TypeError, ValueError):
-        return False
-    return "lines" in params and "circles" in params
 
 
 @dataclass(frozen=True)
@@ -46,11 +26,9 @@ class FrameSolution:
 def solve_frame(obs: PitchObservations, **options: Any) -> FrameSolution:
     """The camera of one frame from its observations: ``planecam.estimate(**obs.estimate_kwargs(),
     **options)`` (square pixels and the principal point under its prior at the image centre by
-    default, as ``planecam.estimate``). Raises InvalidInputError when this planecam has no line
-    observations yet, or when the frame has too little (the estimator's typed errors pass
-    through: DegenerateError, NoRealSolutionError, InvalidInputError)."""
-    if not has_line_observations():
-        raise InvalidInputError(NO_LINES_MESSAGE, "lines")
+    default, as ``planecam.estimate``). Raises InvalidInputError when the frame has no element,
+    and the estimator's typed errors when it has too little (InvalidInputError saying what is
+    missing, DegenerateError, NoRealSolutionError)."""
     if not obs.lines and not obs.circles and not obs.keypoints:
         raise InvalidInputError("the frame has no usable element", "lines")
     kwargs = obs.estimate_kwargs()
