@@ -26,8 +26,7 @@ Methods:
   `cv2.calibrateCamera` with CALIB_USE_INTRINSIC_GUESS | CALIB_FIX_PRINCIPAL_POINT |
   CALIB_FIX_ASPECT_RATIO | CALIB_ZERO_TANGENT_DIST | CALIB_FIX_K1..K3, K started at f = W and
   the image centre; at least 4 intersections.
-- `planecam_fit`: `planecam.pitch.solve_frame`, the planned `pc.estimate(..., lines=,
-  circles=)`; skipped with a note while `pc.estimate` has no `lines` parameter.
+- `planecam_fit`: `planecam.pitch.solve_frame`, `pc.estimate(..., lines=, circles=)`.
 - `true camera (reference)`: the frame's true camera, the ceiling of the JaC columns (1 px
   noise, and the evaluator's own edge effects, see docs/pitch.md).
 
@@ -37,6 +36,11 @@ the true camera sees; the median over all frames, a failure counting as infinite
 frames with a camera (completeness), the mean JaC@5/@10/@20 (`planecam.pitch.jac`,
 sn-calibration's evaluator, against the frame's own noisy annotations) over the frames with a
 camera, JaC@5 over the frames with 4 or more plane lines, and the time per frame (median).
+
+Also the time of one Python call of `pc.estimate` (issue 18's floor: at most 0.5 ms) on frames
+of 9 to 11 lines with 4 points each (the visible ends and 2 interior points) and one circle of
+9 points, no keypoints, defaults (square pixels, `image_size` given): the best of 5 runs of 20
+calls per frame, the median over 20 such frames of the "prior" configuration.
 
     python benchmarks/pitch.py [--frames 1000] [--seed 0]
 
@@ -382,6 +386,37 @@ def table(results: dict[str, dict[str, dict[str, Any]]]) -> str:
     return "\n".join(lines)
 
 
+def estimate_call_time(seed: int) -> dict[str, Any]:
+    """ms per Python call of `pc.estimate` on frames of about 10 lines x 4 points and one
+    circle (see the module docs)."""
+    frames = pc.simulate_pitch_frames(seed, 400, interior=2)
+    chosen = []
+    for o in frames:
+        kw = o.estimate_kwargs()
+        if kw.get("off_plane") is None:
+            kw.pop("off_plane")
+        if 9 <= len(kw["lines"]) <= 11 and len(kw["circles"]) == 1 and not o.keypoints:
+            chosen.append(kw)
+        if len(chosen) == 20:
+            break
+    per_frame = []
+    for kw in chosen:
+        pc.estimate(**kw)
+        runs = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            for _ in range(20):
+                pc.estimate(**kw)
+            runs.append((time.perf_counter() - t0) / 20)
+        per_frame.append(1000 * min(runs))
+    return {
+        "frames": len(chosen),
+        "median_ms_per_call": float(np.median(per_frame)),
+        "min_ms_per_call": float(np.min(per_frame)),
+        "max_ms_per_call": float(np.max(per_frame)),
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1000)
@@ -410,6 +445,8 @@ def main() -> None:
             print(config, name, json.dumps(results[config][name]))
     text = table(results)
     print(text)
+    call = estimate_call_time(args.seed)
+    print("pc.estimate per call:", json.dumps(call))
     record = {
         "seed": args.seed,
         "frames": args.frames,
@@ -418,6 +455,7 @@ def main() -> None:
         "machine": machine(),
         "frame_statistics": stats,
         "results": results,
+        "estimate_call": call,
     }
     (args.out / "pitch.json").write_text(json.dumps(record, indent=2) + "\n")
     md = [
@@ -441,6 +479,11 @@ def main() -> None:
             for c, s in stats.items()
         )
         + ".",
+        "",
+        f"One Python call of `pc.estimate` on a frame of about 10 lines x 4 points and one "
+        f'circle (the {call["frames"]} first such frames of the "prior" configuration, best '
+        f"of 5 x 20 calls each): median {call['median_ms_per_call']:.2f} ms (from "
+        f"{call['min_ms_per_call']:.2f} to {call['max_ms_per_call']:.2f}).",
         "",
     ]
     (args.out / "pitch.md").write_text("\n".join(md))
