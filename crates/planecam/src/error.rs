@@ -351,10 +351,11 @@ pub enum Error {
     /// The computation was stopped by its [`crate::interrupt::Interrupt`] (Ctrl-C in Python).
     #[error("interrupted")]
     Interrupted,
-    /// The robust estimator found no camera supported by enough points ([`crate::robust`]).
+    /// The robust estimator found no camera supported by enough points or field elements
+    /// ([`crate::robust`]; `points` counts the elements of a field).
     #[error(
-        "no model found: {iterations} samples of the {points} points gave no camera with at \
-         least {min_inliers} inliers within {threshold} px (best: {best_inliers}); samples \
+        "no model found: {iterations} samples of the {points} points (with lines or circles: \
+         elements) gave no camera with at least {min_inliers} inliers within {threshold} px (best: {best_inliers}); samples \
          refused or scored: {rejections}; the correspondences may be all outliers: check them, \
          or raise threshold, max_iterations or the f_range / alpha_range"
     )]
