@@ -516,8 +516,19 @@ class RobustEstimate:
     def inliers(self) -> npt.NDArray[np.bool_]:
         """Per input point: True for the inliers the final estimate used."""
     @property
+    def inlier_lines(self) -> npt.NDArray[np.bool_]:
+        """Per line given (empty without lines): True for the lines the final estimate used."""
+    @property
+    def inlier_circles(self) -> npt.NDArray[np.bool_]:
+        """Per circle given (empty without circles): True for the circles the final estimate
+        used."""
+    @property
+    def inlier_off_plane(self) -> npt.NDArray[np.bool_]:
+        """Per point off the plane given (empty without off_plane): True for the points the final
+        estimate used."""
+    @property
     def n_inliers(self) -> int:
-        """The number of inliers."""
+        """The number of inliers (with lines or circles: inlier elements of every kind)."""
     @property
     def samples(self) -> int:
         """Samples drawn."""
@@ -557,8 +568,8 @@ class RobustEstimate:
         normal); plane coordinates are axes.T @ (X - origin). None otherwise."""
 
 def estimate_robust(
-    object_points: _ArrayLike,
-    image_points: _ArrayLike,
+    object_points: _ArrayLike | None = None,
+    image_points: _ArrayLike | None = None,
     principal_point: _Pair | None = None,
     image_size: _Pair | None = None,
     *,
@@ -578,11 +589,21 @@ def estimate_robust(
     refine_iterations: int = 100,
     degeneracy_tol: float = 1e-06,
     planarity_tol: float = 0.0001,
+    lines: Sequence[tuple[_ArrayLike, _ArrayLike]] | None = None,
+    circles: Sequence[tuple[_ArrayLike, float, _ArrayLike]] | None = None,
+    off_plane: tuple[_ArrayLike, _ArrayLike] | None = None,
 ) -> RobustEstimate:
     """f, alpha, R, t from N >= 4 coplanar correspondences with outliers: LO-MSAC around the
     paper's 4-point solver (samples refused early when collinear, behind the camera, degenerate,
     without a real solution or implausible), then the maximum-likelihood estimate (`estimate`) on
     the inliers. Deterministic for a given seed.
+
+    Sports fields: `lines`, `circles`, `off_plane` as in `estimate` (with or without points);
+    each plane point, line, circle and point off the plane is one element, an inlier or an
+    outlier as a whole: samples of 4 points or plane lines (the joint normalised DLT), a line or
+    circle scored by the RMS distance of its pixels to the projected curve (inlier below
+    `threshold`), circles and points off the plane scored and masked though never sampled. The
+    least consensus is `min_inliers` elements capped at max(5, half the elements).
 
     Args:
         object_points: (N, 2) plane coordinates or (N, 3) coplanar points (object units).
@@ -598,7 +619,8 @@ def estimate_robust(
             (default 0.9999).
         max_iterations: the most samples drawn, at most 10^7 (default 100000).
         seed: the sampler's seed (None: 0).
-        scores: (N,) one score per point, higher = better: samples then follow PROSAC's order.
+        scores: (N,) one score per point, higher = better: samples then follow PROSAC's order
+            (points only: refused with lines or circles).
         fix_alpha: the older spelling of `alpha=<number>`.
         f_range: (lo, hi) plausible focal lengths in px (None: 0.1 to 100 times the RMS distance
             of the image points from the principal point).
@@ -610,9 +632,13 @@ def estimate_robust(
         refine_iterations: the most Levenberg-Marquardt steps of the final estimate (default 100).
         degeneracy_tol: as in `solve_p4p` (default 1e-06).
         planarity_tol: as in `solve_p4p` (default 0.0001).
+        lines: as in `estimate`: [(segment, pixels), ...], each line one element.
+        circles: as in `estimate`: [(centre, radius, pixels), ...], each circle one element.
+        off_plane: as in `estimate`: (X, pixels), each point one element.
 
     Returns:
-        The `RobustEstimate`: the estimate on the inliers, `inliers`, `n_inliers`, `samples`,
+        The `RobustEstimate`: the estimate on the inliers, the masks `inliers` (plane points),
+        `inlier_lines`, `inlier_circles`, `inlier_off_plane`, `n_inliers`, `samples`,
         `rejections` (refused samples by cause).
 
     Raises:
