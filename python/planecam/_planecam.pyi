@@ -514,7 +514,8 @@ class RobustEstimate:
         the order of `std`."""
     @property
     def inliers(self) -> npt.NDArray[np.bool_]:
-        """Per input point: True for the inliers the final estimate used."""
+        """Per input point (with lines or circles: per plane point): True for the inliers the
+        final estimate used."""
     @property
     def inlier_lines(self) -> npt.NDArray[np.bool_]:
         """Per line given (empty without lines): True for the lines the final estimate used."""
