@@ -39,6 +39,7 @@ fn error_argument(e: &Error) -> Option<&'static str> {
         Error::NotCoplanar { .. } => Some(Arg::ObjectPoints.name()),
         Error::NoModelFound { .. } => Some(Arg::ImagePoints.name()),
         Error::TooFewViews { .. } | Error::InView { .. } => Some(Arg::Views.name()),
+        Error::InFrame { .. } => Some(Arg::Frames.name()),
         Error::Degenerate(_) | Error::NoRealSolution { .. } | Error::Interrupted => None,
     }
 }
@@ -73,6 +74,8 @@ pub(crate) fn to_py_err(py: Python<'_>, e: Error) -> PyErr {
             other => {
                 let arg = if matches!(e, Error::InView { .. }) {
                     Some(Arg::Views.name())
+                } else if matches!(e, Error::InFrame { .. }) {
+                    Some(Arg::Frames.name())
                 } else {
                     error_argument(other)
                 };

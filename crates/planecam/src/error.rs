@@ -64,6 +64,8 @@ pub enum Arg {
     Circles,
     /// Points off the plane (3-D, in the plane's frame) and their pixels.
     OffPlane,
+    /// The frames of a sequence ([`crate::sequence`]).
+    Frames,
 }
 
 impl Arg {
@@ -100,6 +102,7 @@ impl Arg {
             Arg::Lines => "lines",
             Arg::Circles => "circles",
             Arg::OffPlane => "off_plane",
+            Arg::Frames => "frames",
         }
     }
 }
@@ -397,13 +400,16 @@ pub enum Error {
     /// An error in one view of a multi-view calibration: its index and the error.
     #[error("views[{view}]: {error}")]
     InView { view: usize, error: Box<Error> },
+    /// An error in one frame of a sequence ([`crate::sequence`]): its index and the error.
+    #[error("frames[{frame}]: {error}")]
+    InFrame { frame: usize, error: Box<Error> },
 }
 
 impl Error {
     /// Which exception family this error belongs to.
     pub fn kind(&self) -> ErrorKind {
         match self {
-            Error::InView { error, .. } => error.kind(),
+            Error::InView { error, .. } | Error::InFrame { error, .. } => error.kind(),
             Error::Degenerate(_) => ErrorKind::Degenerate,
             Error::NoRealSolution { .. } => ErrorKind::NoRealSolution,
             Error::Interrupted => ErrorKind::Interrupted,
@@ -417,8 +423,16 @@ impl Error {
     /// exception; the message stays the outer one, which names the view).
     pub fn innermost(&self) -> &Error {
         match self {
-            Error::InView { error, .. } => error.innermost(),
+            Error::InView { error, .. } | Error::InFrame { error, .. } => error.innermost(),
             other => other,
+        }
+    }
+
+    /// Tags an error with the frame of a sequence it happened in.
+    pub fn in_frame(self, frame: usize) -> Error {
+        Error::InFrame {
+            frame,
+            error: Box::new(self),
         }
     }
 

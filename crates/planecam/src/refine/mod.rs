@@ -36,6 +36,7 @@ pub use covariance::{covariance, leave_one_out, Covariance};
 pub use curves::curve_residuals;
 use curves::elements_cost;
 use normal::{apply, assemble, step, step_size, System};
+pub(crate) use normal::{full_view_system, Mat15};
 use system::{prior_terms, view_cost};
 pub use types::{Mode, Modes, Pose, Problem, ViewData, POSE_NAMES};
 

@@ -69,6 +69,48 @@ pub(super) fn view_block(
     Some(s)
 }
 
+/// One view's normal equations in the full order (the nine intrinsics of
+/// [`crate::camera::INTRINSIC_NAMES`], f and alpha in the log, then rx, ry, rz, tx, ty, tz),
+/// zero rows and columns for the intrinsics the problem keeps fixed: the same rows as
+/// [`view_block`] (the vectorised points, then the elements), for estimators that change
+/// variables per view before eliminating (the sequences of [`crate::sequence`]). Weighted by
+/// 1 / pixel_sigma^2; with the unweighted pixel cost. `None` if a point is not in front.
+pub(crate) fn full_view_system(
+    problem: &Problem<'_>,
+    camera: &Camera,
+    pose: &Pose,
+    view: usize,
+) -> Option<(Mat15, Vec15, f64)> {
+    let s = view_block(problem, camera, pose, view)?;
+    let free = problem.free.indices();
+    let nc = free.len();
+    let mut h = Mat15::zeros();
+    let mut g = Vec15::zeros();
+    for (a, &ia) in free.iter().enumerate() {
+        for (b, &ib) in free.iter().enumerate() {
+            h[(ia, ib)] = s.u[(a, b)];
+        }
+        for j in 0..6 {
+            h[(ia, 9 + j)] = s.w[(a, j)];
+            h[(9 + j, ia)] = s.w[(a, j)];
+        }
+        g[ia] = s.g_c[a];
+    }
+    debug_assert!(nc <= 9);
+    for i in 0..6 {
+        for j in 0..6 {
+            h[(9 + i, 9 + j)] = s.v[(i, j)];
+        }
+        g[9 + i] = s.g_p[i];
+    }
+    Some((h, g, s.pixel_cost))
+}
+
+/// A 15 x 15 matrix of [`full_view_system`].
+pub(crate) type Mat15 = nalgebra::SMatrix<f64, 15, 15>;
+/// A 15-vector of [`full_view_system`].
+pub(crate) type Vec15 = nalgebra::SVector<f64, 15>;
+
 /// Eliminates one view's pose block V (positive definite, else `None`) from the reduced
 /// system over the first `nc` rows (the rows of fixed intrinsics are zero: skipping them saves
 /// most of the work when few intrinsics are free). With V = L L^T, y = L^-1 W^T (one column

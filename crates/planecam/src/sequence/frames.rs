@@ -1,0 +1,194 @@
+//! The frames of a sequence as the joint fit uses them: checked and copied out of the
+//! caller's [`View`]s ([`Frame`]), each solved alone with [`crate::estimate`] for the start
+//! ([`solve_alone`]), its camera centre C = -R^T t and that centre's covariance from the
+//! estimate's ([`centre_of`]), and the robust combination of the centres (a weighted median).
+
+use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
+
+use crate::error::{Arg, Error, Result};
+use crate::estimate::field::check_field;
+use crate::estimate::{estimate, AlphaModel, DistortionModel, Estimate, EstimateOptions};
+use crate::interrupt::Interrupt;
+use crate::observations::{Elements, ObjectPoints, View};
+use crate::refine::ViewData;
+
+/// One frame's observations, in the plane's frame (no centring: every frame shares it).
+#[derive(Debug, Clone)]
+pub(crate) struct Frame {
+    pub points: Vec<Vector2<f64>>,
+    pub image: Vec<Vector2<f64>>,
+    pub elements: Elements,
+}
+
+impl Frame {
+    /// The number of observations the RMS error is over: points (on the plane or off it) and
+    /// curve pixels (as [`crate::estimate`]).
+    pub fn observations(&self) -> usize {
+        self.points.len() + self.elements.residuals() - self.elements.off_plane.len()
+    }
+
+    /// The number of residuals: 2 per point, 1 per curve pixel.
+    pub fn residuals(&self) -> usize {
+        2 * self.points.len() + self.elements.residuals()
+    }
+
+    pub fn view_data(&self) -> ViewData<'_> {
+        ViewData {
+            object: &self.points,
+            image: &self.image,
+        }
+    }
+}
+
+/// The frames checked and copied: a typed error naming the frame (`frames[i]: ...`) for
+/// 3-D object points (a sequence takes plane coordinates), unequal counts or a coordinate
+/// that is not finite; an empty sequence is an error too. A frame without observations is
+/// not: it is flagged by the caller.
+pub(crate) fn read_frames(frames: &[View<'_>]) -> Result<Vec<Frame>> {
+    if frames.is_empty() {
+        return Err(Error::InvalidValue {
+            arg: Arg::Frames,
+            problem: "is empty: give at least one frame (a list of dicts of estimate's observations)".into(),
+        });
+    }
+    frames
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let (points, elements) = match v.object {
+                ObjectPoints::Plane(p) => (p, Elements::default()),
+                ObjectPoints::Field { points, elements } => (points, elements.clone()),
+                ObjectPoints::Space(_) => {
+                    return Err(Error::InvalidValue {
+                        arg: Arg::ObjectPoints,
+                        problem: "must be (N, 2) plane coordinates in a sequence (points off the plane go in off_plane)".into(),
+                    }
+                    .in_frame(i))
+                }
+            };
+            check_field(points, v.image, &elements).map_err(|e| e.in_frame(i))?;
+            Ok(Frame {
+                points: points.to_vec(),
+                image: v.image.to_vec(),
+                elements,
+            })
+        })
+        .collect()
+}
+
+/// The options of the single-frame estimates: [`crate::estimate`]'s defaults for a photo of
+/// `size` with the sequence's alpha, principal point prior and distortion.
+pub(crate) fn alone_options(
+    size: (f64, f64),
+    alpha: AlphaModel,
+    pp_sigma: f64,
+    distortion: bool,
+) -> EstimateOptions {
+    EstimateOptions {
+        alpha,
+        principal_point_sigma: pp_sigma,
+        distortion: if distortion {
+            DistortionModel::Auto
+        } else {
+            DistortionModel::None
+        },
+        ..EstimateOptions::default()
+    }
+    .with_image_size(Some(size))
+}
+
+/// The frame solved alone, `None` if it cannot be (too few elements, degenerate, ...);
+/// `Err` only when interrupted.
+pub(crate) fn solve_alone(
+    frame: &Frame,
+    pp: Vector2<f64>,
+    opts: &EstimateOptions,
+    interrupt: &dyn Interrupt,
+) -> Result<Option<Estimate>> {
+    if frame.observations() == 0 {
+        return Ok(None);
+    }
+    let object = ObjectPoints::Field {
+        points: &frame.points,
+        elements: &frame.elements,
+    };
+    match estimate(object, &frame.image, pp, opts, interrupt) {
+        Ok(e) if e.intrinsics.f.is_finite() && e.reprojection_rms.is_finite() => Ok(Some(e)),
+        Ok(_) => Ok(None),
+        Err(Error::Interrupted) => Err(Error::Interrupted),
+        Err(_) => Ok(None),
+    }
+}
+
+/// The camera centre C = -R^T t of an estimate and its covariance, from the pose block of the
+/// estimate's covariance: with the rotation increment d on the camera axes (R <- exp([d]x) R),
+/// dC = R^T [t]x d - R^T dt... written as J = [-R^T [t]x, -R^T] on (d, dt).
+pub(crate) fn centre_of(e: &Estimate) -> (Vector3<f64>, Matrix3<f64>) {
+    centre_and_cov(
+        &e.rotation,
+        &e.translation,
+        &e.covariance.fixed_view::<6, 6>(9, 9).into_owned(),
+    )
+}
+
+/// [`centre_of`] for a pose and its 6 x 6 covariance (rx, ry, rz, tx, ty, tz).
+pub(crate) fn centre_and_cov(
+    r: &Matrix3<f64>,
+    t: &Vector3<f64>,
+    pose_cov: &SMatrix<f64, 6, 6>,
+) -> (Vector3<f64>, Matrix3<f64>) {
+    let c = -r.transpose() * t;
+    // C' = -R^T exp(-[d]x) (t + dt) = C + R^T [d]x t - R^T dt = C - R^T [t]x d - R^T dt.
+    let mut j = SMatrix::<f64, 3, 6>::zeros();
+    j.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(-r.transpose() * t.cross_matrix()));
+    j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r.transpose()));
+    (c, j * pose_cov * j.transpose())
+}
+
+/// The weighted median of `values` (weights > 0): the smallest value whose cumulative weight
+/// reaches half the total. `None` if there is none.
+pub(crate) fn weighted_median(values: &[(f64, f64)]) -> Option<f64> {
+    let mut v: Vec<(f64, f64)> = values
+        .iter()
+        .copied()
+        .filter(|(x, w)| x.is_finite() && w.is_finite() && *w > 0.0)
+        .collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let half = 0.5 * v.iter().map(|p| p.1).sum::<f64>();
+    let mut acc = 0.0;
+    for (x, w) in &v {
+        acc += w;
+        if acc >= half {
+            return Some(*x);
+        }
+    }
+    v.last().map(|p| p.0)
+}
+
+/// The robust centre of frames' centres: per coordinate the median weighted by 1 / std (so a
+/// frame that determines its centre badly counts less, and no frame more than its share).
+pub(crate) fn robust_centre(centres: &[(Vector3<f64>, Matrix3<f64>)]) -> Option<Vector3<f64>> {
+    let mut out = Vector3::zeros();
+    for k in 0..3 {
+        let v: Vec<(f64, f64)> = centres
+            .iter()
+            .map(|(c, cov)| (c[k], 1.0 / cov[(k, k)].max(1e-300).sqrt()))
+            .collect();
+        out[k] = weighted_median(&v)?;
+    }
+    Some(out)
+}
+
+/// The squared Mahalanobis distance of `c` from `centre` under `cov` (infinite if `cov` is
+/// not positive definite).
+pub(crate) fn mahalanobis2(c: &Vector3<f64>, centre: &Vector3<f64>, cov: &Matrix3<f64>) -> f64 {
+    let d = c - centre;
+    match cov.cholesky() {
+        Some(ch) => d.dot(&ch.solve(&d)),
+        None => f64::INFINITY,
+    }
+}

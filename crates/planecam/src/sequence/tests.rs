@@ -1,0 +1,482 @@
+//! Tests of the sequence model: exact recovery on noise-free shots, the frames that cannot be
+//! solved alone, a cut, bad input, the Schur / block-tridiagonal solve against a dense one, and
+//! the change of variables against finite differences.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Vector2, Vector3, Vector4};
+
+use super::frames::Frame;
+use super::lm::assemble;
+use super::solve::{covariance, solve, Blocks};
+use super::system::{change_of_variables, frame_blocks, frame_pixel_cost, Mat4S, MatS, Model, State, VecS, NS};
+use super::*;
+use crate::camera::{Camera, Distortion, Intrinsics};
+use crate::error::Error;
+use crate::interrupt::Never;
+use crate::observations::{Circle, Elements, Line, ObjectPoints, View};
+use crate::refine::{Mode, Modes};
+use crate::rng::Rng;
+use crate::rotation::{rotation_to_rvec, rvec_to_rotation};
+
+const SIZE: (f64, f64) = (1280.0, 720.0);
+
+/// The world-to-camera rotation of a camera at `c` looking at `aim` (image y towards +z, the
+/// side of the plane the camera is not on... the camera is at z < 0).
+fn look_at(c: &Vector3<f64>, aim: &Vector3<f64>) -> Matrix3<f64> {
+    let z = (aim - c).normalize();
+    let down = Vector3::new(0.0, 0.0, 1.0);
+    let y = (down - z * down.dot(&z)).normalize();
+    let x = y.cross(&z);
+    Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()])
+}
+
+/// The lines of a 105 x 68 m pitch (touch lines, goal lines, the halfway line, the penalty
+/// areas) and its centre circle.
+fn pitch() -> (Vec<(Vector2<f64>, Vector2<f64>)>, Vec<(Vector2<f64>, f64)>) {
+    let v = Vector2::new;
+    let mut lines = vec![
+        (v(-52.5, -34.0), v(52.5, -34.0)),
+        (v(-52.5, 34.0), v(52.5, 34.0)),
+        (v(-52.5, -34.0), v(-52.5, 34.0)),
+        (v(52.5, -34.0), v(52.5, 34.0)),
+        (v(0.0, -34.0), v(0.0, 34.0)),
+    ];
+    for s in [-1.0, 1.0] {
+        lines.push((v(s * 36.0, -20.16), v(s * 36.0, 20.16)));
+        lines.push((v(s * 36.0, -20.16), v(s * 52.5, -20.16)));
+        lines.push((v(s * 36.0, 20.16), v(s * 52.5, 20.16)));
+    }
+    (lines, vec![(v(0.0, 0.0), 9.15)])
+}
+
+/// What a camera sees of the pitch: each line's and the circle's pixels inside the image
+/// (`per` samples along each, those inside kept), with Gaussian noise of std `noise`.
+fn observe(camera: &Camera, r: &Matrix3<f64>, c: &Vector3<f64>, noise: f64, rng: &mut Rng) -> Elements {
+    let t = -r * c;
+    let inside = |q: &Vector2<f64>| q.x >= 0.0 && q.y >= 0.0 && q.x <= SIZE.0 - 1.0 && q.y <= SIZE.1 - 1.0;
+    let see = |p: Vector3<f64>| {
+        let xc = r * p + t;
+        camera.project(&xc).filter(|q| inside(q) && xc.z > 1.0)
+    };
+    let mut noisy = |q: Vector2<f64>| q + Vector2::new(rng.normal(), rng.normal()) * noise;
+    let (lines, circles) = pitch();
+    let mut el = Elements::default();
+    for (a, b) in lines {
+        let px: Vec<Vector2<f64>> = (0..=40)
+            .filter_map(|k| {
+                let s = k as f64 / 40.0;
+                see(Vector3::new(a.x + s * (b.x - a.x), a.y + s * (b.y - a.y), 0.0))
+            })
+            .collect();
+        if px.len() >= 4 {
+            let step = (px.len() / 4).max(1);
+            let pixels = px.iter().step_by(step).map(|q| noisy(*q)).collect();
+            el.lines.push(Line {
+                a: Vector3::new(a.x, a.y, 0.0),
+                b: Vector3::new(b.x, b.y, 0.0),
+                pixels,
+            });
+        }
+    }
+    for (centre, radius) in circles {
+        let px: Vec<Vector2<f64>> = (0..36)
+            .filter_map(|k| {
+                let s = k as f64 / 36.0 * std::f64::consts::TAU;
+                see(Vector3::new(centre.x + radius * s.cos(), centre.y + radius * s.sin(), 0.0))
+            })
+            .collect();
+        if px.len() >= 4 {
+            el.circles.push(Circle {
+                centre,
+                radius,
+                pixels: px.iter().step_by(3).map(|q| noisy(*q)).collect(),
+            });
+        }
+    }
+    el
+}
+
+struct Shot {
+    centre: Vector3<f64>,
+    camera: Camera,
+    f: Vec<f64>,
+    r: Vec<Matrix3<f64>>,
+    elements: Vec<Elements>,
+}
+
+/// A shot of `n` frames from `centre`: the aim pans along the pitch, f zooms in and out.
+fn shot(n: usize, centre: Vector3<f64>, noise: f64, seed: u64) -> Shot {
+    let mut rng = Rng::new(seed);
+    let base = Camera {
+        intrinsics: Intrinsics {
+            f: 1.0,
+            alpha: 1.0,
+            cx: 650.0,
+            cy: 350.0,
+        },
+        distortion: Distortion {
+            k1: -0.08,
+            ..Distortion::ZERO
+        },
+    };
+    let mut out = Shot {
+        centre,
+        camera: base,
+        f: Vec::new(),
+        r: Vec::new(),
+        elements: Vec::new(),
+    };
+    for i in 0..n {
+        let s = i as f64 / n.max(2) as f64;
+        let aim = Vector3::new(-30.0 + 60.0 * s, 5.0 * (3.0 * s).sin(), 0.0);
+        let f = 1500.0 + 600.0 * (2.0 * std::f64::consts::PI * s).sin().abs();
+        let r = look_at(&centre, &aim);
+        let mut cam = base;
+        cam.intrinsics.f = f;
+        out.elements.push(observe(&cam, &r, &centre, noise, &mut rng));
+        out.f.push(f);
+        out.r.push(r);
+    }
+    out
+}
+
+fn views(elements: &[Elements]) -> Vec<View<'_>> {
+    elements
+        .iter()
+        .map(|el| View {
+            object: ObjectPoints::Field {
+                points: &[],
+                elements: el,
+            },
+            image: &[],
+        })
+        .collect()
+}
+
+fn run(elements: &[Elements], opts: &SequenceOptions) -> crate::error::Result<Sequence> {
+    calibrate_sequence(&views(elements), SIZE, opts, &mut |_, _| {}, &Never)
+}
+
+#[test]
+fn recovers_a_noise_free_shot_exactly() {
+    let s = shot(30, Vector3::new(2.0, 80.0, -17.0), 0.0, 1);
+    let mut iterations = Vec::new();
+    let out = calibrate_sequence(
+        &views(&s.elements),
+        SIZE,
+        &SequenceOptions::default(),
+        &mut |i, c| iterations.push((i, c)),
+        &Never,
+    )
+    .unwrap();
+    assert!(out.flagged.is_empty(), "{:?}", out.flagged);
+    assert!((out.centre - s.centre).norm() < 1e-6, "{} vs {}", out.centre, s.centre);
+    assert!((out.principal_point - Vector2::new(650.0, 350.0)).norm() < 1e-5);
+    assert!((out.distortion.k1 + 0.08).abs() < 1e-8);
+    assert!((out.alpha - 1.0).abs() < 1e-9);
+    for i in 0..30 {
+        assert!((out.f[i] / s.f[i] - 1.0).abs() < 1e-8, "frame {i}: f {} vs {}", out.f[i], s.f[i]);
+        assert!(rotation_to_rvec(&(out.rotations[i] * s.r[i].transpose())).norm() < 1e-9);
+        assert!(out.frame_rms[i] < 1e-6);
+    }
+    // The progress callback saw the cost fall.
+    assert!(!iterations.is_empty());
+    // (Within each pass of the fit: the noise estimate reweighs the cost between passes.)
+    assert!(iterations
+        .windows(2)
+        .all(|w| w[1].0 != w[0].0 + 1 || w[1].1 <= w[0].1));
+}
+
+#[test]
+fn solves_frames_that_cannot_be_solved_alone() {
+    let mut s = shot(40, Vector3::new(-3.0, 78.0, -16.0), 0.5, 2);
+    // Frames 10 and 25: two lines only (no start of their own).
+    for i in [10, 25] {
+        s.elements[i].lines.truncate(2);
+        s.elements[i].circles.clear();
+    }
+    let out = run(&s.elements, &SequenceOptions::default()).unwrap();
+    for i in [10, 25] {
+        assert!(!out.solved_alone[i]);
+        assert!(out.in_fit[i], "{:?}", out.flagged);
+        assert!((out.f[i] / s.f[i] - 1.0).abs() < 0.02, "frame {i}: f {} vs {}", out.f[i], s.f[i]);
+        assert!(out.std_f[i].is_finite() && out.std_f[i] > 0.0);
+    }
+    assert!(out.warnings.iter().any(|w| w.contains("could not be solved alone")));
+}
+
+#[test]
+fn flags_a_cut_to_another_camera_and_frames_without_observations() {
+    let a = shot(30, Vector3::new(0.0, 80.0, -17.0), 0.5, 3);
+    let b = shot(10, Vector3::new(-40.0, 60.0, -12.0), 0.5, 4);
+    let mut elements = a.elements.clone();
+    elements.extend(b.elements.iter().cloned());
+    elements[5] = Elements::default();
+    let out = run(&elements, &SequenceOptions::default()).unwrap();
+    let flagged = out.flagged_frames();
+    for i in 30..40 {
+        assert!(flagged.contains(&i), "cut frame {i} not flagged: {flagged:?}");
+        // Its own camera (when it could be solved alone) is kept; NaN otherwise.
+        assert_eq!(out.f[i].is_finite(), out.solved_alone[i]);
+        assert!(!out.in_fit[i]);
+    }
+    assert!(flagged.contains(&5));
+    assert!(out.f[5].is_nan() && out.frame_rms[5].is_nan());
+    assert_eq!(flagged.len(), 11, "{:?}", out.flagged);
+    assert!((out.centre - a.centre).norm() < 0.5);
+    // split_shots finds the cut.
+    let shots = split_shots(&views(&elements), SIZE, &SequenceOptions::default(), DEFAULT_MIN_SHOT_FRAMES, &Never).unwrap();
+    assert_eq!(shots, vec![0..30, 30..40]);
+}
+
+#[test]
+fn bad_input_is_a_typed_error_naming_the_frame() {
+    let e = run(&[], &SequenceOptions::default()).unwrap_err();
+    assert!(e.to_string().starts_with("frames is empty"), "{e}");
+    let mut s = shot(5, Vector3::new(0.0, 80.0, -17.0), 0.0, 5);
+    s.elements[3].lines[0].pixels[1].x = f64::NAN;
+    let e = run(&s.elements, &SequenceOptions::default()).unwrap_err();
+    assert!(matches!(e, Error::InFrame { frame: 3, .. }), "{e:?}");
+    assert!(e.to_string().starts_with("frames[3]: lines[0]: pixel 1 is NaN"), "{e}");
+    let space = [Vector3::new(0.0, 0.0, 0.0); 4];
+    let pix = [Vector2::new(0.0, 0.0); 4];
+    let v = [View {
+        object: ObjectPoints::Space(&space),
+        image: &pix,
+    }];
+    let e = calibrate_sequence(&v, SIZE, &SequenceOptions::default(), &mut |_, _| {}, &Never).unwrap_err();
+    assert!(e.to_string().starts_with("frames[0]: object_points must be (N, 2)"), "{e}");
+    let none = vec![Elements::default(); 3];
+    let e = run(&none, &SequenceOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("no frame that can be solved alone"), "{e}");
+    let opts = SequenceOptions {
+        smoothness: Smoothness {
+            log_f: Some(-1.0),
+            rotation_deg: None,
+        },
+        ..SequenceOptions::default()
+    };
+    let e = run(&s.elements, &opts).unwrap_err();
+    assert!(e.to_string().contains("smoothness[\"log_f\"]"), "{e}");
+}
+
+#[test]
+fn smoothness_priors_tighten_the_zoom() {
+    let s = shot(40, Vector3::new(1.0, 79.0, -17.0), 1.0, 6);
+    let plain = run(&s.elements, &SequenceOptions::default()).unwrap();
+    let opts = SequenceOptions {
+        smoothness: Smoothness {
+            log_f: Some(0.01),
+            rotation_deg: Some(0.5),
+        },
+        ..SequenceOptions::default()
+    };
+    let smooth = run(&s.elements, &opts).unwrap();
+    let mean_std = |o: &Sequence| o.std_f.iter().map(|v| v / 40.0).sum::<f64>();
+    assert!(mean_std(&smooth) < mean_std(&plain), "{} vs {}", mean_std(&smooth), mean_std(&plain));
+    let err = |o: &Sequence| (0..40).map(|i| (o.f[i] / s.f[i] - 1.0).abs()).sum::<f64>();
+    assert!(err(&smooth) < 1.5 * err(&plain));
+}
+
+fn test_model(smooth: bool) -> Model {
+    let mut modes = Modes::FIXED;
+    modes.0[1] = Mode::LogPrior {
+        median: 1.0,
+        sigma_log: 0.005,
+    };
+    modes.0[2] = Mode::Prior {
+        mean: 640.0,
+        sigma: 40.0,
+    };
+    modes.0[3] = Mode::Prior {
+        mean: 360.0,
+        sigma: 40.0,
+    };
+    modes.0[4] = Mode::Prior {
+        mean: 0.0,
+        sigma: 0.25,
+    };
+    let mut estimated = [true; NS];
+    for e in 5..9 {
+        estimated[2 + e] = false;
+    }
+    Model {
+        estimated,
+        modes,
+        focal_prior: (1468.6, std::f64::consts::LN_10),
+        smooth_log_f: smooth.then_some(0.02),
+        smooth_rotation: smooth.then_some(0.01),
+    }
+}
+
+fn state_of(s: &Shot) -> State {
+    let c = &s.camera;
+    State {
+        centre: s.centre + Vector3::new(0.3, -0.2, 0.1),
+        shared: [1.001, c.intrinsics.cx + 2.0, c.intrinsics.cy - 1.0, c.distortion.k1 + 0.01, 0.0, 0.0, 0.0, 0.0],
+        f: s.f.iter().map(|f| f * 1.01).collect(),
+        r: s.r.iter().map(|r| rvec_to_rotation(&Vector3::new(0.001, -0.002, 0.0005)) * r).collect(),
+    }
+}
+
+#[test]
+fn the_change_of_variables_matches_finite_differences() {
+    let s = shot(3, Vector3::new(0.0, 80.0, -17.0), 0.0, 7);
+    let state = state_of(&s);
+    let model = test_model(false);
+    let i = 1;
+    let pose = state.pose(i);
+    let t = change_of_variables(&pose.rotation, &pose.translation, &model.estimated);
+    // T maps a step of the sequence's variables to the engine's increments.
+    let h = 1e-6;
+    for k in 0..15 {
+        let mut dl = Vector4::zeros();
+        let mut ds = VecS::zeros();
+        if k < 4 {
+            dl[k] = h;
+        } else {
+            ds[k - 4] = h;
+        }
+        // The engine's parameters (ln f, ln alpha, cx, ..., the rotation increment, t) after a
+        // step, by central differences.
+        let engine = |sgn: f64| {
+            let moved = state.moved(&[i], &[dl * sgn], &(ds * sgn));
+            let p = moved.pose(i);
+            let mut e = [0.0; 15];
+            e[0] = (moved.f[i] / state.f[i]).ln();
+            e[1] = (moved.shared[0] / state.shared[0]).ln();
+            for j in 2..9 {
+                e[j] = moved.shared[j - 1] - state.shared[j - 1];
+            }
+            let d = rotation_to_rvec(&(p.rotation * pose.rotation.transpose()));
+            e[9..12].copy_from_slice(d.as_slice());
+            e[12..15].copy_from_slice((p.translation - pose.translation).as_slice());
+            e
+        };
+        let (plus, minus) = (engine(1.0), engine(-1.0));
+        for e in 0..15 {
+            let value = plus[e] - minus[e];
+            let want = if k >= 4 && !model.estimated[k - 4] { 0.0 } else { value / (2.0 * h) };
+            assert!((t[(e, k)] - want).abs() < 1e-5, "T[{e}, {k}] = {} vs {want}", t[(e, k)]);
+        }
+    }
+    // And the gradient of the frame's cost (pixels and the f prior) by the sequence's variables
+    // is twice T^T g (cost = r^T r).
+    let frame = Frame {
+        points: Vec::new(),
+        image: Vec::new(),
+        elements: s.elements[i].clone(),
+    };
+    let fb = frame_blocks(&frame, &state, i, &model, 1.0).unwrap();
+    let cost = |st: &State| {
+        let (m, sl) = model.focal_prior;
+        frame_pixel_cost(&frame, st, i).unwrap() + ((st.f[i] / m).ln() / sl).powi(2)
+    };
+    let h = 1e-6;
+    for k in 0..15 {
+        if k >= 4 && !model.estimated[k - 4] {
+            continue;
+        }
+        let step = |sgn: f64| {
+            let mut dl = Vector4::zeros();
+            let mut ds = VecS::zeros();
+            if k < 4 {
+                dl[k] = sgn * h;
+            } else {
+                ds[k - 4] = sgn * h;
+            }
+            cost(&state.moved(&[i], &[dl], &ds))
+        };
+        let numeric = (step(1.0) - step(-1.0)) / (2.0 * h);
+        let analytic = 2.0 * if k < 4 { fb.g_l[k] } else { fb.g_s[k - 4] };
+        assert!(
+            (numeric - analytic).abs() <= 1e-4 * analytic.abs().max(1.0),
+            "gradient {k}: {numeric} vs {analytic}"
+        );
+    }
+}
+
+/// The dense matrix and gradient of the blocks (frames first, then the shared block).
+fn dense(b: &Blocks) -> (DMatrix<f64>, DVector<f64>) {
+    let n = b.a.len();
+    let m = 4 * n + NS;
+    let mut h = DMatrix::zeros(m, m);
+    let mut g = DVector::zeros(m);
+    for k in 0..n {
+        h.view_mut((4 * k, 4 * k), (4, 4)).copy_from(&b.a[k]);
+        h.view_mut((4 * k, 4 * n), (4, NS)).copy_from(&b.b[k]);
+        h.view_mut((4 * n, 4 * k), (NS, 4)).copy_from(&b.b[k].transpose());
+        g.rows_mut(4 * k, 4).copy_from(&b.g_l[k]);
+        if k + 1 < n {
+            h.view_mut((4 * k, 4 * k + 4), (4, 4)).copy_from(&b.e[k]);
+            h.view_mut((4 * k + 4, 4 * k), (4, 4)).copy_from(&b.e[k].transpose());
+        }
+    }
+    h.view_mut((4 * n, 4 * n), (NS, NS)).copy_from(&b.u);
+    g.rows_mut(4 * n, NS).copy_from(&b.g_s);
+    (h, g)
+}
+
+#[test]
+fn the_schur_solve_matches_a_dense_solve() {
+    let s = shot(6, Vector3::new(0.0, 80.0, -17.0), 0.3, 8);
+    let frames: Vec<Frame> = s
+        .elements
+        .iter()
+        .map(|el| Frame {
+            points: Vec::new(),
+            image: Vec::new(),
+            elements: el.clone(),
+        })
+        .collect();
+    let state = state_of(&s);
+    for smooth in [false, true] {
+        let model = test_model(smooth);
+        let active: Vec<usize> = (0..6).collect();
+        let (blocks, _, _) = assemble(&frames, &active, &state, &model, 1.0).unwrap();
+        let (h, g) = dense(&blocks);
+        let lambda = 1e-3;
+        let mut hd = h.clone();
+        for k in 0..hd.nrows() {
+            hd[(k, k)] += lambda * h[(k, k)].max(1e-12);
+        }
+        let x = hd.clone().cholesky().unwrap().solve(&(-&g));
+        let (dl, ds) = solve(&blocks, lambda).unwrap();
+        let scale = x.amax();
+        for k in 0..6 {
+            for j in 0..4 {
+                assert!((dl[k][j] - x[4 * k + j]).abs() <= 1e-8 * scale, "smooth {smooth}: frame {k}");
+            }
+        }
+        for j in 0..NS {
+            assert!((ds[j] - x[24 + j]).abs() <= 1e-8 * scale, "smooth {smooth}: shared {j}");
+        }
+        // The covariance blocks against the dense inverse.
+        let inv = h.cholesky().unwrap().inverse();
+        let (sigma_s, per_frame) = covariance(&blocks).unwrap();
+        let rel = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs().max(1e-300);
+        for k in 0..6 {
+            for (i, j) in [(0, 0), (3, 3), (0, 3), (1, 2)] {
+                assert!(rel(per_frame[k][(i, j)], inv[(4 * k + i, 4 * k + j)]) || (per_frame[k][(i, j)] - inv[(4 * k + i, 4 * k + j)]).abs() < 1e-12);
+            }
+        }
+        for j in 0..NS {
+            assert!(rel(sigma_s[(j, j)], inv[(24 + j, 24 + j)]), "shared {j}");
+        }
+    }
+}
+
+#[test]
+fn block_types_are_consistent() {
+    // A guard on the block sizes the solve assumes.
+    let b = Blocks {
+        a: vec![Matrix4::identity()],
+        e: vec![],
+        b: vec![Mat4S::zeros()],
+        g_l: vec![Vector4::new(1.0, 2.0, 3.0, 4.0)],
+        u: MatS::identity(),
+        g_s: VecS::from_element(1.0),
+    };
+    let (dl, ds) = solve(&b, 0.0).unwrap();
+    assert!((dl[0] + Vector4::new(1.0, 2.0, 3.0, 4.0)).norm() < 1e-12);
+    assert!((ds + VecS::from_element(1.0)).norm() < 1e-12);
+}
