@@ -46,7 +46,9 @@ from ._planecam import (
     solve_p4p,
     undistort_points,
 )
+from ._sequence import SequenceResult, calibrate_sequence, split_shots
 from .broadcast import BroadcastFrame, simulate_broadcast, simulate_pitch_frames
+from .broadcast_shots import SimulatedShot, simulate_shot
 from .crossval import CrossValidation, cross_validate
 
 __all__ = [
@@ -76,8 +78,13 @@ __all__ = [
     "NoRealSolutionError",
     "PlanecamError",
     "RobustEstimate",
+    "SequenceResult",
+    "SimulatedShot",
     "Solution",
     "Status",
+    "calibrate_sequence",
+    "split_shots",
+    "simulate_shot",
     "__version__",
     "estimate",
     "estimate_pose",

@@ -46,6 +46,14 @@ __all__ = [
     "_calibrate",
     "_calibration_start",
     "_solve_p4p_batch",
+    "_calibrate_sequence",
+    "_split_shots",
+    "DEFAULT_MIN_SHOT_FRAMES",
+    "DEFAULT_CENTRE_GATE",
+    "DEFAULT_RESIDUAL_GATE",
+    "DEFAULT_SEQUENCE_CENTER",
+    "DEFAULT_SEQUENCE_DISTORTION",
+    "DEFAULT_SEQUENCE_MAX_ITERATIONS",
     "homography",
     "monotonic_radius",
     "paper_setup",
@@ -57,6 +65,12 @@ __all__ = [
 ]
 
 DEFAULT_DEGENERACY_TOL: float
+DEFAULT_MIN_SHOT_FRAMES: int
+DEFAULT_CENTRE_GATE: float
+DEFAULT_RESIDUAL_GATE: float
+DEFAULT_SEQUENCE_CENTER: str
+DEFAULT_SEQUENCE_DISTORTION: str
+DEFAULT_SEQUENCE_MAX_ITERATIONS: int
 DEFAULT_PLANARITY_TOL: float
 DEFAULT_DISTORTION: str
 ALPHA_SIGMA: float
@@ -142,6 +156,36 @@ def _solve_p4p_batch(
 ) -> tuple[_F64, _F64, _F64, _F64, _F64, _F64, npt.NDArray[np.int8]]:
     """(f, alpha, R, t, reprojection_error, conditioning, status) for B problems; see
     ``planecam.solve_p4p_batch``."""
+
+def _calibrate_sequence(
+    frames: Sequence[Any],
+    image_size: _Pair,
+    *,
+    center: str | None = None,
+    smoothness: Any = None,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
+    principal_point_sigma: float | None = None,
+    distortion: str | None = None,
+    sigma: float | None = None,
+    max_iterations: int | None = None,
+    progress: Callable[[int, float], object] | None = None,
+) -> dict[str, Any]:
+    """The arrays of ``planecam.calibrate_sequence`` as a dict (f, R, t, rvecs, center,
+    principal_point, alpha, dist, std, frame_rms, flagged, in_fit, solved_alone, pixel_sigma,
+    iterations, converged, warnings)."""
+
+def _split_shots(
+    frames: Sequence[Any],
+    image_size: _Pair,
+    *,
+    min_frames: int | None = None,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
+    principal_point_sigma: float | None = None,
+    distortion: str | None = None,
+) -> list[tuple[int, int]]:
+    """The shots of ``planecam.split_shots`` as (start, stop) pairs."""
 
 def _calibrate(
     object_points: Sequence[_ArrayLike],

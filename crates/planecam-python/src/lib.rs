@@ -18,6 +18,7 @@ mod geometry;
 mod options;
 mod result;
 mod robust;
+mod sequence;
 mod solve;
 
 use pyo3::prelude::*;
@@ -32,6 +33,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     batch::register(m)?;
     robust::register(m)?;
     calibrate::register(m)?;
+    sequence::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;
     m.add("DEFAULT_PLANARITY_TOL", planecam::DEFAULT_PLANARITY_TOL)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -354,3 +354,38 @@ pub(crate) fn estimate_field(
     e.element_residuals = per_element(&e.camera(), &pose, points, image, el);
     Ok(e)
 }
+
+/// The linear start of a field alone, as [`estimate_field`] starts (the homography of its
+/// points and plane lines, the implied correspondences, eq. 10), with the principal point at
+/// `pp`, in the caller's frame: (intrinsics, pose). For estimators that refine many frames
+/// together ([`crate::sequence`]); the field is assumed checked ([`check_field`]).
+pub(crate) fn field_start(
+    points: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+    el: &Elements,
+    pp: Vector2<f64>,
+    opts: &EstimateOptions,
+) -> Result<(crate::camera::Intrinsics, Pose)> {
+    let a = anchors(points, el);
+    let c = if a.is_empty() {
+        Vector2::zeros()
+    } else {
+        a.iter().fold(Vector2::zeros(), |s, p| s + p) / a.len() as f64
+    };
+    let local_points: Vec<Vector2<f64>> = points.iter().map(|p| p - c).collect();
+    let local = shifted(el, &c);
+    let (object4, image4) = implied_correspondences(&local_points, image, &local)?;
+    let mut warnings = Vec::new();
+    let (mut intrinsics, pose, _) = linear_start(&object4, &image4, &pp, opts, &mut warnings)?;
+    intrinsics.cx = pp.x;
+    intrinsics.cy = pp.y;
+    // X_cam = R (X - c) + t = R X + (t - R c).
+    let translation = pose.translation - pose.rotation * Vector3::new(c.x, c.y, 0.0);
+    Ok((
+        intrinsics,
+        Pose {
+            rotation: pose.rotation,
+            translation,
+        },
+    ))
+}

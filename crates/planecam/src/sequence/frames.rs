@@ -5,12 +5,13 @@
 
 use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
 
+use crate::camera::Camera;
 use crate::error::{Arg, Error, Result};
-use crate::estimate::field::check_field;
+use crate::estimate::field::{check_field, field_start};
 use crate::estimate::{estimate, AlphaModel, DistortionModel, Estimate, EstimateOptions};
 use crate::interrupt::Interrupt;
 use crate::observations::{Elements, ObjectPoints, View};
-use crate::refine::ViewData;
+use crate::refine::{full_view_system, Mode, Modes, Problem, ViewData};
 
 /// One frame's observations, in the plane's frame (no centring: every frame shares it).
 #[derive(Debug, Clone)]
@@ -48,7 +49,9 @@ pub(crate) fn read_frames(frames: &[View<'_>]) -> Result<Vec<Frame>> {
     if frames.is_empty() {
         return Err(Error::InvalidValue {
             arg: Arg::Frames,
-            problem: "is empty: give at least one frame (a list of dicts of estimate's observations)".into(),
+            problem:
+                "is empty: give at least one frame (a list of dicts of estimate's observations)"
+                    .into(),
         });
     }
     frames
@@ -120,18 +123,64 @@ pub(crate) fn solve_alone(
     }
 }
 
-/// The camera centre C = -R^T t of an estimate and its covariance, from the pose block of the
-/// estimate's covariance: with the rotation increment d on the camera axes (R <- exp([d]x) R),
-/// dC = R^T [t]x d - R^T dt... written as J = [-R^T [t]x, -R^T] on (d, dt).
-pub(crate) fn centre_of(e: &Estimate) -> (Vector3<f64>, Matrix3<f64>) {
-    centre_and_cov(
-        &e.rotation,
-        &e.translation,
-        &e.covariance.fixed_view::<6, 6>(9, 9).into_owned(),
-    )
+/// A frame's own start: the linear solution of [`crate::estimate`] (no refinement), its
+/// camera centre and that centre's covariance.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Start {
+    pub f: f64,
+    pub rotation: Matrix3<f64>,
+    pub centre: Vector3<f64>,
+    /// From the information of the frame's observations at the start with f and the pose free
+    /// (the other intrinsics at the start's: pp at its prior's mean, alpha 1, no distortion),
+    /// scaled by the start's residual variance; `None` if there are too few residuals or the
+    /// information is singular.
+    pub centre_cov: Option<Matrix3<f64>>,
 }
 
-/// [`centre_of`] for a pose and its 6 x 6 covariance (rx, ry, rz, tx, ty, tz).
+/// The frame's linear start (see [`Start`]), `None` if it cannot be started alone (too few
+/// elements, degenerate, no real solution, behind the camera).
+pub(crate) fn start_alone(
+    frame: &Frame,
+    pp: Vector2<f64>,
+    opts: &EstimateOptions,
+) -> Option<Start> {
+    if frame.observations() == 0 {
+        return None;
+    }
+    let (intrinsics, pose) =
+        field_start(&frame.points, &frame.image, &frame.elements, pp, opts).ok()?;
+    if !(intrinsics.f.is_finite() && intrinsics.f > 0.0) {
+        return None;
+    }
+    let centre = -pose.rotation.transpose() * pose.translation;
+    let mut modes = Modes::FIXED;
+    modes.0[0] = Mode::Free;
+    let views = [frame.view_data()];
+    let problem =
+        Problem::new(&views, modes, 1.0).with_elements(std::slice::from_ref(&frame.elements));
+    let camera = Camera::pinhole(intrinsics);
+    let dof = frame.residuals() as f64 - 7.0;
+    let centre_cov = full_view_system(&problem, &camera, &pose, 0).and_then(|(h, _, cost)| {
+        if !(dof > 0.0) {
+            return None;
+        }
+        let idx = [0, 9, 10, 11, 12, 13, 14];
+        let m = SMatrix::<f64, 7, 7>::from_fn(|i, j| h[(idx[i], idx[j])]);
+        let inv = m.cholesky()?.inverse() * (cost / dof);
+        let pose_cov = inv.fixed_view::<6, 6>(1, 1).into_owned();
+        let (_, cov) = centre_and_cov(&pose.rotation, &pose.translation, &pose_cov);
+        cov.iter().all(|v| v.is_finite()).then_some(cov)
+    });
+    Some(Start {
+        f: intrinsics.f,
+        rotation: pose.rotation,
+        centre,
+        centre_cov,
+    })
+}
+
+/// The camera centre C = -R^T t of a pose and its covariance from the pose's 6 x 6 (rx, ry,
+/// rz, tx, ty, tz; the rotation an increment R <- exp([d]x) R on the camera axes).
 pub(crate) fn centre_and_cov(
     r: &Matrix3<f64>,
     t: &Vector3<f64>,

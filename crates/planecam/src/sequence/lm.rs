@@ -14,6 +14,10 @@ use super::system::{
 use crate::error::Result;
 use crate::interrupt::{Interrupt, Throttle};
 
+/// The fit stops when a step moves the parameters by less than this fraction of their
+/// standard deviation (jointly: the step's Mahalanobis length).
+const STD_TOLERANCE: f64 = 0.01;
+
 /// The outcome of [`fit`].
 #[derive(Debug, Clone)]
 pub(crate) struct Fitted {
@@ -138,7 +142,10 @@ pub(crate) fn fit(
             continue;
         };
         let candidate = state.moved(active, &dl, &ds);
-        let next = cost(frames, active, &candidate, model, weight);
+        // The foot points of the curves dominate both the cost and the normal equations: form
+        // the candidate's at once, and keep them if it is taken (as the engine's loop does).
+        let assembled = assemble(frames, active, &candidate, model, weight);
+        let next = assembled.as_ref().map(|a| a.1);
         // The predicted decrease of the damped Gauss-Newton model: -g.dx - 1/2 dx^T H dx =
         // 1/2 (-g.dx + lambda dx^T D dx).
         let g_dx: f64 = blocks.g_s.dot(&ds)
@@ -158,7 +165,9 @@ pub(crate) fn fit(
                         .iter()
                         .zip(&dl)
                         .map(|(a, d): (&Matrix4<f64>, &Vector4<f64>)| {
-                            (0..4).map(|k| a[(k, k)].max(1e-12) * d[k] * d[k]).sum::<f64>()
+                            (0..4)
+                                .map(|k| a[(k, k)].max(1e-12) * d[k] * d[k])
+                                .sum::<f64>()
                         })
                         .sum::<f64>();
                 let predicted = 0.5 * (-g_dx + lambda * damping);
@@ -174,13 +183,19 @@ pub(crate) fn fit(
                 iterations += 1;
                 progress(iterations, next);
                 let small = step_size(&state, &dl, &ds);
-                let Some((b, c, p)) = assemble(frames, active, &state, model, weight) else {
+                let Some((b, c, p)) = assembled else {
                     break;
                 };
                 blocks = b;
                 current = c;
                 pixel_costs = p;
-                if small <= 1e-9 || decrease <= 1e-12 * next {
+                // Converged when the step is negligible, or a negligible part of the
+                // uncertainty: its squared Mahalanobis length under the Gauss-Newton
+                // covariance (-g . dx, in the cost's whitened units) below STD_TOLERANCE^2.
+                if small <= 1e-9
+                    || decrease <= 1e-12 * next
+                    || -g_dx <= STD_TOLERANCE * STD_TOLERANCE
+                {
                     converged = true;
                     break;
                 }

@@ -31,6 +31,13 @@ pub enum CentreModel {
 }
 
 impl CentreModel {
+    /// The model's name, as the Python API spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            CentreModel::Shared => "shared",
+        }
+    }
+
     /// The model of a name: only "shared" (per-frame centres are independent frames:
     /// [`crate::estimate`] per frame, or `estimate_batch`).
     pub fn from_name(name: &str) -> Result<Self> {
@@ -124,12 +131,19 @@ impl SequenceOptions {
             match v {
                 Some(x) if !(x.is_finite() && x > 0.0) => Err(Error::InvalidOption {
                     option,
-                    problem: format!("must be a positive finite number ({unit}); got {}", fmt_num(x)),
+                    problem: format!(
+                        "must be a positive finite number ({unit}); got {}",
+                        fmt_num(x)
+                    ),
                 }),
                 _ => Ok(()),
             }
         };
-        positive("smoothness[\"log_f\"]", self.smoothness.log_f, "std of ln(f_{i+1} / f_i)")?;
+        positive(
+            "smoothness[\"log_f\"]",
+            self.smoothness.log_f,
+            "std of ln(f_{i+1} / f_i)",
+        )?;
         positive(
             "smoothness[\"rotation\"]",
             self.smoothness.rotation_deg,
@@ -150,8 +164,7 @@ impl SequenceOptions {
         if let AlphaModel::Fixed(a) = self.alpha {
             crate::estimate::check_alpha_value("alpha", a)?;
         }
-        if self.max_iterations == 0 || self.max_iterations > crate::estimate::MAX_ITERATIONS_LIMIT
-        {
+        if self.max_iterations == 0 || self.max_iterations > crate::estimate::MAX_ITERATIONS_LIMIT {
             return Err(Error::InvalidOption {
                 option: "max_iterations",
                 problem: format!(
@@ -161,8 +174,16 @@ impl SequenceOptions {
                 ),
             });
         }
-        positive("centre_gate", Some(self.centre_gate), "a squared Mahalanobis distance")?;
-        positive("residual_gate", Some(self.residual_gate), "a factor on the pixel noise")?;
+        positive(
+            "centre_gate",
+            Some(self.centre_gate),
+            "a squared Mahalanobis distance",
+        )?;
+        positive(
+            "residual_gate",
+            Some(self.residual_gate),
+            "a factor on the pixel noise",
+        )?;
         Ok(())
     }
 }

@@ -7,7 +7,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3, Vector4};
 
 use super::frames::{
-    alone_options, centre_of, mahalanobis2, read_frames, robust_centre, solve_alone, Frame,
+    alone_options, mahalanobis2, read_frames, robust_centre, solve_alone, start_alone, Frame, Start,
 };
 use super::lm::{assemble, fit, Fitted};
 use super::options::{SequenceOptions, K1_SIGMA};
@@ -16,11 +16,20 @@ use super::solve::covariance;
 use super::system::{image_centre, Model, State, NS};
 use crate::camera::{principal_point_from_image_size, Distortion};
 use crate::error::{Arg, Error, Result};
-use crate::estimate::{default_focal_prior, AlphaModel, Estimate};
+use crate::estimate::{default_focal_prior, AlphaModel};
 use crate::interrupt::Interrupt;
 use crate::observations::View;
 use crate::refine::{Mode, Modes};
 use crate::rotation::{rotation_to_rvec, rvec_to_rotation};
+
+const NO_OBSERVATIONS: &str = "no observations";
+
+/// The most rounds of leaving out the frames whose residuals do not fit.
+const MAX_FLAG_ROUNDS: usize = 8;
+
+/// The least pixel noise the fit assumes (px): below it the residuals are rounding, and the
+/// gates on them would flag rounding.
+const MIN_NOISE: f64 = 1e-6;
 
 /// The degrees of freedom a frame's observations give its 4 unknowns (rotation, f) when the
 /// centre and the intrinsics are known: 2 per point, 2 per line, up to 5 per circle (an
@@ -134,6 +143,46 @@ fn rms_of(frames: &[Frame], active: &[usize], fitted: &Fitted) -> Vec<f64> {
         .collect()
 }
 
+/// The frames of `candidates` whose residuals fit the shared camera of `state` (f and the
+/// rotation fitted with everything shared fixed, from their own start): their RMS error at
+/// most `gate` px. Their f and rotation are kept in `state`.
+fn rescue(
+    frames: &[Frame],
+    candidates: &[usize],
+    state: &mut State,
+    model: &Model,
+    (weight, gate): (f64, f64),
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<usize>> {
+    let local = Model {
+        estimated: [false; NS],
+        smooth_log_f: None,
+        smooth_rotation: None,
+        ..*model
+    };
+    let mut back = Vec::new();
+    for &i in candidates {
+        let one = [i];
+        let fitted = fit(
+            frames,
+            &one,
+            state.clone(),
+            &local,
+            weight,
+            50,
+            &mut |_, _| {},
+            interrupt,
+        )?;
+        let rms = rms_of(frames, &one, &fitted)[0];
+        if rms <= gate {
+            state.f[i] = fitted.state.f[i];
+            state.r[i] = fitted.state.r[i];
+            back.push(i);
+        }
+    }
+    Ok(back)
+}
+
 /// The pixel noise from the residuals of the fit: sum of squares / (residuals - unknowns).
 fn noise(frames: &[Frame], active: &[usize], fitted: &Fitted, model: &Model) -> Option<f64> {
     let n: usize = active.iter().map(|&i| frames[i].residuals()).sum();
@@ -163,15 +212,24 @@ pub fn calibrate_sequence(
     let frames = read_frames(frames)?;
     let n = frames.len();
     let pp0 = image_centre(image_size);
-    let alone_opts = alone_options(image_size, opts.alpha, opts.pp_sigma(image_size), opts.distortion);
-    let mut alone: Vec<Option<Estimate>> = Vec::with_capacity(n);
-    for frame in &frames {
-        crate::interrupt::check(interrupt)?;
-        alone.push(solve_alone(frame, pp0, &alone_opts, interrupt)?);
+    let alone_opts = alone_options(
+        image_size,
+        opts.alpha,
+        opts.pp_sigma(image_size),
+        opts.distortion,
+    );
+    let mut starts: Vec<Option<Start>> = Vec::with_capacity(n);
+    for (i, frame) in frames.iter().enumerate() {
+        if i % 64 == 0 {
+            crate::interrupt::check(interrupt)?;
+        }
+        starts.push(start_alone(frame, pp0, &alone_opts));
     }
-    let solved_alone: Vec<bool> = alone.iter().map(Option::is_some).collect();
-    let centres: Vec<Option<(Vector3<f64>, Matrix3<f64>)>> =
-        alone.iter().map(|e| e.as_ref().map(centre_of)).collect();
+    let solved_alone: Vec<bool> = starts.iter().map(Option::is_some).collect();
+    let centres: Vec<Option<(Vector3<f64>, Matrix3<f64>)>> = starts
+        .iter()
+        .map(|s| s.and_then(|s| s.centre_cov.map(|c| (s.centre, c))))
+        .collect();
     let known: Vec<(Vector3<f64>, Matrix3<f64>)> = centres.iter().flatten().copied().collect();
     let centre0 = robust_centre(&known).ok_or_else(|| Error::InvalidValue {
         arg: Arg::Frames,
@@ -180,13 +238,17 @@ pub fn calibrate_sequence(
         ),
     })?;
     let mut flagged: Vec<Flagged> = Vec::new();
+    // Frames whose own (linear, pinhole) start puts the centre far away: tried again against
+    // the shared camera once it is fitted (the start ignores the distortion and the principal
+    // point's offset, so its centre can be off by more than its std says).
+    let mut retry: Vec<usize> = Vec::new();
     let mut in_fit = vec![false; n];
     let mut usable = vec![false; n];
     for (i, frame) in frames.iter().enumerate() {
         if frame.observations() == 0 {
             flagged.push(Flagged {
                 frame: i,
-                reason: "no observations".into(),
+                reason: NO_OBSERVATIONS.into(),
             });
         } else if frame_dof(frame) < 4 {
             flagged.push(Flagged {
@@ -199,6 +261,7 @@ pub fn calibrate_sequence(
         } else if let Some((c, cov)) = centres[i] {
             let d2 = mahalanobis2(&c, &centre0, &cov);
             if d2 > opts.centre_gate {
+                retry.push(i);
                 flagged.push(Flagged {
                     frame: i,
                     reason: format!(
@@ -214,64 +277,29 @@ pub fn calibrate_sequence(
             usable[i] = true;
         }
     }
-    // The start: each frame's own f and R; the shared camera the medians of the frames'.
-    let median_of = |g: &dyn Fn(&Estimate) -> f64| {
-        median(
-            alone
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| usable[*i])
-                .filter_map(|(_, e)| e.as_ref().map(g))
-                .collect(),
-        )
+    // The start: each frame's own f and R (its linear start); the shared camera square
+    // pixels, the principal point at the image centre, no distortion.
+    let alpha0 = match opts.alpha {
+        AlphaModel::Fixed(a) => a,
+        _ => 1.0,
     };
-    let mut shared = [
-        median_of(&|e| e.intrinsics.alpha).unwrap_or(1.0),
-        median_of(&|e| e.intrinsics.cx).unwrap_or(pp0.x),
-        median_of(&|e| e.intrinsics.cy).unwrap_or(pp0.y),
-        median_of(&|e| e.distortion.k1).unwrap_or(0.0),
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
-    if let AlphaModel::Fixed(a) = opts.alpha {
-        shared[0] = a;
-    }
-    if !opts.distortion {
-        shared[3] = 0.0;
-    }
-    if opts.pp_sigma(image_size) == 0.0 {
-        (shared[1], shared[2]) = (pp0.x, pp0.y);
-    }
     let mut state = State {
         centre: centre0,
-        shared,
-        f: alone
+        shared: [alpha0, pp0.x, pp0.y, 0.0, 0.0, 0.0, 0.0, 0.0],
+        f: starts.iter().map(|s| s.map_or(f64::NAN, |s| s.f)).collect(),
+        r: starts
             .iter()
-            .map(|e| e.as_ref().map_or(f64::NAN, |e| e.intrinsics.f))
-            .collect(),
-        r: alone
-            .iter()
-            .map(|e| e.as_ref().map_or(Matrix3::identity(), |e| e.rotation))
+            .map(|s| s.map_or(Matrix3::identity(), |s| s.rotation))
             .collect(),
     };
     let known_start: Vec<bool> = (0..n).map(|i| usable[i] && solved_alone[i]).collect();
     let targets: Vec<usize> = (0..n).filter(|&i| usable[i] && !solved_alone[i]).collect();
     fill_from_neighbours(&mut state, &known_start, &targets);
     let model = model_for(opts, image_size, &pp0);
-    let mut active: Vec<usize> = (0..n).filter(|&i| usable[i] && state.f[i].is_finite()).collect();
-    let mut sigma = opts.sigma.unwrap_or_else(|| {
-        median(
-            alone
-                .iter()
-                .flatten()
-                .map(|e| e.pixel_sigma)
-                .collect(),
-        )
-        .unwrap_or(1.0)
-        .max(1e-6)
-    });
+    let mut active: Vec<usize> = (0..n)
+        .filter(|&i| usable[i] && state.f[i].is_finite())
+        .collect();
+    let mut sigma = opts.sigma.unwrap_or(1.0);
     let mut iterations = 0;
     let mut warnings = Vec::new();
     let mut fitted;
@@ -291,40 +319,66 @@ pub fn calibrate_sequence(
         )?;
         iterations += fitted.iterations;
         state = fitted.state.clone();
+        let rms = rms_of(&frames, &active, &fitted);
+        // The gates' scale: the median frame's RMS error (a frame that does not fit inflates
+        // the noise estimate of all residuals, not the median).
+        let scale = median(rms.clone())
+            .unwrap_or(sigma)
+            .min(sigma)
+            .max(MIN_NOISE);
+        let gate = opts.residual_gate * scale;
+        // The frames far above the noise left out, the worst first (a frame that does not
+        // fit pulls its neighbours' residuals up too), a few rounds at most.
+        let worst = rms.iter().copied().fold(0.0f64, f64::max);
+        let bad: Vec<(usize, f64)> = active
+            .iter()
+            .zip(&rms)
+            .filter(|(_, r)| !(**r <= gate) && !(**r < 0.5 * worst))
+            .map(|(&i, &r)| (i, r))
+            .collect();
+        if !bad.is_empty() && flag_rounds < MAX_FLAG_ROUNDS {
+            for &(i, r) in &bad {
+                retry.push(i);
+                flagged.push(Flagged {
+                    frame: i,
+                    reason: format!(
+                        "its residuals do not fit the shared camera: RMS {r:.2} px, the median frame's {scale:.2} px"
+                    ),
+                });
+            }
+            active.retain(|i| !bad.iter().any(|b| b.0 == *i));
+            flag_rounds += 1;
+            continue;
+        }
+        // Then the frames left out tried once against the fitted shared camera.
+        if !retry.is_empty() {
+            let back = rescue(
+                &frames,
+                &std::mem::take(&mut retry),
+                &mut state,
+                &model,
+                (1.0 / (sigma * sigma), gate),
+                interrupt,
+            )?;
+            if !back.is_empty() {
+                flagged.retain(|f| !back.contains(&f.frame));
+                active.extend(back);
+                active.sort_unstable();
+                continue;
+            }
+        }
         if opts.sigma.is_none() {
             if let Some(s) = noise(&frames, &active, &fitted, &model) {
+                let s = s.max(MIN_NOISE);
                 let changed = (s / sigma - 1.0).abs() > 0.01;
-                sigma = s.max(1e-9);
-                if changed && noise_rounds < 4 {
+                sigma = s;
+                if changed && noise_rounds < 8 {
                     noise_rounds += 1;
                     continue;
                 }
             }
         }
-        let rms = rms_of(&frames, &active, &fitted);
-        // The gate's scale: the median frame's RMS error (a frame that does not fit inflates
-        // the noise estimate of all residuals, not the median).
-        let scale = median(rms.clone()).unwrap_or(sigma).min(sigma);
-        let bad: Vec<(usize, f64)> = active
-            .iter()
-            .zip(&rms)
-            .filter(|(_, r)| !(**r <= opts.residual_gate * scale))
-            .map(|(&i, &r)| (i, r))
-            .collect();
-        if bad.is_empty() || flag_rounds >= 3 {
-            break;
-        }
-        for &(i, r) in &bad {
-            flagged.push(Flagged {
-                frame: i,
-                reason: format!(
-                    "its residuals do not fit the shared camera: RMS {r:.2} px, the median frame's {scale:.2} px"
-                ),
-            });
-        }
-        active.retain(|i| !bad.iter().any(|b| b.0 == *i));
-        flag_rounds += 1;
-        noise_rounds = 0;
+        break;
     }
     if !fitted.converged {
         warnings.push(format!(
@@ -333,9 +387,13 @@ pub fn calibrate_sequence(
         ));
     }
     let weight = 1.0 / (sigma * sigma);
-    let cov = assemble(&frames, &active, &state, &model, weight).and_then(|(b, _, _)| covariance(&b));
+    let cov =
+        assemble(&frames, &active, &state, &model, weight).and_then(|(b, _, _)| covariance(&b));
     if cov.is_none() {
-        warnings.push("the joint covariance is singular: some parameter is not determined; std are NaN".into());
+        warnings.push(
+            "the joint covariance is singular: some parameter is not determined; std are NaN"
+                .into(),
+        );
     }
     let rms = rms_of(&frames, &active, &fitted);
     let nan3 = Vector3::from_element(f64::NAN);
@@ -380,7 +438,11 @@ pub fn calibrate_sequence(
     if let Some((sigma_s, blocks)) = &cov {
         let sd = |k: usize| sigma_s[(k, k)].max(0.0).sqrt();
         out.std_centre = Vector3::new(sd(0), sd(1), sd(2));
-        out.std_alpha = if model.estimated[3] { out.alpha * sd(3) } else { 0.0 };
+        out.std_alpha = if model.estimated[3] {
+            out.alpha * sd(3)
+        } else {
+            0.0
+        };
         out.std_principal_point = Vector2::new(sd(4), sd(5));
         for k in 0..5 {
             out.std_distortion[k] = sd(6 + k);
@@ -391,20 +453,26 @@ pub fn calibrate_sequence(
             out.std_rotation[i] = Vector3::new(d[0], d[1], d[2]);
         }
     }
-    // Flagged frames solved alone keep their own camera.
+    // Flagged frames solved alone keep their own camera ([`crate::estimate`] of the frame).
     for fl in &flagged {
-        if let Some(e) = &alone[fl.frame] {
+        if fl.reason == NO_OBSERVATIONS || !out.solved_alone[fl.frame] {
+            continue;
+        }
+        if let Some(e) = &solve_alone(&frames[fl.frame], pp0, &alone_opts, interrupt)? {
             let i = fl.frame;
             out.f[i] = e.intrinsics.f;
             out.rotations[i] = e.rotation;
             out.translations[i] = e.translation;
             out.frame_rms[i] = e.reprojection_rms;
             out.std_f[i] = e.covariance[(0, 0)].max(0.0).sqrt();
-            out.std_rotation[i] = Vector3::from_fn(|k, _| e.covariance[(9 + k, 9 + k)].max(0.0).sqrt());
+            out.std_rotation[i] =
+                Vector3::from_fn(|k, _| e.covariance[(9 + k, 9 + k)].max(0.0).sqrt());
         }
     }
     flagged.sort_by_key(|f| f.frame);
-    let unsolved = (0..n).filter(|&i| out.in_fit[i] && !out.solved_alone[i]).count();
+    let unsolved = (0..n)
+        .filter(|&i| out.in_fit[i] && !out.solved_alone[i])
+        .count();
     if unsolved > 0 {
         out.warnings.push(format!(
             "{unsolved} frame(s) could not be solved alone and were solved within the sequence"

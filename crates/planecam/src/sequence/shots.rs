@@ -1,14 +1,14 @@
 //! [`split_shots`]: where a sequence changes camera. Consecutive frames whose single-frame
-//! cameras agree on the centre form a shot; a run of [`DEFAULT_MIN_SHOT_FRAMES`] frames (by
-//! default) whose centres disagree with the current shot's and agree among themselves starts
-//! a new one. Frames that cannot be solved alone (or have no observations) stay in the shot
+//! cameras agree on the centre form a shot; a run of [`DEFAULT_MIN_SHOT_FRAMES`] solved
+//! frames (by default) whose centres all disagree with the current shot's starts a new one
+//! (the new shot's centre is then theirs). Frames that cannot be solved alone (or have no observations) stay in the shot
 //! around them.
 
 use std::ops::Range;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::frames::{alone_options, centre_of, mahalanobis2, read_frames, robust_centre, solve_alone};
+use super::frames::{alone_options, mahalanobis2, read_frames, robust_centre, start_alone};
 use super::options::SequenceOptions;
 use super::system::image_centre;
 use crate::camera::principal_point_from_image_size;
@@ -36,11 +36,19 @@ pub fn split_shots(
     principal_point_from_image_size(w, h)?;
     let frames = read_frames(frames)?;
     let pp = image_centre(image_size);
-    let alone = alone_options(image_size, opts.alpha, opts.pp_sigma(image_size), opts.distortion);
+    let alone = alone_options(
+        image_size,
+        opts.alpha,
+        opts.pp_sigma(image_size),
+        opts.distortion,
+    );
     let mut centres: Vec<Option<(Vector3<f64>, Matrix3<f64>)>> = Vec::with_capacity(frames.len());
-    for frame in &frames {
-        crate::interrupt::check(interrupt)?;
-        centres.push(solve_alone(frame, pp, &alone, interrupt)?.as_ref().map(centre_of));
+    for (i, frame) in frames.iter().enumerate() {
+        if i % 64 == 0 {
+            crate::interrupt::check(interrupt)?;
+        }
+        centres
+            .push(start_alone(frame, pp, &alone).and_then(|s| s.centre_cov.map(|c| (s.centre, c))));
     }
     Ok(split_centres(&centres, opts.centre_gate, min_frames.max(1)))
 }
@@ -61,16 +69,10 @@ pub(crate) fn split_centres(
         match reference {
             Some(r) if mahalanobis2(c, &r, cov) > gate => {
                 pending.push(i);
-                let run: Vec<_> = pending.iter().map(|&j| centres[j].unwrap()).collect();
-                let agree = robust_centre(&run)
-                    .is_some_and(|m| run.iter().all(|(c, cov)| mahalanobis2(c, &m, cov) <= gate));
-                if pending.len() >= min_frames && agree {
+                if pending.len() >= min_frames {
                     starts.push(pending[0]);
-                    shot = run;
+                    shot = pending.iter().filter_map(|&j| centres[j]).collect();
                     pending.clear();
-                } else if !agree {
-                    // Not one camera: keep only the latest frame as the candidate run.
-                    pending = vec![i];
                 }
             }
             _ => {
@@ -79,10 +81,7 @@ pub(crate) fn split_centres(
             }
         }
     }
-    let mut out: Vec<Range<usize>> = starts
-        .windows(2)
-        .map(|w| w[0]..w[1])
-        .collect();
+    let mut out: Vec<Range<usize>> = starts.windows(2).map(|w| w[0]..w[1]).collect();
     out.push(*starts.last().unwrap_or(&0)..centres.len());
     out
 }

@@ -120,7 +120,11 @@ pub(crate) const ALL_FREE: Modes = Modes([Mode::Free; 9]);
 /// p2, k3, rx, ry, rz, tx, ty, tz) by the sequence's (omega (3), ln f | C (3), ln alpha, cx,
 /// cy, k1, k2, p1, p2, k3) at a pose (R, t = -R C); columns of shared parameters that are not
 /// estimated are zero.
-pub(crate) fn change_of_variables(r: &Matrix3<f64>, t: &Vector3<f64>, estimated: &[bool; NS]) -> Mat15 {
+pub(crate) fn change_of_variables(
+    r: &Matrix3<f64>,
+    t: &Vector3<f64>,
+    estimated: &[bool; NS],
+) -> Mat15 {
     let mut j = Mat15::zeros();
     j[(0, 3)] = 1.0;
     for e in 1..9 {
@@ -198,7 +202,9 @@ pub(crate) fn shared_priors(state: &State, model: &Model) -> (VecS, VecS, f64) {
         let x = state.shared[e - 1];
         let (rho, j) = match model.modes.0[e] {
             Mode::Prior { mean, sigma } => ((x - mean) / sigma, 1.0 / sigma),
-            Mode::LogPrior { median, sigma_log } => ((x / median).ln() / sigma_log, 1.0 / sigma_log),
+            Mode::LogPrior { median, sigma_log } => {
+                ((x / median).ln() / sigma_log, 1.0 / sigma_log)
+            }
             _ => continue,
         };
         diag[s] = j * j;

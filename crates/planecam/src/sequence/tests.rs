@@ -7,7 +7,9 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Vector2, Vector3, Vector4};
 use super::frames::Frame;
 use super::lm::assemble;
 use super::solve::{covariance, solve, Blocks};
-use super::system::{change_of_variables, frame_blocks, frame_pixel_cost, Mat4S, MatS, Model, State, VecS, NS};
+use super::system::{
+    change_of_variables, frame_blocks, frame_pixel_cost, Mat4S, MatS, Model, State, VecS, NS,
+};
 use super::*;
 use crate::camera::{Camera, Distortion, Intrinsics};
 use crate::error::Error;
@@ -50,9 +52,16 @@ fn pitch() -> (Vec<(Vector2<f64>, Vector2<f64>)>, Vec<(Vector2<f64>, f64)>) {
 
 /// What a camera sees of the pitch: each line's and the circle's pixels inside the image
 /// (`per` samples along each, those inside kept), with Gaussian noise of std `noise`.
-fn observe(camera: &Camera, r: &Matrix3<f64>, c: &Vector3<f64>, noise: f64, rng: &mut Rng) -> Elements {
+fn observe(
+    camera: &Camera,
+    r: &Matrix3<f64>,
+    c: &Vector3<f64>,
+    noise: f64,
+    rng: &mut Rng,
+) -> Elements {
     let t = -r * c;
-    let inside = |q: &Vector2<f64>| q.x >= 0.0 && q.y >= 0.0 && q.x <= SIZE.0 - 1.0 && q.y <= SIZE.1 - 1.0;
+    let inside =
+        |q: &Vector2<f64>| q.x >= 0.0 && q.y >= 0.0 && q.x <= SIZE.0 - 1.0 && q.y <= SIZE.1 - 1.0;
     let see = |p: Vector3<f64>| {
         let xc = r * p + t;
         camera.project(&xc).filter(|q| inside(q) && xc.z > 1.0)
@@ -64,7 +73,11 @@ fn observe(camera: &Camera, r: &Matrix3<f64>, c: &Vector3<f64>, noise: f64, rng:
         let px: Vec<Vector2<f64>> = (0..=40)
             .filter_map(|k| {
                 let s = k as f64 / 40.0;
-                see(Vector3::new(a.x + s * (b.x - a.x), a.y + s * (b.y - a.y), 0.0))
+                see(Vector3::new(
+                    a.x + s * (b.x - a.x),
+                    a.y + s * (b.y - a.y),
+                    0.0,
+                ))
             })
             .collect();
         if px.len() >= 4 {
@@ -81,7 +94,11 @@ fn observe(camera: &Camera, r: &Matrix3<f64>, c: &Vector3<f64>, noise: f64, rng:
         let px: Vec<Vector2<f64>> = (0..36)
             .filter_map(|k| {
                 let s = k as f64 / 36.0 * std::f64::consts::TAU;
-                see(Vector3::new(centre.x + radius * s.cos(), centre.y + radius * s.sin(), 0.0))
+                see(Vector3::new(
+                    centre.x + radius * s.cos(),
+                    centre.y + radius * s.sin(),
+                    0.0,
+                ))
             })
             .collect();
         if px.len() >= 4 {
@@ -132,7 +149,8 @@ fn shot(n: usize, centre: Vector3<f64>, noise: f64, seed: u64) -> Shot {
         let r = look_at(&centre, &aim);
         let mut cam = base;
         cam.intrinsics.f = f;
-        out.elements.push(observe(&cam, &r, &centre, noise, &mut rng));
+        out.elements
+            .push(observe(&cam, &r, &centre, noise, &mut rng));
         out.f.push(f);
         out.r.push(r);
     }
@@ -169,12 +187,22 @@ fn recovers_a_noise_free_shot_exactly() {
     )
     .unwrap();
     assert!(out.flagged.is_empty(), "{:?}", out.flagged);
-    assert!((out.centre - s.centre).norm() < 1e-6, "{} vs {}", out.centre, s.centre);
+    assert!(
+        (out.centre - s.centre).norm() < 1e-6,
+        "{} vs {}",
+        out.centre,
+        s.centre
+    );
     assert!((out.principal_point - Vector2::new(650.0, 350.0)).norm() < 1e-5);
     assert!((out.distortion.k1 + 0.08).abs() < 1e-8);
     assert!((out.alpha - 1.0).abs() < 1e-9);
     for i in 0..30 {
-        assert!((out.f[i] / s.f[i] - 1.0).abs() < 1e-8, "frame {i}: f {} vs {}", out.f[i], s.f[i]);
+        assert!(
+            (out.f[i] / s.f[i] - 1.0).abs() < 1e-8,
+            "frame {i}: f {} vs {}",
+            out.f[i],
+            s.f[i]
+        );
         assert!(rotation_to_rvec(&(out.rotations[i] * s.r[i].transpose())).norm() < 1e-9);
         assert!(out.frame_rms[i] < 1e-6);
     }
@@ -198,10 +226,18 @@ fn solves_frames_that_cannot_be_solved_alone() {
     for i in [10, 25] {
         assert!(!out.solved_alone[i]);
         assert!(out.in_fit[i], "{:?}", out.flagged);
-        assert!((out.f[i] / s.f[i] - 1.0).abs() < 0.02, "frame {i}: f {} vs {}", out.f[i], s.f[i]);
+        assert!(
+            (out.f[i] / s.f[i] - 1.0).abs() < 0.02,
+            "frame {i}: f {} vs {}",
+            out.f[i],
+            s.f[i]
+        );
         assert!(out.std_f[i].is_finite() && out.std_f[i] > 0.0);
     }
-    assert!(out.warnings.iter().any(|w| w.contains("could not be solved alone")));
+    assert!(out
+        .warnings
+        .iter()
+        .any(|w| w.contains("could not be solved alone")));
 }
 
 #[test]
@@ -214,7 +250,10 @@ fn flags_a_cut_to_another_camera_and_frames_without_observations() {
     let out = run(&elements, &SequenceOptions::default()).unwrap();
     let flagged = out.flagged_frames();
     for i in 30..40 {
-        assert!(flagged.contains(&i), "cut frame {i} not flagged: {flagged:?}");
+        assert!(
+            flagged.contains(&i),
+            "cut frame {i} not flagged: {flagged:?}"
+        );
         // Its own camera (when it could be solved alone) is kept; NaN otherwise.
         assert_eq!(out.f[i].is_finite(), out.solved_alone[i]);
         assert!(!out.in_fit[i]);
@@ -224,7 +263,14 @@ fn flags_a_cut_to_another_camera_and_frames_without_observations() {
     assert_eq!(flagged.len(), 11, "{:?}", out.flagged);
     assert!((out.centre - a.centre).norm() < 0.5);
     // split_shots finds the cut.
-    let shots = split_shots(&views(&elements), SIZE, &SequenceOptions::default(), DEFAULT_MIN_SHOT_FRAMES, &Never).unwrap();
+    let shots = split_shots(
+        &views(&elements),
+        SIZE,
+        &SequenceOptions::default(),
+        DEFAULT_MIN_SHOT_FRAMES,
+        &Never,
+    )
+    .unwrap();
     assert_eq!(shots, vec![0..30, 30..40]);
 }
 
@@ -236,18 +282,36 @@ fn bad_input_is_a_typed_error_naming_the_frame() {
     s.elements[3].lines[0].pixels[1].x = f64::NAN;
     let e = run(&s.elements, &SequenceOptions::default()).unwrap_err();
     assert!(matches!(e, Error::InFrame { frame: 3, .. }), "{e:?}");
-    assert!(e.to_string().starts_with("frames[3]: lines[0]: pixel 1 is NaN"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("frames[3]: lines[0]: pixel 1 is NaN"),
+        "{e}"
+    );
     let space = [Vector3::new(0.0, 0.0, 0.0); 4];
     let pix = [Vector2::new(0.0, 0.0); 4];
     let v = [View {
         object: ObjectPoints::Space(&space),
         image: &pix,
     }];
-    let e = calibrate_sequence(&v, SIZE, &SequenceOptions::default(), &mut |_, _| {}, &Never).unwrap_err();
-    assert!(e.to_string().starts_with("frames[0]: object_points must be (N, 2)"), "{e}");
+    let e = calibrate_sequence(
+        &v,
+        SIZE,
+        &SequenceOptions::default(),
+        &mut |_, _| {},
+        &Never,
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("frames[0]: object_points must be (N, 2)"),
+        "{e}"
+    );
     let none = vec![Elements::default(); 3];
     let e = run(&none, &SequenceOptions::default()).unwrap_err();
-    assert!(e.to_string().contains("no frame that can be solved alone"), "{e}");
+    assert!(
+        e.to_string().contains("no frame that can be solved alone"),
+        "{e}"
+    );
     let opts = SequenceOptions {
         smoothness: Smoothness {
             log_f: Some(-1.0),
@@ -272,7 +336,12 @@ fn smoothness_priors_tighten_the_zoom() {
     };
     let smooth = run(&s.elements, &opts).unwrap();
     let mean_std = |o: &Sequence| o.std_f.iter().map(|v| v / 40.0).sum::<f64>();
-    assert!(mean_std(&smooth) < mean_std(&plain), "{} vs {}", mean_std(&smooth), mean_std(&plain));
+    assert!(
+        mean_std(&smooth) < mean_std(&plain),
+        "{} vs {}",
+        mean_std(&smooth),
+        mean_std(&plain)
+    );
     let err = |o: &Sequence| (0..40).map(|i| (o.f[i] / s.f[i] - 1.0).abs()).sum::<f64>();
     assert!(err(&smooth) < 1.5 * err(&plain));
 }
@@ -312,9 +381,21 @@ fn state_of(s: &Shot) -> State {
     let c = &s.camera;
     State {
         centre: s.centre + Vector3::new(0.3, -0.2, 0.1),
-        shared: [1.001, c.intrinsics.cx + 2.0, c.intrinsics.cy - 1.0, c.distortion.k1 + 0.01, 0.0, 0.0, 0.0, 0.0],
+        shared: [
+            1.001,
+            c.intrinsics.cx + 2.0,
+            c.intrinsics.cy - 1.0,
+            c.distortion.k1 + 0.01,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
         f: s.f.iter().map(|f| f * 1.01).collect(),
-        r: s.r.iter().map(|r| rvec_to_rotation(&Vector3::new(0.001, -0.002, 0.0005)) * r).collect(),
+        r: s.r
+            .iter()
+            .map(|r| rvec_to_rotation(&Vector3::new(0.001, -0.002, 0.0005)) * r)
+            .collect(),
     }
 }
 
@@ -355,8 +436,16 @@ fn the_change_of_variables_matches_finite_differences() {
         let (plus, minus) = (engine(1.0), engine(-1.0));
         for e in 0..15 {
             let value = plus[e] - minus[e];
-            let want = if k >= 4 && !model.estimated[k - 4] { 0.0 } else { value / (2.0 * h) };
-            assert!((t[(e, k)] - want).abs() < 1e-5, "T[{e}, {k}] = {} vs {want}", t[(e, k)]);
+            let want = if k >= 4 && !model.estimated[k - 4] {
+                0.0
+            } else {
+                value / (2.0 * h)
+            };
+            assert!(
+                (t[(e, k)] - want).abs() < 1e-5,
+                "T[{e}, {k}] = {} vs {want}",
+                t[(e, k)]
+            );
         }
     }
     // And the gradient of the frame's cost (pixels and the f prior) by the sequence's variables
@@ -404,11 +493,13 @@ fn dense(b: &Blocks) -> (DMatrix<f64>, DVector<f64>) {
     for k in 0..n {
         h.view_mut((4 * k, 4 * k), (4, 4)).copy_from(&b.a[k]);
         h.view_mut((4 * k, 4 * n), (4, NS)).copy_from(&b.b[k]);
-        h.view_mut((4 * n, 4 * k), (NS, 4)).copy_from(&b.b[k].transpose());
+        h.view_mut((4 * n, 4 * k), (NS, 4))
+            .copy_from(&b.b[k].transpose());
         g.rows_mut(4 * k, 4).copy_from(&b.g_l[k]);
         if k + 1 < n {
             h.view_mut((4 * k, 4 * k + 4), (4, 4)).copy_from(&b.e[k]);
-            h.view_mut((4 * k + 4, 4 * k), (4, 4)).copy_from(&b.e[k].transpose());
+            h.view_mut((4 * k + 4, 4 * k), (4, 4))
+                .copy_from(&b.e[k].transpose());
         }
     }
     h.view_mut((4 * n, 4 * n), (NS, NS)).copy_from(&b.u);
@@ -444,11 +535,17 @@ fn the_schur_solve_matches_a_dense_solve() {
         let scale = x.amax();
         for k in 0..6 {
             for j in 0..4 {
-                assert!((dl[k][j] - x[4 * k + j]).abs() <= 1e-8 * scale, "smooth {smooth}: frame {k}");
+                assert!(
+                    (dl[k][j] - x[4 * k + j]).abs() <= 1e-8 * scale,
+                    "smooth {smooth}: frame {k}"
+                );
             }
         }
         for j in 0..NS {
-            assert!((ds[j] - x[24 + j]).abs() <= 1e-8 * scale, "smooth {smooth}: shared {j}");
+            assert!(
+                (ds[j] - x[24 + j]).abs() <= 1e-8 * scale,
+                "smooth {smooth}: shared {j}"
+            );
         }
         // The covariance blocks against the dense inverse.
         let inv = h.cholesky().unwrap().inverse();
@@ -456,7 +553,10 @@ fn the_schur_solve_matches_a_dense_solve() {
         let rel = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs().max(1e-300);
         for k in 0..6 {
             for (i, j) in [(0, 0), (3, 3), (0, 3), (1, 2)] {
-                assert!(rel(per_frame[k][(i, j)], inv[(4 * k + i, 4 * k + j)]) || (per_frame[k][(i, j)] - inv[(4 * k + i, 4 * k + j)]).abs() < 1e-12);
+                assert!(
+                    rel(per_frame[k][(i, j)], inv[(4 * k + i, 4 * k + j)])
+                        || (per_frame[k][(i, j)] - inv[(4 * k + i, 4 * k + j)]).abs() < 1e-12
+                );
             }
         }
         for j in 0..NS {
@@ -479,4 +579,63 @@ fn block_types_are_consistent() {
     let (dl, ds) = solve(&b, 0.0).unwrap();
     assert!((dl[0] + Vector4::new(1.0, 2.0, 3.0, 4.0)).norm() < 1e-12);
     assert!((ds + VecS::from_element(1.0)).norm() < 1e-12);
+}
+
+#[test]
+#[ignore]
+fn timing_probe() {
+    let s = shot(250, Vector3::new(2.0, 80.0, -17.0), 1.0, 11);
+    let n: usize = s.elements.iter().map(|e| e.residuals()).sum();
+    let frames: Vec<Frame> = s
+        .elements
+        .iter()
+        .map(|el| Frame {
+            points: Vec::new(),
+            image: Vec::new(),
+            elements: el.clone(),
+        })
+        .collect();
+    let state = state_of(&s);
+    let model = test_model(false);
+    let active: Vec<usize> = (0..250).collect();
+    let t0 = std::time::Instant::now();
+    for _ in 0..10 {
+        assemble(&frames, &active, &state, &model, 1.0).unwrap();
+    }
+    eprintln!("residuals {n}; assemble {:?}", t0.elapsed() / 10);
+    let t0 = std::time::Instant::now();
+    for _ in 0..10 {
+        super::lm::cost(&frames, &active, &state, &model, 1.0).unwrap();
+    }
+    eprintln!("cost {:?}", t0.elapsed() / 10);
+    let (b, _, _) = assemble(&frames, &active, &state, &model, 1.0).unwrap();
+    let t0 = std::time::Instant::now();
+    for _ in 0..10 {
+        solve(&b, 1e-3).unwrap();
+    }
+    eprintln!("solve {:?}", t0.elapsed() / 10);
+    let t0 = std::time::Instant::now();
+    let out = run(&s.elements, &SequenceOptions::default()).unwrap();
+    eprintln!("total {:?} its {}", t0.elapsed(), out.iterations);
+    let pp = Vector2::new(639.5, 359.5);
+    let opts = super::frames::alone_options(
+        SIZE,
+        crate::estimate::AlphaModel::Prior { sigma_log: 0.005 },
+        44.0,
+        true,
+    );
+    let t0 = std::time::Instant::now();
+    for f in &frames {
+        let _ = super::frames::solve_alone(f, pp, &opts, &Never);
+    }
+    eprintln!("alone {:?}", t0.elapsed());
+    let o2 = crate::estimate::EstimateOptions {
+        refine: false,
+        ..opts
+    };
+    let t0 = std::time::Instant::now();
+    for f in &frames {
+        let _ = super::frames::solve_alone(f, pp, &o2, &Never);
+    }
+    eprintln!("alone start {:?}", t0.elapsed());
 }
