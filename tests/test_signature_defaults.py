@@ -63,3 +63,26 @@ def test_every_signature_default_is_the_cores_constant(name):
         if isinstance(value, list):
             value = tuple(value)
         assert parameter.default == value, (name, parameter.name, parameter.default, value)
+
+
+# The Python wrappers of the sequence functions: their defaults are the core's constants too.
+PYTHON_DEFAULTS: dict[tuple[str, str], str] = {
+    ("calibrate_sequence", "center"): "DEFAULT_SEQUENCE_CENTER",
+    ("calibrate_sequence", "distortion"): "DEFAULT_SEQUENCE_DISTORTION",
+    ("calibrate_sequence", "max_iterations"): "DEFAULT_SEQUENCE_MAX_ITERATIONS",
+    ("split_shots", "min_frames"): "DEFAULT_MIN_SHOT_FRAMES",
+    ("split_shots", "distortion"): "DEFAULT_SEQUENCE_DISTORTION",
+}
+
+
+@pytest.mark.parametrize("name", ["calibrate_sequence", "split_shots"])
+def test_the_sequence_wrappers_defaults_are_the_cores_constants(name):
+    import planecam
+
+    parameters = inspect.signature(getattr(planecam, name)).parameters
+    for parameter in parameters.values():
+        if parameter.default is inspect.Parameter.empty or parameter.default is None:
+            continue
+        constant = PYTHON_DEFAULTS.get((name, parameter.name))
+        assert constant is not None, f"{name}({parameter.name}=...): no core constant listed"
+        assert parameter.default == getattr(_planecam, constant), (name, parameter.name)

@@ -46,6 +46,7 @@ pub mod robust;
 pub mod rotation;
 pub mod sequence;
 pub mod sim;
+pub mod sim_shots;
 pub mod solve;
 pub mod solvers;
 

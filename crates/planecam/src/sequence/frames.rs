@@ -218,14 +218,19 @@ pub(crate) fn weighted_median(values: &[(f64, f64)]) -> Option<f64> {
     v.last().map(|p| p.0)
 }
 
-/// The robust centre of frames' centres: per coordinate the median weighted by 1 / std (so a
-/// frame that determines its centre badly counts less, and no frame more than its share).
+/// The robust centre of frames' centres: per coordinate the median, each frame one vote
+/// (weights by precision would let a few well-determined frames of another camera outvote
+/// the shot), over the frames whose std is within 10 times the median std (a frame that
+/// determines its centre badly does not vote).
 pub(crate) fn robust_centre(centres: &[(Vector3<f64>, Matrix3<f64>)]) -> Option<Vector3<f64>> {
+    let spread: Vec<(f64, f64)> = centres.iter().map(|(_, cov)| (cov.trace(), 1.0)).collect();
+    let typical = weighted_median(&spread)?;
     let mut out = Vector3::zeros();
     for k in 0..3 {
         let v: Vec<(f64, f64)> = centres
             .iter()
-            .map(|(c, cov)| (c[k], 1.0 / cov[(k, k)].max(1e-300).sqrt()))
+            .filter(|(_, cov)| cov.trace() <= 100.0 * typical)
+            .map(|(c, _)| (c[k], 1.0))
             .collect();
         out[k] = weighted_median(&v)?;
     }

@@ -8,8 +8,8 @@ use nalgebra::{Matrix4, Vector4};
 use super::frames::Frame;
 use super::solve::{solve, Blocks};
 use super::system::{
-    focal_prior_cost, frame_blocks, frame_pixel_cost, shared_priors, smoothness_cost,
-    smoothness_rows, Model, State, VecS, NS,
+    focal_prior_cost, frame_blocks, shared_priors, smoothness_cost, smoothness_rows, Model, State,
+    VecS, NS,
 };
 use crate::error::Result;
 use crate::interrupt::{Interrupt, Throttle};
@@ -80,26 +80,6 @@ pub(crate) fn assemble(
         + focal_prior_cost(state, active, model)
         + smoothness_cost(state, active, model);
     Some((blocks, cost, pixel_costs))
-}
-
-/// The weighted cost at `state`; `None` if a point is not in front.
-pub(crate) fn cost(
-    frames: &[Frame],
-    active: &[usize],
-    state: &State,
-    model: &Model,
-    weight: f64,
-) -> Option<f64> {
-    let mut pixel = 0.0;
-    for &i in active {
-        pixel += frame_pixel_cost(&frames[i], state, i)?;
-    }
-    Some(
-        pixel * weight
-            + shared_priors(state, model).2
-            + focal_prior_cost(state, active, model)
-            + smoothness_cost(state, active, model),
-    )
 }
 
 /// Levenberg-Marquardt over the frames of `active` from `state`; `progress` gets (accepted

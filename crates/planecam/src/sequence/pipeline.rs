@@ -12,8 +12,9 @@ use super::frames::{
 use super::lm::{assemble, fit, Fitted};
 use super::options::{SequenceOptions, K1_SIGMA};
 use super::result::{Flagged, Sequence};
+use super::shots::MIN_JUMP;
 use super::solve::covariance;
-use super::system::{image_centre, Model, State, NS};
+use super::system::{frame_pixel_cost, image_centre, Model, State, NS};
 use crate::camera::{principal_point_from_image_size, Distortion};
 use crate::error::{Arg, Error, Result};
 use crate::estimate::{default_focal_prior, AlphaModel};
@@ -144,11 +145,13 @@ fn rms_of(frames: &[Frame], active: &[usize], fitted: &Fitted) -> Vec<f64> {
 }
 
 /// The frames of `candidates` whose residuals fit the shared camera of `state` (f and the
-/// rotation fitted with everything shared fixed, from their own start): their RMS error at
-/// most `gate` px. Their f and rotation are kept in `state`.
+/// rotation fitted with everything shared fixed, from their own start and from their
+/// neighbours' in `active`, the better kept): their RMS error at most `gate` px. Their f and
+/// rotation are kept in `state`.
 fn rescue(
     frames: &[Frame],
     candidates: &[usize],
+    active: &[usize],
     state: &mut State,
     model: &Model,
     (weight, gate): (f64, f64),
@@ -160,24 +163,42 @@ fn rescue(
         smooth_rotation: None,
         ..*model
     };
+    let mut known = vec![false; frames.len()];
+    for &i in active {
+        known[i] = true;
+    }
     let mut back = Vec::new();
     for &i in candidates {
         let one = [i];
-        let fitted = fit(
-            frames,
-            &one,
-            state.clone(),
-            &local,
-            weight,
-            50,
-            &mut |_, _| {},
-            interrupt,
-        )?;
-        let rms = rms_of(frames, &one, &fitted)[0];
-        if rms <= gate {
-            state.f[i] = fitted.state.f[i];
-            state.r[i] = fitted.state.r[i];
-            back.push(i);
+        // Two starts: the frame's own (if it has one) and its fitted neighbours'.
+        let mut neighbours = state.clone();
+        fill_from_neighbours(&mut neighbours, &known, &one);
+        let mut best: Option<(f64, State)> = None;
+        for start in [state.clone(), neighbours] {
+            if !start.f[i].is_finite() || frame_pixel_cost(&frames[i], &start, i).is_none() {
+                continue;
+            }
+            let fitted = fit(
+                frames,
+                &one,
+                start,
+                &local,
+                weight,
+                50,
+                &mut |_, _| {},
+                interrupt,
+            )?;
+            let rms = rms_of(frames, &one, &fitted)[0];
+            if best.as_ref().is_none_or(|b| rms < b.0) {
+                best = Some((rms, fitted.state));
+            }
+        }
+        if let Some((rms, fitted)) = best {
+            if rms <= gate {
+                state.f[i] = fitted.f[i];
+                state.r[i] = fitted.r[i];
+                back.push(i);
+            }
         }
     }
     Ok(back)
@@ -260,7 +281,7 @@ pub fn calibrate_sequence(
             });
         } else if let Some((c, cov)) = centres[i] {
             let d2 = mahalanobis2(&c, &centre0, &cov);
-            if d2 > opts.centre_gate {
+            if d2 > opts.centre_gate && (c - centre0).norm() > MIN_JUMP * centre0.norm() {
                 retry.push(i);
                 flagged.push(Flagged {
                     frame: i,
@@ -296,9 +317,20 @@ pub fn calibrate_sequence(
     let targets: Vec<usize> = (0..n).filter(|&i| usable[i] && !solved_alone[i]).collect();
     fill_from_neighbours(&mut state, &known_start, &targets);
     let model = model_for(opts, image_size, &pp0);
-    let mut active: Vec<usize> = (0..n)
-        .filter(|&i| usable[i] && state.f[i].is_finite())
-        .collect();
+    let mut active: Vec<usize> = Vec::with_capacity(n);
+    for i in (0..n).filter(|&i| usable[i]) {
+        if state.f[i].is_finite() && frame_pixel_cost(&frames[i], &state, i).is_some() {
+            active.push(i);
+        } else {
+            // Its start sees points behind the camera from the shared centre: tried again
+            // from its fitted neighbours.
+            retry.push(i);
+            flagged.push(Flagged {
+                frame: i,
+                reason: "its start does not fit the shared camera (points behind it), nor did a start from its neighbours".into(),
+            });
+        }
+    }
     let mut sigma = opts.sigma.unwrap_or(1.0);
     let mut iterations = 0;
     let mut warnings = Vec::new();
@@ -355,6 +387,7 @@ pub fn calibrate_sequence(
             let back = rescue(
                 &frames,
                 &std::mem::take(&mut retry),
+                &active,
                 &mut state,
                 &model,
                 (1.0 / (sigma * sigma), gate),

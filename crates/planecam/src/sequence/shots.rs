@@ -16,12 +16,20 @@ use crate::error::Result;
 use crate::interrupt::Interrupt;
 use crate::observations::View;
 
+/// The least move of the centre, as a fraction of the reference centre's distance from the
+/// origin of the plane's frame (the field's centre), that can start a new shot: 5 % (4 m for a
+/// camera 80 m from the centre mark). The frames' own centres come from their linear starts,
+/// which ignore the distortion and the principal point's offset: they scatter by more than
+/// their std says, by a few metres at long zoom, where a cut moves the centre by tens.
+pub const MIN_JUMP: f64 = 0.05;
+
 /// How many of the current shot's last solved frames give its reference centre.
 const REFERENCE_FRAMES: usize = 25;
 
 /// The shots of `frames` as consecutive ranges of frame indices covering them all, in order
 /// (see the module docs). A centre agrees when its squared Mahalanobis distance (under the
-/// frame's own covariance) from the reference is at most `opts.centre_gate`; `min_frames`
+/// frame's own covariance) from the reference is at most `opts.centre_gate`, or it is within
+/// [`MIN_JUMP`] of it; `min_frames`
 /// (>= 1) frames in a row must disagree for a new shot. Errors as
 /// [`super::calibrate_sequence`]'s for the input (an empty sequence, NaN, ...).
 pub fn split_shots(
@@ -67,7 +75,7 @@ pub(crate) fn split_centres(
         let Some((c, cov)) = c else { continue };
         let reference = robust_centre(&shot[shot.len().saturating_sub(REFERENCE_FRAMES)..]);
         match reference {
-            Some(r) if mahalanobis2(c, &r, cov) > gate => {
+            Some(r) if mahalanobis2(c, &r, cov) > gate && (c - r).norm() > MIN_JUMP * r.norm() => {
                 pending.push(i);
                 if pending.len() >= min_frames {
                     starts.push(pending[0]);

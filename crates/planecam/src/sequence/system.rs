@@ -179,8 +179,7 @@ pub(crate) fn frame_blocks(
     })
 }
 
-/// The weighted pixel cost of frame `i` (px^2 times the weight); `None` if a point is not in
-/// front.
+/// The pixel cost of frame `i` (px^2); `None` if a point is not in front.
 pub(crate) fn frame_pixel_cost(frame: &Frame, state: &State, i: usize) -> Option<f64> {
     let views = [frame.view_data()];
     let problem =

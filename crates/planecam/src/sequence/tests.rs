@@ -2,7 +2,7 @@
 //! solved alone, a cut, bad input, the Schur / block-tridiagonal solve against a dense one, and
 //! the change of variables against finite differences.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Vector2, Vector3, Vector4};
+use nalgebra::{DMatrix, DVector, Matrix4, Vector2, Vector3, Vector4};
 
 use super::frames::Frame;
 use super::lm::assemble;
@@ -11,151 +11,14 @@ use super::system::{
     change_of_variables, frame_blocks, frame_pixel_cost, Mat4S, MatS, Model, State, VecS, NS,
 };
 use super::*;
-use crate::camera::{Camera, Distortion, Intrinsics};
 use crate::error::Error;
 use crate::interrupt::Never;
-use crate::observations::{Circle, Elements, Line, ObjectPoints, View};
+use crate::observations::{Elements, ObjectPoints, View};
 use crate::refine::{Mode, Modes};
-use crate::rng::Rng;
 use crate::rotation::{rotation_to_rvec, rvec_to_rotation};
+use crate::sim_shots::{shot, Shot, SHOT_IMAGE_SIZE};
 
-const SIZE: (f64, f64) = (1280.0, 720.0);
-
-/// The world-to-camera rotation of a camera at `c` looking at `aim` (image y towards +z, the
-/// side of the plane the camera is not on... the camera is at z < 0).
-fn look_at(c: &Vector3<f64>, aim: &Vector3<f64>) -> Matrix3<f64> {
-    let z = (aim - c).normalize();
-    let down = Vector3::new(0.0, 0.0, 1.0);
-    let y = (down - z * down.dot(&z)).normalize();
-    let x = y.cross(&z);
-    Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()])
-}
-
-/// The lines of a 105 x 68 m pitch (touch lines, goal lines, the halfway line, the penalty
-/// areas) and its centre circle.
-fn pitch() -> (Vec<(Vector2<f64>, Vector2<f64>)>, Vec<(Vector2<f64>, f64)>) {
-    let v = Vector2::new;
-    let mut lines = vec![
-        (v(-52.5, -34.0), v(52.5, -34.0)),
-        (v(-52.5, 34.0), v(52.5, 34.0)),
-        (v(-52.5, -34.0), v(-52.5, 34.0)),
-        (v(52.5, -34.0), v(52.5, 34.0)),
-        (v(0.0, -34.0), v(0.0, 34.0)),
-    ];
-    for s in [-1.0, 1.0] {
-        lines.push((v(s * 36.0, -20.16), v(s * 36.0, 20.16)));
-        lines.push((v(s * 36.0, -20.16), v(s * 52.5, -20.16)));
-        lines.push((v(s * 36.0, 20.16), v(s * 52.5, 20.16)));
-    }
-    (lines, vec![(v(0.0, 0.0), 9.15)])
-}
-
-/// What a camera sees of the pitch: each line's and the circle's pixels inside the image
-/// (`per` samples along each, those inside kept), with Gaussian noise of std `noise`.
-fn observe(
-    camera: &Camera,
-    r: &Matrix3<f64>,
-    c: &Vector3<f64>,
-    noise: f64,
-    rng: &mut Rng,
-) -> Elements {
-    let t = -r * c;
-    let inside =
-        |q: &Vector2<f64>| q.x >= 0.0 && q.y >= 0.0 && q.x <= SIZE.0 - 1.0 && q.y <= SIZE.1 - 1.0;
-    let see = |p: Vector3<f64>| {
-        let xc = r * p + t;
-        camera.project(&xc).filter(|q| inside(q) && xc.z > 1.0)
-    };
-    let mut noisy = |q: Vector2<f64>| q + Vector2::new(rng.normal(), rng.normal()) * noise;
-    let (lines, circles) = pitch();
-    let mut el = Elements::default();
-    for (a, b) in lines {
-        let px: Vec<Vector2<f64>> = (0..=40)
-            .filter_map(|k| {
-                let s = k as f64 / 40.0;
-                see(Vector3::new(
-                    a.x + s * (b.x - a.x),
-                    a.y + s * (b.y - a.y),
-                    0.0,
-                ))
-            })
-            .collect();
-        if px.len() >= 4 {
-            let step = (px.len() / 4).max(1);
-            let pixels = px.iter().step_by(step).map(|q| noisy(*q)).collect();
-            el.lines.push(Line {
-                a: Vector3::new(a.x, a.y, 0.0),
-                b: Vector3::new(b.x, b.y, 0.0),
-                pixels,
-            });
-        }
-    }
-    for (centre, radius) in circles {
-        let px: Vec<Vector2<f64>> = (0..36)
-            .filter_map(|k| {
-                let s = k as f64 / 36.0 * std::f64::consts::TAU;
-                see(Vector3::new(
-                    centre.x + radius * s.cos(),
-                    centre.y + radius * s.sin(),
-                    0.0,
-                ))
-            })
-            .collect();
-        if px.len() >= 4 {
-            el.circles.push(Circle {
-                centre,
-                radius,
-                pixels: px.iter().step_by(3).map(|q| noisy(*q)).collect(),
-            });
-        }
-    }
-    el
-}
-
-struct Shot {
-    centre: Vector3<f64>,
-    camera: Camera,
-    f: Vec<f64>,
-    r: Vec<Matrix3<f64>>,
-    elements: Vec<Elements>,
-}
-
-/// A shot of `n` frames from `centre`: the aim pans along the pitch, f zooms in and out.
-fn shot(n: usize, centre: Vector3<f64>, noise: f64, seed: u64) -> Shot {
-    let mut rng = Rng::new(seed);
-    let base = Camera {
-        intrinsics: Intrinsics {
-            f: 1.0,
-            alpha: 1.0,
-            cx: 650.0,
-            cy: 350.0,
-        },
-        distortion: Distortion {
-            k1: -0.08,
-            ..Distortion::ZERO
-        },
-    };
-    let mut out = Shot {
-        centre,
-        camera: base,
-        f: Vec::new(),
-        r: Vec::new(),
-        elements: Vec::new(),
-    };
-    for i in 0..n {
-        let s = i as f64 / n.max(2) as f64;
-        let aim = Vector3::new(-30.0 + 60.0 * s, 5.0 * (3.0 * s).sin(), 0.0);
-        let f = 1500.0 + 600.0 * (2.0 * std::f64::consts::PI * s).sin().abs();
-        let r = look_at(&centre, &aim);
-        let mut cam = base;
-        cam.intrinsics.f = f;
-        out.elements
-            .push(observe(&cam, &r, &centre, noise, &mut rng));
-        out.f.push(f);
-        out.r.push(r);
-    }
-    out
-}
+const SIZE: (f64, f64) = SHOT_IMAGE_SIZE;
 
 fn views(elements: &[Elements]) -> Vec<View<'_>> {
     elements
@@ -579,63 +442,4 @@ fn block_types_are_consistent() {
     let (dl, ds) = solve(&b, 0.0).unwrap();
     assert!((dl[0] + Vector4::new(1.0, 2.0, 3.0, 4.0)).norm() < 1e-12);
     assert!((ds + VecS::from_element(1.0)).norm() < 1e-12);
-}
-
-#[test]
-#[ignore]
-fn timing_probe() {
-    let s = shot(250, Vector3::new(2.0, 80.0, -17.0), 1.0, 11);
-    let n: usize = s.elements.iter().map(|e| e.residuals()).sum();
-    let frames: Vec<Frame> = s
-        .elements
-        .iter()
-        .map(|el| Frame {
-            points: Vec::new(),
-            image: Vec::new(),
-            elements: el.clone(),
-        })
-        .collect();
-    let state = state_of(&s);
-    let model = test_model(false);
-    let active: Vec<usize> = (0..250).collect();
-    let t0 = std::time::Instant::now();
-    for _ in 0..10 {
-        assemble(&frames, &active, &state, &model, 1.0).unwrap();
-    }
-    eprintln!("residuals {n}; assemble {:?}", t0.elapsed() / 10);
-    let t0 = std::time::Instant::now();
-    for _ in 0..10 {
-        super::lm::cost(&frames, &active, &state, &model, 1.0).unwrap();
-    }
-    eprintln!("cost {:?}", t0.elapsed() / 10);
-    let (b, _, _) = assemble(&frames, &active, &state, &model, 1.0).unwrap();
-    let t0 = std::time::Instant::now();
-    for _ in 0..10 {
-        solve(&b, 1e-3).unwrap();
-    }
-    eprintln!("solve {:?}", t0.elapsed() / 10);
-    let t0 = std::time::Instant::now();
-    let out = run(&s.elements, &SequenceOptions::default()).unwrap();
-    eprintln!("total {:?} its {}", t0.elapsed(), out.iterations);
-    let pp = Vector2::new(639.5, 359.5);
-    let opts = super::frames::alone_options(
-        SIZE,
-        crate::estimate::AlphaModel::Prior { sigma_log: 0.005 },
-        44.0,
-        true,
-    );
-    let t0 = std::time::Instant::now();
-    for f in &frames {
-        let _ = super::frames::solve_alone(f, pp, &opts, &Never);
-    }
-    eprintln!("alone {:?}", t0.elapsed());
-    let o2 = crate::estimate::EstimateOptions {
-        refine: false,
-        ..opts
-    };
-    let t0 = std::time::Instant::now();
-    for f in &frames {
-        let _ = super::frames::solve_alone(f, pp, &o2, &Never);
-    }
-    eprintln!("alone start {:?}", t0.elapsed());
 }
