@@ -203,30 +203,47 @@ def main() -> None:
     (HERE / "sequence.json").write_text(json.dumps(result, indent=1) + "\n")
     s = summary
     c = s["cut"]
-    md = f"""# A broadcast camera over a shot (issue 19)
-
-`{result["command"]}`: {args.shots} shots of `planecam.simulate_shot` ({args.frames} frames at
-25 fps, 1280 x 720, 1 px noise, 8 % of the frames with only 2 or 3 elements), each solved by
-`planecam.calibrate_sequence` (centre, principal point, alpha and k1 shared) and frame by frame
-by `planecam.estimate` (its defaults for the image size). Errors against the truth, over the
-{len(both)} frames both solve; pitch error: RMS over the 1 m pitch grid points the true camera
-sees (as `benchmarks/pitch.py`).
-
-| | each frame alone | shared centre | ratio | floor |
-|---|---|---|---|---|
-| median camera-centre error (m) | {s["median_centre_error_alone_m"]:.3f} | {s["median_centre_error_sequence_m"]:.4f} | {s["centre_ratio"]:.1f} | >= 5 |
-| median pitch re-projection error (px) | {s["median_pitch_error_alone_px"]:.2f} | {s["median_pitch_error_sequence_px"]:.2f} | {s["pitch_ratio"]:.1f} | >= 2 |
-
-- Frames that cannot be solved alone: {s["frames_not_solved_alone"]}; solved within the sequence: {s["of_them_solved_in_sequence"]} (median pitch error {s["median_pitch_error_of_them_px"]:.2f} px).
-- Coverage of f by +-2 std over {s["frames_in_coverage"]} frames: {100 * s["coverage_f_2std"]:.1f} % (floor 93-97 %).
-- A cut after frame {args.frames - 51}: {c["flagged_of_them"]} of the {c["second_camera_frames"]} frames of the second camera flagged, {c["flagged_first_camera_frames"]} of the first camera's; the centre {c["centre_error_m"]:.3f} m off; `split_shots`: {c["split_shots"]}.
-- Time per {args.frames}-frame shot (median of {args.repeats} runs per shot, median over shots): `calibrate_sequence` {s["median_sequence_ms_250"]:.0f} ms; `estimate` frame by frame {s["median_alone_ms_250"]:.0f} ms (floor: 50 ms for the sequence). CPU: {result["machine"]["cpu"]}, {result["machine"]["cores"]} cores, load average at the start {result["machine"].get("load_average_at_start", "n/a")}.
-
-Per shot:
-
-| seed | frames | weak | not solved alone | flagged | centre error (m) | alone: median centre error (m) | sequence (ms) | alone (ms) | iterations |
-|---|---|---|---|---|---|---|---|---|---|
-"""
+    m = result["machine"]
+    lines = [
+        "# A broadcast camera over a shot (issue 19)",
+        "",
+        f"`{result['command']}`: {args.shots} shots of `planecam.simulate_shot` "
+        f"({args.frames} frames at 25 fps, 1280 x 720, 1 px noise, 8 % of the frames with only "
+        "2 or 3 elements), each solved by `planecam.calibrate_sequence` (centre, principal "
+        "point, alpha and k1 shared) and frame by frame by `planecam.estimate` (its defaults "
+        f"for the image size). Errors against the truth, over the {len(both)} frames both "
+        "solve; pitch error: RMS over the 1 m pitch grid points the true camera sees (as "
+        "`benchmarks/pitch.py`).",
+        "",
+        "| | each frame alone | shared centre | ratio | floor |",
+        "|---|---|---|---|---|",
+        f"| median camera-centre error (m) | {s['median_centre_error_alone_m']:.3f} | "
+        f"{s['median_centre_error_sequence_m']:.4f} | {s['centre_ratio']:.1f} | >= 5 |",
+        f"| median pitch re-projection error (px) | {s['median_pitch_error_alone_px']:.2f} | "
+        f"{s['median_pitch_error_sequence_px']:.2f} | {s['pitch_ratio']:.1f} | >= 2 |",
+        "",
+        f"- Frames that cannot be solved alone: {s['frames_not_solved_alone']}; solved within "
+        f"the sequence: {s['of_them_solved_in_sequence']} (median pitch error "
+        f"{s['median_pitch_error_of_them_px']:.2f} px).",
+        f"- Coverage of f by +-2 std over {s['frames_in_coverage']} frames: "
+        f"{100 * s['coverage_f_2std']:.1f} % (floor 93-97 %).",
+        f"- A cut after frame {args.frames - 51}: {c['flagged_of_them']} of the "
+        f"{c['second_camera_frames']} frames of the second camera flagged, "
+        f"{c['flagged_first_camera_frames']} of the first camera's; the centre "
+        f"{c['centre_error_m']:.3f} m off; `split_shots`: {c['split_shots']}.",
+        f"- Time per {args.frames}-frame shot (median of {args.repeats} runs per shot, median "
+        f"over shots): `calibrate_sequence` {s['median_sequence_ms_250']:.0f} ms; `estimate` "
+        f"frame by frame {s['median_alone_ms_250']:.0f} ms (floor: 50 ms for the sequence). "
+        f"CPU: {m['cpu']}, {m['cores']} cores, load average at the start "
+        f"{m.get('load_average_at_start', 'n/a')}.",
+        "",
+        "Per shot:",
+        "",
+        "| seed | frames | weak | not solved alone | flagged | centre error (m) "
+        "| alone: median centre error (m) | sequence (ms) | alone (ms) | iterations |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    md = "\n".join(lines) + "\n"
     for r in rows:
         md += (
             f"| {r['seed']} | {r['frames']} | {r['weak_frames']} | {r['not_solved_alone']} | "

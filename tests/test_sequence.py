@@ -130,9 +130,7 @@ def test_the_progress_callback_sees_the_cost_fall_and_can_stop_it():
 def test_smoothness_priors_narrow_the_zoom():
     shot = pc.simulate_shot(5, 60, weak_fraction=0.0)
     plain = pc.calibrate_sequence(shot.kwargs(), SIZE)
-    smooth = pc.calibrate_sequence(
-        shot.kwargs(), SIZE, smoothness={"log_f": 0.01, "rotation": 0.5}
-    )
+    smooth = pc.calibrate_sequence(shot.kwargs(), SIZE, smoothness={"log_f": 0.01, "rotation": 0.5})
     assert np.median(smooth.std["f"]) < np.median(plain.std["f"])
     assert np.all(np.isfinite(smooth.f))
 

@@ -9,6 +9,9 @@ use crate::camera::{Camera, Distortion, Intrinsics};
 use crate::observations::{Circle, Elements, Line};
 use crate::rng::Rng;
 
+/// A segment on the plane: its two ends.
+pub type Segment = (Vector2<f64>, Vector2<f64>);
+
 /// The image size of the simulated shots (width, height), px.
 pub const SHOT_IMAGE_SIZE: (f64, f64) = (1280.0, 720.0);
 
@@ -24,7 +27,7 @@ pub fn look_at(c: &Vector3<f64>, aim: &Vector3<f64>) -> Matrix3<f64> {
 
 /// The lines of a 105 x 68 m pitch (touch lines, goal lines, the halfway line, the penalty
 /// areas) and its centre circle.
-pub fn pitch() -> (Vec<(Vector2<f64>, Vector2<f64>)>, Vec<(Vector2<f64>, f64)>) {
+pub fn pitch() -> (Vec<Segment>, Vec<(Vector2<f64>, f64)>) {
     let v = Vector2::new;
     let mut lines = vec![
         (v(-52.5, -34.0), v(52.5, -34.0)),

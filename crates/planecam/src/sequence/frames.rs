@@ -179,6 +179,16 @@ pub(crate) fn start_alone(
     })
 }
 
+/// The camera centre of an estimate and its covariance (from the pose block of the
+/// estimate's covariance; see [`centre_and_cov`]).
+pub(crate) fn centre_of(e: &Estimate) -> (Vector3<f64>, Matrix3<f64>) {
+    centre_and_cov(
+        &e.rotation,
+        &e.translation,
+        &e.covariance.fixed_view::<6, 6>(9, 9).into_owned(),
+    )
+}
+
 /// The camera centre C = -R^T t of a pose and its covariance from the pose's 6 x 6 (rx, ry,
 /// rz, tx, ty, tz; the rotation an increment R <- exp([d]x) R on the camera axes).
 pub(crate) fn centre_and_cov(

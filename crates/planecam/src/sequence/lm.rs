@@ -84,6 +84,7 @@ pub(crate) fn assemble(
 
 /// Levenberg-Marquardt over the frames of `active` from `state`; `progress` gets (accepted
 /// iteration, cost) after each accepted step; `interrupt` is asked between iterations.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn fit(
     frames: &[Frame],
     active: &[usize],

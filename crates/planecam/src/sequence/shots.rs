@@ -1,14 +1,18 @@
 //! [`split_shots`]: where a sequence changes camera. Consecutive frames whose single-frame
 //! cameras agree on the centre form a shot; a run of [`DEFAULT_MIN_SHOT_FRAMES`] solved
 //! frames (by default) whose centres all disagree with the current shot's starts a new one
-//! (the new shot's centre is then theirs). Frames that cannot be solved alone (or have no observations) stay in the shot
-//! around them.
+//! (the new shot's centre is then theirs). Each frame is solved alone with
+//! [`crate::estimate`] (refined: the linear starts' centres scatter too much at long zoom).
+//! Frames that cannot be solved alone (or have no observations) stay in the shot around
+//! them.
 
 use std::ops::Range;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::frames::{alone_options, mahalanobis2, read_frames, robust_centre, start_alone};
+use super::frames::{
+    alone_options, centre_of, mahalanobis2, read_frames, robust_centre, solve_alone,
+};
 use super::options::SequenceOptions;
 use super::system::image_centre;
 use crate::camera::principal_point_from_image_size;
@@ -17,11 +21,13 @@ use crate::interrupt::Interrupt;
 use crate::observations::View;
 
 /// The least move of the centre, as a fraction of the reference centre's distance from the
-/// origin of the plane's frame (the field's centre), that can start a new shot: 5 % (4 m for a
-/// camera 80 m from the centre mark). The frames' own centres come from their linear starts,
-/// which ignore the distortion and the principal point's offset: they scatter by more than
-/// their std says, by a few metres at long zoom, where a cut moves the centre by tens.
-pub const MIN_JUMP: f64 = 0.05;
+/// origin of the plane's frame (the field's centre), that can start a new shot: 10 % (8 m for
+/// a camera 80 m from the centre mark). A frame's own centre can be off by more than its std
+/// says (measured: by 1 to 3 m at f = 3800 px with 4 lines and 2 arcs, against a std of
+/// 0.1 m; the linear starts of [`super::calibrate_sequence`], which ignore the distortion and
+/// the principal point's offset, by tens of metres), where a cut to another broadcast camera
+/// moves it by tens of metres. Cameras closer than this are not told apart.
+pub const MIN_JUMP: f64 = 0.1;
 
 /// How many of the current shot's last solved frames give its reference centre.
 const REFERENCE_FRAMES: usize = 25;
@@ -55,8 +61,11 @@ pub fn split_shots(
         if i % 64 == 0 {
             crate::interrupt::check(interrupt)?;
         }
-        centres
-            .push(start_alone(frame, pp, &alone).and_then(|s| s.centre_cov.map(|c| (s.centre, c))));
+        centres.push(
+            solve_alone(frame, pp, &alone, interrupt)?
+                .as_ref()
+                .map(centre_of),
+        );
     }
     Ok(split_centres(&centres, opts.centre_gate, min_frames.max(1)))
 }
@@ -78,7 +87,11 @@ pub(crate) fn split_centres(
             Some(r) if mahalanobis2(c, &r, cov) > gate && (c - r).norm() > MIN_JUMP * r.norm() => {
                 pending.push(i);
                 if pending.len() >= min_frames {
-                    starts.push(pending[0]);
+                    // A shot seen in fewer solved frames than the run is no reference: those
+                    // frames were outliers of this one, not another shot.
+                    if shot.len() >= min_frames {
+                        starts.push(pending[0]);
+                    }
                     shot = pending.iter().filter_map(|&j| centres[j]).collect();
                     pending.clear();
                 }

@@ -124,8 +124,8 @@ pub(crate) fn covariance(blocks: &Blocks) -> Option<(MatS, Vec<Matrix4<f64>>)> {
     let n = blocks.a.len();
     let (xb, _) = frames_solve(&blocks.a, &blocks.e, &blocks.b, &blocks.g_l)?;
     let mut s = blocks.u;
-    for k in 0..n {
-        s -= blocks.b[k].transpose() * xb[k];
+    for (b, x) in blocks.b.iter().zip(&xb) {
+        s -= b.transpose() * x;
     }
     let s = 0.5 * (s + s.transpose());
     // Scaled to unit diagonal for a well-conditioned inversion.

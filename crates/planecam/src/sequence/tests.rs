@@ -288,8 +288,8 @@ fn the_change_of_variables_matches_finite_differences() {
             let mut e = [0.0; 15];
             e[0] = (moved.f[i] / state.f[i]).ln();
             e[1] = (moved.shared[0] / state.shared[0]).ln();
-            for j in 2..9 {
-                e[j] = moved.shared[j - 1] - state.shared[j - 1];
+            for (j, value) in e.iter_mut().enumerate().take(9).skip(2) {
+                *value = moved.shared[j - 1] - state.shared[j - 1];
             }
             let d = rotation_to_rvec(&(p.rotation * pose.rotation.transpose()));
             e[9..12].copy_from_slice(d.as_slice());
