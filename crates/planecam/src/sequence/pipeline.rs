@@ -403,7 +403,9 @@ pub fn calibrate_sequence(
         if opts.sigma.is_none() {
             if let Some(s) = noise(&frames, &active, &fitted, &model) {
                 let s = s.max(MIN_NOISE);
-                let changed = (s / sigma - 1.0).abs() > 0.01;
+                // Within 5 %, the weights of the priors against the data barely move the
+                // answer; the covariance is scaled by the final noise anyway.
+                let changed = (s / sigma - 1.0).abs() > 0.05;
                 sigma = s;
                 if changed && noise_rounds < 8 {
                     noise_rounds += 1;
