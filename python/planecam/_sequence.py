@@ -184,8 +184,9 @@ def split_shots(
     Each frame is solved alone (:func:`planecam.estimate`, options as
     :func:`calibrate_sequence`); consecutive frames whose camera centres agree (a squared
     Mahalanobis distance under the frame's own covariance of at most 25 from the current shot's
-    centre, the weighted median of its last 25 frames) form a shot; a run of `min_frames`
-    frames that disagree with it and agree among themselves starts a new one. A single frame
+    centre, the median of its last 25 solved frames) form a shot; a run of `min_frames`
+    frames that all disagree with it (by at least 10 % of its distance from the plane's origin)
+    starts a new one. A single frame
     that disagrees stays in its shot (:func:`calibrate_sequence` flags it), and so do frames
     that cannot be solved alone.
     """

@@ -175,9 +175,7 @@ def simulate_shot(
                     tuple(plane_lines[:2]), obs.circles[:1], obs.image_size, truth=obs.truth
                 )
             else:
-                obs = PitchObservations(
-                    tuple(plane_lines[:3]), (), obs.image_size, truth=obs.truth
-                )
+                obs = PitchObservations(tuple(plane_lines[:3]), (), obs.image_size, truth=obs.truth)
         frames.append(obs)
         rs.append(r)
         ts.append(t)

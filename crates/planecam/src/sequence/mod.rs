@@ -6,10 +6,11 @@
 //! ([`crate::estimate::AlphaModel`]) and k1 under its prior ([`crate::estimate`]'s defaults);
 //! per frame, the rotation and f (the zoom). [`split_shots`] finds where the camera changes.
 //!
-//! How: each frame alone with [`crate::estimate`] (the start); the shared centre the weighted
-//! median of the frames' centres; frames whose own centre is far from it in its own std are
-//! flagged (another camera, a replay, wrong annotations); frames that cannot be solved alone
-//! (two lines and an arc) start from their neighbours (ln f and the rotation interpolated).
+//! How: each frame alone with [`crate::estimate`]'s linear start; the shared centre the
+//! median of the frames' centres; frames whose own centre is far from it (in its own std, and
+//! by [`shots::MIN_JUMP`] of its distance) are set aside (another camera, a replay, wrong
+//! annotations); frames that cannot be solved alone (two lines and an arc) start from their
+//! neighbours (ln f and the rotation interpolated).
 //! Then the joint maximum a posteriori fit: Levenberg-Marquardt over the normal equations of
 //! the one engine ([`crate::refine`], per frame in its (pose 6 | intrinsics 9) order), changed
 //! to the sequence's variables per frame and eliminated onto the shared block by the Schur
