@@ -44,7 +44,9 @@ pub mod refine;
 pub mod rng;
 pub mod robust;
 pub mod rotation;
+pub mod sequence;
 pub mod sim;
+pub mod sim_shots;
 pub mod solve;
 pub mod solvers;
 
@@ -60,4 +62,5 @@ pub use homography::find_homography;
 pub use observations::{Circle, Elements, Line, ObjectPoints, View};
 pub use plane::{PlaneFrame, DEFAULT_PLANARITY_TOL};
 pub use robust::{estimate_robust, RobustEstimate, RobustOptions};
+pub use sequence::{calibrate_sequence, split_shots, Sequence, SequenceOptions};
 pub use solve::{solve_p4p, Solution, SolveOptions};
