@@ -74,8 +74,8 @@ nav:
       - Click on a photo (the page): page.md
       - The page's pitch mode: ui-pitch.md
       - The command line: cli.md
-      # How-to pages: one line per page, e.g.
-      # - Sequences and shots: sequences.md        (reserved: helper seq)
+      - Sequences and shots from one camera: sequences.md
+      # How-to pages: one line per page.
   - Concepts:
       - Camera model and conventions: conventions.md
       - What is estimated, under which prior: estimation.md

@@ -205,7 +205,7 @@ def main() -> None:
     c = s["cut"]
     m = result["machine"]
     lines = [
-        "# A broadcast camera over a shot (issue 19)",
+        "# A broadcast camera over a shot",
         "",
         f"`{result['command']}`: {args.shots} shots of `planecam.simulate_shot` "
         f"({args.frames} frames at 25 fps, 1280 x 720, 1 px noise, 8 % of the frames with only "
