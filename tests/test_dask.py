@@ -349,3 +349,84 @@ def test_import_planecam_does_not_import_dask() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[] []"
+
+
+# --------------------------------------------------------------------------------------------
+# Per-shot cameras: split_shots and calibrate_sequence per match
+
+
+@pytest.fixture(scope="module")
+def shot_observations() -> tuple[pd.DataFrame, Any, Any]:
+    """Match "cut": 60 frames, a cut to a second camera after frame 39; match "one": 40
+    frames of one camera; match "bad": a NaN pixel in frame 1 of an otherwise good shot."""
+    cut = pc.simulate_shot(2, 60, cut_after=39)
+    one = pc.simulate_shot(3, 40)
+    bad_frames = one.kwargs()[:30]
+    lines = list(bad_frames[1]["lines"])
+    seg, px = lines[0]
+    px = np.array(px, dtype=float)
+    px[0, 0] = np.nan
+    bad_frames[1] = dict(bad_frames[1], lines=[(seg, px), *lines[1:]])
+    df = pd.concat(
+        [
+            pcd.observations_of_frames("cut", cut.kwargs(), (1280, 720)),
+            pcd.observations_of_frames("one", one.kwargs(), (1280, 720)),
+            pcd.observations_of_frames("bad", bad_frames, (1280, 720)),
+        ],
+        ignore_index=True,
+    )
+    return df, cut, one
+
+
+@pytest.fixture(scope="module")
+def shots_serial(shot_observations: tuple[pd.DataFrame, Any, Any]) -> pd.DataFrame:
+    return pcd.calibrate_shots_serial(shot_observations[0])
+
+
+def test_shots_serial_table(
+    shot_observations: tuple[pd.DataFrame, Any, Any], shots_serial: pd.DataFrame
+) -> None:
+    _, cut, one = shot_observations
+    out = shots_serial
+    assert list(out.columns) == list(pcd.SHOT_RESULT_COLUMNS)
+    assert out.equals(by_frame(out)) and len(out) == 60 + 40 + 30
+    c = out[out["match"] == "cut"]
+    # The cut splits the match into two shots at the true frame; each camera's centre shared.
+    assert (c["shot"].to_numpy() == (np.arange(60) >= 40)).all()
+    for shot, truth in ((0, cut.centre[0]), (1, cut.centre[-1])):
+        rows = c[(c["shot"] == shot) & (c["status"] == "ok")]
+        centres = rows[["cx_m", "cy_m", "cz_m"]].to_numpy()
+        assert np.allclose(centres, centres[0], atol=1e-9)  # one centre per shot
+        assert np.linalg.norm(centres[0] - truth) < 0.5
+    # The same frames through calibrate_sequence directly: the same camera (the rows come in
+    # the layout's canonical order, another order of the same sums: equal to rounding and the
+    # refinement's stopping tolerance, 1e-8 of f here, a millionth of its std).
+    r = pc.calibrate_sequence(one.kwargs(), (1280, 720))
+    o = out[out["match"] == "one"]
+    assert (o["shot"] == 0).all() and (o["status"] == "ok").all()
+    f = o["f"].to_numpy()
+    assert np.allclose(f, r.f, rtol=1e-7) and np.allclose(o["f_std"], r.std["f"], rtol=1e-5)
+    # A bad frame is a failed row naming its match and frame; its shot is solved without it.
+    b = out[out["match"] == "bad"]
+    assert b["status"].iloc[1] == "InvalidInputError"
+    assert "match 'bad' frame 1" in b["message"].iloc[1] and "NaN" in b["message"].iloc[1]
+    assert math.isnan(b["f"].iloc[1]) and (b["status"].drop(b.index[1]) == "ok").all()
+
+
+def test_shot_options_are_checked(shot_observations: tuple[pd.DataFrame, Any, Any]) -> None:
+    df = shot_observations[0]
+    with pytest.raises(pc.InvalidInputError, match="no option 'threshold'") as e:
+        pcd.calibrate_shots_serial(df, threshold=3.0)
+    assert e.value.argument == "threshold"
+    with pytest.raises(pc.InvalidInputError, match="min_frames"):
+        pcd.calibrate_shots(dd.from_pandas(df, npartitions=1), min_frames=0)
+
+
+def test_shots_on_dask_equal_serial(
+    client: Client, shot_observations: tuple[pd.DataFrame, Any, Any], shots_serial: pd.DataFrame
+) -> None:
+    """On the 2-worker local cluster, rows shuffled across partitions: the same table."""
+    df = shot_observations[0].sample(frac=1.0, random_state=1).reset_index(drop=True)
+    ddf = dd.from_pandas(df, npartitions=3, sort=False)
+    out = client.compute(pcd.calibrate_shots(ddf)).result()
+    pd.testing.assert_frame_equal(by_frame(out), shots_serial, check_exact=True)

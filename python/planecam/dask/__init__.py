@@ -48,9 +48,7 @@ match; any other input is shuffled on ``match``).
 
 Lines, circles and points off the plane map to the arguments ``lines=[(segment, pixels)]``,
 ``circles=[(centre, radius, pixels)]`` and ``off_plane=(X, pixels)`` of
-:func:`planecam.estimate`, the planned API of issue 18; while :func:`planecam.estimate` lacks
-them (read from its signature) such a frame fails with :class:`planecam.InvalidInputError`
-naming the argument, a failed row like any other bad frame.
+:func:`planecam.estimate`.
 
 The per-frame camera table
 --------------------------
@@ -62,27 +60,49 @@ rotation vector ``rx``, ``ry``, ``rz`` and translation ``tx``, ``ty``, ``tz`` (X
 t), the camera centre ``cx_m``, ``cy_m``, ``cz_m`` (-R^T t, in the plane's frame), ``f_std``
 (the std of f), ``reprojection_error`` (px RMS), ``iterations`` (Int64) and ``converged``
 (boolean); NaN (and <NA>) on a failed row.
+
+The per-shot camera table
+-------------------------
+:func:`calibrate_shots` (and its serial reference :func:`calibrate_shots_serial`): each
+match's frames split into shots by :func:`planecam.split_shots` and each shot solved by
+:func:`planecam.calibrate_sequence` (one camera centre, principal point and lens per shot).
+One row per frame (:data:`SHOT_RESULT_COLUMNS`): the per-frame table's camera columns, plus
+``shot`` (its number within the match) and ``frame_rms``; ``status`` ``"ok"``, ``"flagged"``
+(left out of its shot's fit: a cut, a replay, wrong annotations) or the error's class name.
 """
 
-from ._dask import by_match, estimate_frames, partitioned_by_match
+from ._dask import by_match, calibrate_shots, estimate_frames, partitioned_by_match
 from ._frames import estimate_frames_serial, estimate_partition, frames_to_observations
 from ._io import read_observations, write_observations
 from ._layout import COLUMNS, KINDS, RESULT_COLUMNS, check_layout, result_meta
+from ._shots import (
+    SHOT_RESULT_COLUMNS,
+    calibrate_shots_partition,
+    calibrate_shots_serial,
+    observations_of_frames,
+    shot_result_meta,
+)
 from ._simulate import simulate_observations
 
 __all__ = [
     "COLUMNS",
     "KINDS",
     "RESULT_COLUMNS",
+    "SHOT_RESULT_COLUMNS",
     "by_match",
+    "calibrate_shots",
+    "calibrate_shots_partition",
+    "calibrate_shots_serial",
     "check_layout",
     "estimate_frames",
     "estimate_frames_serial",
     "estimate_partition",
     "frames_to_observations",
+    "observations_of_frames",
     "partitioned_by_match",
     "read_observations",
     "result_meta",
+    "shot_result_meta",
     "simulate_observations",
     "write_observations",
 ]

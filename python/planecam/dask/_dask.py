@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from .._errors import InvalidInputError
+from .._planecam import DEFAULT_MIN_SHOT_FRAMES
 from ._frames import check_options, estimate_partition
 from ._layout import check_layout, dtypes_of, result_meta
+from ._shots import calibrate_shots_partition, check_shot_options, shot_result_meta
 
 if TYPE_CHECKING:
     import dask.dataframe as dd
@@ -50,6 +53,35 @@ def estimate_frames(ddf: dd.DataFrame, **estimate_options: Any) -> dd.DataFrame:
         estimate_partition,
         dict(estimate_options),
         meta=result_meta(),
+        align_dataframes=False,
+        enforce_metadata=False,
+    )
+
+
+def calibrate_shots(
+    ddf: dd.DataFrame, *, min_frames: int = DEFAULT_MIN_SHOT_FRAMES, **options: Any
+) -> dd.DataFrame:
+    """The per-shot camera table of the observations `ddf` (a Dask DataFrame of the layout of
+    :mod:`planecam.dask`), lazily: each match's frames split into shots and each shot solved
+    with its camera centre shared, one row per frame, the columns of
+    :func:`calibrate_shots_serial`, equal to it value for value.
+
+    Each task solves the matches of one partition (:func:`by_match` keeps every match whole).
+    `min_frames` goes to :func:`planecam.split_shots`, `options` to
+    :func:`planecam.calibrate_sequence`. Raises :class:`InvalidInputError` at once for a bad
+    layout or an option the table does not take; a frame or a shot that fails is rows with
+    their status, never an exception."""
+    check_layout(dtypes_of(ddf._meta))
+    check_shot_options(options)
+    if not isinstance(min_frames, int) or isinstance(min_frames, bool) or min_frames < 1:
+        raise InvalidInputError(
+            f"min_frames must be an integer >= 1, got {min_frames!r}", "min_frames"
+        )
+    return by_match(ddf).map_partitions(
+        calibrate_shots_partition,
+        min_frames,
+        dict(options),
+        meta=shot_result_meta(),
         align_dataframes=False,
         enforce_metadata=False,
     )
