@@ -15,6 +15,8 @@ CONSTANTS: dict[str | tuple[str, str], str] = {
     "planarity_tol": "DEFAULT_PLANARITY_TOL",
     ("estimate", "refine"): "DEFAULT_REFINE",
     ("estimate", "max_iterations"): "DEFAULT_MAX_ITERATIONS",
+    ("_estimate_batch", "refine"): "DEFAULT_REFINE",
+    ("_estimate_batch", "max_iterations"): "DEFAULT_MAX_ITERATIONS",
     ("estimate_pose", "refine"): "DEFAULT_REFINE",
     ("estimate_pose", "max_iterations"): "DEFAULT_MAX_ITERATIONS",
     ("estimate_robust", "threshold"): "DEFAULT_ROBUST_THRESHOLD",

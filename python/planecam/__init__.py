@@ -7,7 +7,7 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 >>> scene = pc.simulate(seed=0, trial=0, noise_level=0.5)                  # doctest: +SKIP
 """
 
-from ._batch import BatchResult, Status, solve_p4p_batch
+from ._batch import BatchResult, EstimateBatch, Status, estimate_batch, solve_p4p_batch
 from ._calibrate import (
     INTRINSIC_NAMES,
     MODELS,
@@ -69,6 +69,7 @@ __all__ = [
     "PRINCIPAL_POINT_SIGMA_FRACTION",
     "DegenerateError",
     "Estimate",
+    "EstimateBatch",
     "InternalError",
     "InvalidInputError",
     "InvalidTypeError",
@@ -80,6 +81,7 @@ __all__ = [
     "Status",
     "__version__",
     "estimate",
+    "estimate_batch",
     "estimate_pose",
     "estimate_robust",
     "homography",

@@ -1,18 +1,34 @@
 """Many problems in one call: :func:`solve_p4p_batch`, its :class:`BatchResult` and the
-per-problem :class:`Status` codes."""
+per-problem :class:`Status` codes; :func:`estimate_batch` (``estimate`` over many frames) and
+its :class:`EstimateBatch` columns."""
 
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from . import _planecam
-from ._planecam import DEFAULT_DEGENERACY_TOL, DEFAULT_PLANARITY_TOL
+from ._planecam import (
+    DEFAULT_DEGENERACY_TOL,
+    DEFAULT_MAX_ITERATIONS,
+    DEFAULT_PLANARITY_TOL,
+    DEFAULT_REFINE,
+    Estimate,
+)
 
-__all__ = ["BatchResult", "Status", "solve_p4p_batch"]
+__all__ = [
+    "BATCH_STATUSES",
+    "BatchResult",
+    "EstimateBatch",
+    "Status",
+    "estimate_batch",
+    "solve_p4p_batch",
+]
 
 
 class Status(enum.IntEnum):
@@ -88,4 +104,129 @@ def solve_p4p_batch(
         conditioning=kappa,
         status=status,
         ok=status == Status.OK,
+    )
+
+
+BATCH_STATUSES = ("ok", "invalid_input", "degenerate", "no_real_solution")
+"""The values of ``EstimateBatch.status``: ``"ok"``, or the kind of error the single
+:func:`planecam.estimate` call raises for that frame (``InvalidInputError``,
+``DegenerateError``, ``NoRealSolutionError``)."""
+
+
+@dataclass(frozen=True, eq=False)
+class EstimateBatch:
+    """Results of :func:`estimate_batch` for T frames, as columns indexed by frame.
+
+    ``f``, ``alpha`` (T,); ``K``, ``R`` (T, 3, 3); ``t``, ``rvecs`` (T, 3) (X_cam = R X + t);
+    ``dist`` (T, 5) (k1, k2, p1, p2, k3); ``principal_point`` (T, 2); ``rms`` (T,) the RMS
+    reprojection error (px, as ``Estimate.reprojection_error``); ``pixel_sigma`` (T,);
+    ``converged`` (T,) bool; ``iterations`` (T,) int (-1 for failed frames); ``std`` a dict of
+    (T,) arrays under the names of ``Estimate.std`` (f, alpha, cx, cy, k1, ..., tz);
+    ``status`` (T,) strings of :data:`BATCH_STATUSES` and ``message`` (T,) the error's message
+    ("" when ok); ``ok`` (T,) bool. Failed frames hold NaN in every float column.
+    :meth:`frame` gives frame i's full :class:`planecam.Estimate` (or raises its error).
+    """
+
+    f: npt.NDArray[np.float64]
+    alpha: npt.NDArray[np.float64]
+    K: npt.NDArray[np.float64]
+    R: npt.NDArray[np.float64]
+    t: npt.NDArray[np.float64]
+    rvecs: npt.NDArray[np.float64]
+    dist: npt.NDArray[np.float64]
+    principal_point: npt.NDArray[np.float64]
+    rms: npt.NDArray[np.float64]
+    pixel_sigma: npt.NDArray[np.float64]
+    converged: npt.NDArray[np.bool_]
+    iterations: npt.NDArray[np.int64]
+    std: dict[str, npt.NDArray[np.float64]]
+    status: npt.NDArray[np.str_]
+    message: npt.NDArray[np.str_]
+    ok: npt.NDArray[np.bool_]
+    _results: Any = field(repr=False)
+
+    def __len__(self) -> int:
+        return len(self.f)
+
+    def frame(self, i: int) -> Estimate:
+        """Frame ``i``'s :class:`planecam.Estimate`, equal to ``planecam.estimate(**frames[i],
+        ...)``; raises the error that call raises when the frame failed (``status[i]`` says
+        which kind)."""
+        n = len(self)
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not -n <= i < n:
+            raise IndexError(f"frame index must be an integer in [-{n}, {n}); got {i!r}")
+        result: Estimate = self._results.frame(int(i) % n)
+        return result
+
+
+def estimate_batch(
+    frames: Sequence[Mapping[str, Any]],
+    principal_point: Sequence[float] | npt.NDArray[np.floating] | None = None,
+    image_size: Sequence[float] | npt.NDArray[np.floating] | None = None,
+    *,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
+    principal_point_sigma: float | None = None,
+    distortion: str | Sequence[float] | npt.NDArray[np.floating] | None = None,
+    distortion_sigma: tuple[float, float] | None = None,
+    fix_alpha: float | None = None,
+    refine: bool = DEFAULT_REFINE,
+    sigma: float | None = None,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+    degeneracy_tol: float = DEFAULT_DEGENERACY_TOL,
+    planarity_tol: float = DEFAULT_PLANARITY_TOL,
+    threads: int | None = None,
+) -> EstimateBatch:
+    """:func:`planecam.estimate` on each of T frames with the same options, in one call.
+
+    ``frames``: a list of dicts, each of what ``estimate`` takes as observations:
+    ``object_points`` / ``image_points``, ``lines``, ``circles``, ``off_plane`` (any of them
+    may be missing or None, as in ``estimate``). The other arguments are ``estimate``'s, shared
+    by every frame. ``threads``: None for all cores (rayon's pool), 1 for the calling thread
+    only, or a number of threads. The GIL is released while the frames are solved.
+
+    Each frame's result equals the single ``estimate`` call's bit for bit. A frame that fails
+    (wrong shape, too few elements, NaN, degenerate, no solution) gets its status and message
+    and NaN columns; it never fails the batch. Raised for the batch as a whole
+    (``InvalidInputError``, argument ``"frames"`` naming the frame where there is one): an
+    empty list, something that is not a list of dicts, a frame key that is not one of the five,
+    and invalid options; ``KeyboardInterrupt`` on Ctrl-C (asked between rounds of frames).
+    """
+    results = _planecam._estimate_batch(
+        frames,
+        principal_point,
+        image_size,
+        alpha=alpha,
+        alpha_sigma=alpha_sigma,
+        principal_point_sigma=principal_point_sigma,
+        distortion=distortion,
+        distortion_sigma=distortion_sigma,
+        fix_alpha=fix_alpha,
+        refine=refine,
+        sigma=sigma,
+        max_iterations=max_iterations,
+        degeneracy_tol=degeneracy_tol,
+        planarity_tol=planarity_tol,
+        threads=threads,
+    )
+    c = results.columns()
+    status = np.array(c["status"], dtype=np.str_)
+    return EstimateBatch(
+        f=c["f"],
+        alpha=c["alpha"],
+        K=c["K"],
+        R=c["R"],
+        t=c["t"],
+        rvecs=c["rvecs"],
+        dist=c["dist"],
+        principal_point=c["principal_point"],
+        rms=c["rms"],
+        pixel_sigma=c["pixel_sigma"],
+        converged=c["converged"],
+        iterations=c["iterations"],
+        std=c["std"],
+        status=status,
+        message=np.array(c["message"], dtype=np.str_),
+        ok=status == "ok",
+        _results=results,
     )

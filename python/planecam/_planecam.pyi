@@ -46,6 +46,9 @@ __all__ = [
     "_calibrate",
     "_calibration_start",
     "_solve_p4p_batch",
+    "_estimate_batch",
+    "_EstimateBatch",
+    "MAX_THREADS",
     "homography",
     "monotonic_radius",
     "paper_setup",
@@ -63,6 +66,7 @@ ALPHA_SIGMA: float
 DISTORTION_SIGMA: list[float]
 PRINCIPAL_POINT_SIGMA_FRACTION: float
 DEFAULT_REFINE: bool
+MAX_THREADS: int
 DEFAULT_MAX_ITERATIONS: int
 DEFAULT_ROBUST_THRESHOLD: float
 DEFAULT_ROBUST_CONFIDENCE: float
@@ -142,6 +146,38 @@ def _solve_p4p_batch(
 ) -> tuple[_F64, _F64, _F64, _F64, _F64, _F64, npt.NDArray[np.int8]]:
     """(f, alpha, R, t, reprojection_error, conditioning, status) for B problems; see
     ``planecam.solve_p4p_batch``."""
+
+@final
+class _EstimateBatch:
+    """The per-frame results of :func:`_estimate_batch` (see ``planecam.estimate_batch``)."""
+
+    def __len__(self) -> int: ...
+    def frame(self, i: int) -> Estimate:
+        """Frame ``i``'s ``Estimate``, or the error its single ``estimate`` call raises."""
+    def columns(self) -> dict[str, Any]:
+        """The results as columns (arrays, a dict of std arrays, lists of status and message
+        strings)."""
+
+def _estimate_batch(
+    frames: Sequence[Any],
+    principal_point: _Pair | None = None,
+    image_size: _Pair | None = None,
+    *,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
+    principal_point_sigma: float | None = None,
+    distortion: str | Sequence[float] | npt.NDArray[np.floating] | None = None,
+    distortion_sigma: tuple[float, float] | None = None,
+    fix_alpha: float | None = None,
+    refine: bool = True,
+    sigma: float | None = None,
+    max_iterations: int = 100,
+    degeneracy_tol: float = ...,
+    planarity_tol: float = ...,
+    threads: int | None = None,
+) -> _EstimateBatch:
+    """``estimate`` on every frame (a dict of its observation arguments) with shared options;
+    see ``planecam.estimate_batch``."""
 
 def _calibrate(
     object_points: Sequence[_ArrayLike],

@@ -3,6 +3,7 @@
 use nalgebra::Vector2;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
+use planecam::batch::{Frame, FramePoints};
 use planecam::estimate::principal_point_prior_sigma;
 use planecam::interrupt::Never;
 use planecam::{AlphaModel, Arg, DistortionModel, Error, EstimateOptions};
@@ -22,7 +23,7 @@ use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera,
 /// with their uncertainty. Immutable; array attributes are fresh copies.
 #[pyclass(frozen, name = "Estimate", module = "planecam")]
 pub struct PyEstimate {
-    inner: planecam::Estimate,
+    pub(crate) inner: planecam::Estimate,
 }
 
 impl HasEstimate for PyEstimate {
@@ -226,6 +227,107 @@ pub(crate) fn principal_point_setup(
     ))
 }
 
+/// `estimate`'s options as given (everything but the observations): the options and the
+/// principal point (shared with `estimate_batch`, so that a batch frame is the single call).
+pub(crate) fn estimate_options(
+    py: Python<'_>,
+    principal_point: Option<&Bound<'_, PyAny>>,
+    image_size: Option<&Bound<'_, PyAny>>,
+    alpha: Option<&Bound<'_, PyAny>>,
+    alpha_sigma: Option<&Bound<'_, PyAny>>,
+    principal_point_sigma: Option<&Bound<'_, PyAny>>,
+    distortion: Option<&Bound<'_, PyAny>>,
+    distortion_sigma: Option<&Bound<'_, PyAny>>,
+    fix_alpha: Option<&Bound<'_, PyAny>>,
+    refine: &Given<'_>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
+    degeneracy_tol: &Given<'_>,
+    planarity_tol: &Given<'_>,
+) -> PyResult<(EstimateOptions, Vector2<f64>)> {
+    let principal_point_sigma =
+        optional_number(py, "principal_point_sigma", principal_point_sigma)?;
+    let distortion_sigma = read_distortion_sigma(py, distortion_sigma)?;
+    let known_pp = principal_point.is_some_and(|p| !p.is_none());
+    let alpha = read_alpha(py, alpha, fix_alpha, alpha_sigma, known_pp)?;
+    let refine = flag(py, "refine", refine, true)?;
+    let sigma = optional_number(py, "sigma", sigma)?;
+    let max_iterations = iterations(py, max_iterations)?;
+    let solve = solve_options(py, degeneracy_tol, planarity_tol)?;
+    let (pp, pp_sigma, size) =
+        principal_point_setup(py, principal_point, image_size, principal_point_sigma)?;
+    let distortion = match distortion {
+        Some(d) => read_distortion_model(py, d)?,
+        None => planecam::estimate::DEFAULT_DISTORTION_MODEL,
+    };
+    let opts = EstimateOptions {
+        alpha,
+        refine,
+        sigma,
+        max_iterations,
+        solve,
+        principal_point_sigma: pp_sigma,
+        distortion,
+        distortion_sigma: distortion_sigma.unwrap_or(planecam::estimate::DEFAULT_DISTORTION_SIGMA),
+        ..EstimateOptions::default()
+    }
+    .with_image_size(size);
+    Ok((opts, pp))
+}
+
+/// One view's observations as `estimate` takes them: object and image points (both or
+/// neither), lines, circles and points off the plane (shared with `estimate_batch`).
+pub(crate) fn read_frame(
+    py: Python<'_>,
+    object_points: Option<&Bound<'_, PyAny>>,
+    image_points: Option<&Bound<'_, PyAny>>,
+    lines: Option<&Bound<'_, PyAny>>,
+    circles: Option<&Bound<'_, PyAny>>,
+    off_plane: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Frame> {
+    let elements = read_elements(py, lines, circles, off_plane)?;
+    let (object_points, image_points) = (
+        object_points.filter(|o| !o.is_none()),
+        image_points.filter(|o| !o.is_none()),
+    );
+    let (object, image) = match (object_points, image_points) {
+        (Some(o), Some(i)) => (read_object_points(py, o)?, read_image_points(py, i)?),
+        (None, None) if !elements.is_empty() => (ObjectArray::Plane(Vec::new()), Vec::new()),
+        (o, _) => {
+            let arg = if o.is_none() {
+                Arg::ObjectPoints
+            } else {
+                Arg::ImagePoints
+            };
+            return Err(to_py_err(
+                py,
+                Error::InvalidValue {
+                    arg,
+                    problem: "is needed: pass object_points and image_points, or lines / circles / off_plane (or both)".into(),
+                },
+            ));
+        }
+    };
+    let points = match object {
+        ObjectArray::Plane(p) => FramePoints::Plane(p),
+        ObjectArray::Space(_) if !elements.is_empty() => {
+            return Err(to_py_err(
+                py,
+                Error::InvalidValue {
+                    arg: Arg::ObjectPoints,
+                    problem: "must be (N, 2) plane coordinates together with lines, circles or off_plane (3-D points off the plane go in off_plane)".into(),
+                },
+            ));
+        }
+        ObjectArray::Space(p) => FramePoints::Space(p),
+    };
+    Ok(Frame {
+        points,
+        image,
+        elements,
+    })
+}
+
 /// f, alpha, R, t and, under priors, the principal point and distortion from N >= 4 coplanar
 /// points (see planecam.estimate).
 #[pyfunction]
@@ -254,81 +356,27 @@ fn estimate(
     circles: Option<&Bound<'_, PyAny>>,
     off_plane: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyEstimate> {
-    let principal_point_sigma =
-        optional_number(py, "principal_point_sigma", principal_point_sigma)?;
-    let distortion_sigma = read_distortion_sigma(py, distortion_sigma)?;
-    let known_pp = principal_point.is_some_and(|p| !p.is_none());
-    let alpha = read_alpha(py, alpha, fix_alpha, alpha_sigma, known_pp)?;
-    let refine = flag(py, "refine", &refine, true)?;
-    let sigma = optional_number(py, "sigma", sigma)?;
-    let max_iterations = iterations(py, max_iterations)?;
-    let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
-    let elements = read_elements(py, lines, circles, off_plane)?;
-    let (object_points, image_points) = (
-        object_points.filter(|o| !o.is_none()),
-        image_points.filter(|o| !o.is_none()),
-    );
-    let (object, image) = match (object_points, image_points) {
-        (Some(o), Some(i)) => (read_object_points(py, o)?, read_image_points(py, i)?),
-        (None, None) if !elements.is_empty() => (ObjectArray::Plane(Vec::new()), Vec::new()),
-        (o, _) => {
-            let arg = if o.is_none() {
-                Arg::ObjectPoints
-            } else {
-                Arg::ImagePoints
-            };
-            return Err(to_py_err(
-                py,
-                Error::InvalidValue {
-                    arg,
-                    problem: "is needed: pass object_points and image_points, or lines / circles / off_plane (or both)".into(),
-                },
-            ));
-        }
-    };
-    if !elements.is_empty() {
-        if let ObjectArray::Space(_) = object {
-            return Err(to_py_err(
-                py,
-                Error::InvalidValue {
-                    arg: Arg::ObjectPoints,
-                    problem: "must be (N, 2) plane coordinates together with lines, circles or off_plane (3-D points off the plane go in off_plane)".into(),
-                },
-            ));
-        }
-    }
-    let (pp, pp_sigma, size) =
-        principal_point_setup(py, principal_point, image_size, principal_point_sigma)?;
-    let distortion = match distortion {
-        Some(d) => read_distortion_model(py, d)?,
-        None => planecam::estimate::DEFAULT_DISTORTION_MODEL,
-    };
-    let opts = EstimateOptions {
+    let (opts, pp) = estimate_options(
+        py,
+        principal_point,
+        image_size,
         alpha,
-        refine,
+        alpha_sigma,
+        principal_point_sigma,
+        distortion,
+        distortion_sigma,
+        fix_alpha,
+        &refine,
         sigma,
         max_iterations,
-        solve,
-        principal_point_sigma: pp_sigma,
-        distortion,
-        distortion_sigma: distortion_sigma.unwrap_or(planecam::estimate::DEFAULT_DISTORTION_SIGMA),
-        ..EstimateOptions::default()
-    }
-    .with_image_size(size);
+        &degeneracy_tol,
+        &planarity_tol,
+    )?;
+    let frame = read_frame(py, object_points, image_points, lines, circles, off_plane)?;
     // Ctrl-C is honoured between refinement steps (planecam::interrupt).
     let signals = Signals::default();
-    let result = run(py, image.len(), || match &object {
-        ObjectArray::Plane(points) if !elements.is_empty() => planecam::estimate(
-            planecam::ObjectPoints::Field {
-                points,
-                elements: &elements,
-            },
-            &image,
-            pp,
-            &opts,
-            &signals,
-        ),
-        _ => planecam::estimate(object.points(), &image, pp, &opts, &signals),
+    let result = run(py, frame.image.len(), || {
+        planecam::estimate(frame.observations(), &frame.image, pp, &opts, &signals)
     })?;
     finish(py, &signals, result).map(|inner| PyEstimate { inner })
 }

@@ -14,6 +14,7 @@ mod elements;
 mod errors;
 mod estimate;
 mod experiment;
+mod frames;
 mod geometry;
 mod options;
 mod result;
@@ -30,6 +31,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     experiment::register(m)?;
     geometry::register(m)?;
     batch::register(m)?;
+    frames::register(m)?;
     robust::register(m)?;
     calibrate::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;

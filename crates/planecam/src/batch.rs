@@ -4,6 +4,13 @@
 //!
 //! Every problem is solved by [`crate::solve::solve_p4p`], the same code as
 //! a single call, so a batch row equals the single solve of that row bit for bit.
+//!
+//! [`frames`]: the same for [`crate::estimate`] over frames of any kind (points, lines,
+//! circles, points off the plane): [`estimate_batch`], one result or error per frame.
+
+pub mod frames;
+
+pub use frames::{estimate_batch, map_frames, Frame, FramePoints, MAX_THREADS};
 
 use nalgebra::{Vector2, Vector3};
 
@@ -40,6 +47,18 @@ pub enum Status {
     Degenerate = 2,
     /// See [`ErrorKind::NoRealSolution`].
     NoRealSolution = 3,
+}
+
+impl Status {
+    /// The status as the Python columns spell it (`estimate_batch`'s `status`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::InvalidInput => "invalid_input",
+            Status::Degenerate => "degenerate",
+            Status::NoRealSolution => "no_real_solution",
+        }
+    }
 }
 
 impl From<ErrorKind> for Status {

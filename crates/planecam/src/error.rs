@@ -64,6 +64,8 @@ pub enum Arg {
     Circles,
     /// Points off the plane (3-D, in the plane's frame) and their pixels.
     OffPlane,
+    /// The frames of a batch ([`crate::batch::estimate_batch`]), each one view's observations.
+    Frames,
 }
 
 impl Arg {
@@ -100,6 +102,7 @@ impl Arg {
             Arg::Lines => "lines",
             Arg::Circles => "circles",
             Arg::OffPlane => "off_plane",
+            Arg::Frames => "frames",
         }
     }
 }

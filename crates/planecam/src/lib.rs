@@ -48,7 +48,7 @@ pub mod sim;
 pub mod solve;
 pub mod solvers;
 
-pub use batch::{solve_batch, Status};
+pub use batch::{estimate_batch, solve_batch, Status};
 pub use camera::{Camera, Distortion, Intrinsics};
 pub use checks::{MAX_COORDINATE, MIN_SPAN};
 pub use degeneracy::DEFAULT_DEGENERACY_TOL;

@@ -1,0 +1,330 @@
+//! `_estimate_batch`: `estimate` over many frames (`planecam::batch::estimate_batch`; the
+//! threads, the rounds and the per-frame errors live in the core). Conversion only: the
+//! options are read once as `estimate` reads them, each frame's dict as `estimate` reads its
+//! observations, and the results are written as columns. `planecam.estimate_batch`
+//! (python/planecam/_batch.py) wraps the object returned here.
+//!
+//! Which problems raise and which stay in a frame's row: the list itself (not a list, empty),
+//! the options and a frame that is not a dict or has an unknown key raise (naming the frame);
+//! everything inside a frame's arrays (shapes, counts, NaN, degenerate or unsolvable
+//! configurations) is that frame's status and message.
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::IntoPyArray;
+use planecam::batch::{Frame, Status, MAX_THREADS};
+use planecam::estimate::PARAM_NAMES;
+use planecam::{Arg, Error, Estimate};
+use pyo3::exceptions::PyIndexError;
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyList, PyString, PyType};
+
+use crate::errors::to_py_err;
+use crate::estimate::{estimate_options, read_frame, PyEstimate};
+use crate::options::{finish, guard, whole, Given, Signals};
+
+static PLANECAM_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+/// The keys a frame's dict may have: `estimate`'s observation arguments.
+const FRAME_KEYS: [&str; 5] = [
+    "object_points",
+    "image_points",
+    "lines",
+    "circles",
+    "off_plane",
+];
+
+/// One frame's outcome: its estimate, or its status and the error the single call raises.
+type Outcome = Result<Estimate, (Status, PyErr)>;
+
+/// The results of `_estimate_batch`: per frame the estimate or the error (`frame(i)`), and
+/// all of them as columns (`columns()`).
+#[pyclass(frozen, name = "_EstimateBatch", module = "planecam._planecam")]
+pub struct PyEstimateBatch {
+    outcomes: Vec<Outcome>,
+}
+
+/// Frame `index` is not a dict of the frame keys.
+fn invalid_frame(py: Python<'_>, index: usize, problem: String) -> PyErr {
+    to_py_err(
+        py,
+        Error::InvalidElement {
+            arg: Arg::Frames,
+            index,
+            problem,
+        },
+    )
+}
+
+fn invalid_frames(py: Python<'_>, problem: String) -> PyErr {
+    to_py_err(
+        py,
+        Error::InvalidValue {
+            arg: Arg::Frames,
+            problem,
+        },
+    )
+}
+
+/// The frames' dicts, each read as `estimate` reads its observations: a frame's own problem
+/// becomes its outcome (Err), a frame that is not a dict of known keys raises.
+fn read_frames(py: Python<'_>, frames: &Bound<'_, PyAny>) -> PyResult<Vec<PyResult<Frame>>> {
+    if frames.is_instance_of::<PyString>() || frames.is_instance_of::<PyDict>() {
+        return Err(invalid_frames(
+            py,
+            "must be a list of frames, each a dict of what estimate takes (object_points, image_points, lines, circles, off_plane)".into(),
+        ));
+    }
+    let items = frames.try_iter().map_err(|_| {
+        invalid_frames(
+            py,
+            "must be a list of frames, each a dict of what estimate takes (object_points, image_points, lines, circles, off_plane)".into(),
+        )
+    })?;
+    let planecam_error = PLANECAM_ERROR.import(py, "planecam._errors", "PlanecamError")?;
+    let mut out = Vec::new();
+    for (i, item) in items.enumerate() {
+        let item = item?;
+        let dict = item.cast::<PyDict>().map_err(|_| {
+            invalid_frame(
+                py,
+                i,
+                format!(
+                    "must be a dict of what estimate takes (object_points, image_points, lines, circles, off_plane); got {}",
+                    item.get_type().name().map_or_else(|_| "?".into(), |n| n.to_string())
+                ),
+            )
+        })?;
+        let mut given: [Option<Bound<'_, PyAny>>; 5] = Default::default();
+        for (key, value) in dict.iter() {
+            let slot = key.cast::<PyString>().ok().and_then(|k| {
+                k.to_cow()
+                    .ok()
+                    .and_then(|k| FRAME_KEYS.iter().position(|n| *n == k))
+            });
+            match slot {
+                Some(s) => given[s] = Some(value),
+                None => {
+                    return Err(invalid_frame(
+                        py,
+                        i,
+                        format!(
+                            "has the key {}, which estimate_batch does not take per frame: a frame's keys are {} (the options are shared by all frames)",
+                            key.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
+                            FRAME_KEYS.join(", ")
+                        ),
+                    ))
+                }
+            }
+        }
+        let [object_points, image_points, lines, circles, off_plane] = &given;
+        let frame = read_frame(
+            py,
+            object_points.as_ref(),
+            image_points.as_ref(),
+            lines.as_ref(),
+            circles.as_ref(),
+            off_plane.as_ref(),
+        );
+        match frame {
+            Err(e) if !e.is_instance(py, planecam_error) => return Err(e),
+            other => out.push(other),
+        }
+    }
+    Ok(out)
+}
+
+/// `estimate` on every frame of `frames` (a list of dicts of its observation arguments) with
+/// the same options, on `threads` threads (None: all cores); see planecam.estimate_batch.
+#[pyfunction]
+#[pyo3(signature = (frames, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=Given::ABSENT, sigma=None, max_iterations=None, degeneracy_tol=Given::ABSENT, planarity_tol=Given::ABSENT, threads=None))]
+#[pyo3(
+    text_signature = "(frames, principal_point=None, image_size=None, *, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, distortion_sigma=None, fix_alpha=None, refine=True, sigma=None, max_iterations=100, degeneracy_tol=1e-06, planarity_tol=0.0001, threads=None)"
+)]
+fn _estimate_batch(
+    py: Python<'_>,
+    frames: &Bound<'_, PyAny>,
+    principal_point: Option<&Bound<'_, PyAny>>,
+    image_size: Option<&Bound<'_, PyAny>>,
+    alpha: Option<&Bound<'_, PyAny>>,
+    alpha_sigma: Option<&Bound<'_, PyAny>>,
+    principal_point_sigma: Option<&Bound<'_, PyAny>>,
+    distortion: Option<&Bound<'_, PyAny>>,
+    distortion_sigma: Option<&Bound<'_, PyAny>>,
+    fix_alpha: Option<&Bound<'_, PyAny>>,
+    refine: Given<'_>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
+    degeneracy_tol: Given<'_>,
+    planarity_tol: Given<'_>,
+    threads: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyEstimateBatch> {
+    guard(py, "estimate_batch", || {
+        let (opts, pp) = estimate_options(
+            py,
+            principal_point,
+            image_size,
+            alpha,
+            alpha_sigma,
+            principal_point_sigma,
+            distortion,
+            distortion_sigma,
+            fix_alpha,
+            &refine,
+            sigma,
+            max_iterations,
+            &degeneracy_tol,
+            &planarity_tol,
+        )?;
+        let what = format!("None (all cores) or a whole number of threads in [1, {MAX_THREADS}]");
+        let threads: usize = whole(py, "threads", threads, 0, (1, MAX_THREADS as i128), &what)?;
+        let read = read_frames(py, frames)?;
+        if read.is_empty() {
+            // The core's error for an empty batch.
+            let e = planecam::estimate_batch(&[], pp, &opts, threads, &planecam::interrupt::Never);
+            return Err(to_py_err(py, e.err().unwrap_or(Error::Interrupted)));
+        }
+        let mut good = Vec::with_capacity(read.len());
+        let mut slots = Vec::with_capacity(read.len());
+        for r in read {
+            match r {
+                Ok(frame) => {
+                    slots.push(None);
+                    good.push(frame);
+                }
+                Err(e) => slots.push(Some(e)),
+            }
+        }
+        let solved = if good.is_empty() {
+            Vec::new()
+        } else {
+            // Ctrl-C is honoured between rounds of frames (planecam::interrupt).
+            let signals = Signals::default();
+            let result =
+                py.detach(|| planecam::estimate_batch(&good, pp, &opts, threads, &signals));
+            finish(py, &signals, result)?
+        };
+        let mut solved = solved.into_iter();
+        let outcomes = slots
+            .into_iter()
+            .map(|slot| match slot {
+                Some(e) => Err((Status::InvalidInput, e)),
+                None => match solved
+                    .next()
+                    .expect("the core returns one outcome per frame")
+                {
+                    Ok(e) => Ok(e),
+                    Err(e) => Err((Status::from(e.kind()), to_py_err(py, e))),
+                },
+            })
+            .collect();
+        Ok(PyEstimateBatch { outcomes })
+    })
+}
+
+#[pymethods]
+impl PyEstimateBatch {
+    fn __len__(&self) -> usize {
+        self.outcomes.len()
+    }
+
+    /// Frame `i`'s result: the `Estimate` the single `estimate` call returns, or the error it
+    /// raises.
+    fn frame(&self, py: Python<'_>, i: usize) -> PyResult<PyEstimate> {
+        match self.outcomes.get(i) {
+            Some(Ok(e)) => Ok(PyEstimate { inner: e.clone() }),
+            Some(Err((_, err))) => Err(err.clone_ref(py)),
+            None => Err(PyIndexError::new_err(format!(
+                "frame {i} is out of range: the batch has {} frames",
+                self.outcomes.len()
+            ))),
+        }
+    }
+
+    /// The results as columns: f, alpha, pixel_sigma, rms (T,), K, R (T, 3, 3), t, rvecs
+    /// (T, 3), dist (T, 5), principal_point (T, 2), converged (T,) bool, iterations (T,),
+    /// std {name: (T,)}, status and message (lists of T strings); NaN rows for failed frames.
+    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.outcomes.len();
+        let nan = f64::NAN;
+        let mut f = Array1::from_elem(n, nan);
+        let mut alpha = Array1::from_elem(n, nan);
+        let mut rms = Array1::from_elem(n, nan);
+        let mut pixel_sigma = Array1::from_elem(n, nan);
+        let mut k = Array3::from_elem((n, 3, 3), nan);
+        let mut r = Array3::from_elem((n, 3, 3), nan);
+        let mut t = Array2::from_elem((n, 3), nan);
+        let mut rvecs = Array2::from_elem((n, 3), nan);
+        let mut dist = Array2::from_elem((n, 5), nan);
+        let mut pp = Array2::from_elem((n, 2), nan);
+        let mut std = Array2::from_elem((PARAM_NAMES.len(), n), nan);
+        let mut converged = Array1::from_elem(n, false);
+        let mut iterations = Array1::<i64>::from_elem(n, -1);
+        let status = PyList::empty(py);
+        let message = PyList::empty(py);
+        for (i, outcome) in self.outcomes.iter().enumerate() {
+            match outcome {
+                Ok(e) => {
+                    f[i] = e.intrinsics.f;
+                    alpha[i] = e.intrinsics.alpha;
+                    rms[i] = e.reprojection_rms;
+                    pixel_sigma[i] = e.pixel_sigma;
+                    let km = e.intrinsics.k();
+                    let rv = e.rvec();
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            k[(i, a, b)] = km[(a, b)];
+                            r[(i, a, b)] = e.rotation[(a, b)];
+                        }
+                        t[(i, a)] = e.translation[a];
+                        rvecs[(i, a)] = rv[a];
+                    }
+                    for (j, d) in e.distortion.to_array().into_iter().enumerate() {
+                        dist[(i, j)] = d;
+                    }
+                    pp[(i, 0)] = e.intrinsics.cx;
+                    pp[(i, 1)] = e.intrinsics.cy;
+                    for (j, s) in e.std().into_iter().enumerate() {
+                        std[(j, i)] = s;
+                    }
+                    converged[i] = e.converged;
+                    iterations[i] = e.iterations as i64;
+                    status.append(Status::Ok.name())?;
+                    message.append("")?;
+                }
+                Err((s, err)) => {
+                    status.append(s.name())?;
+                    message.append(err.value(py).str()?)?;
+                }
+            }
+        }
+        let d = PyDict::new(py);
+        d.set_item("f", f.into_pyarray(py))?;
+        d.set_item("alpha", alpha.into_pyarray(py))?;
+        d.set_item("K", k.into_pyarray(py))?;
+        d.set_item("R", r.into_pyarray(py))?;
+        d.set_item("t", t.into_pyarray(py))?;
+        d.set_item("rvecs", rvecs.into_pyarray(py))?;
+        d.set_item("dist", dist.into_pyarray(py))?;
+        d.set_item("principal_point", pp.into_pyarray(py))?;
+        d.set_item("rms", rms.into_pyarray(py))?;
+        d.set_item("pixel_sigma", pixel_sigma.into_pyarray(py))?;
+        d.set_item("converged", converged.into_pyarray(py))?;
+        d.set_item("iterations", iterations.into_pyarray(py))?;
+        let stds = PyDict::new(py);
+        for (j, name) in PARAM_NAMES.iter().enumerate() {
+            stds.set_item(*name, std.row(j).to_owned().into_pyarray(py))?;
+        }
+        d.set_item("std", stds)?;
+        d.set_item("status", status)?;
+        d.set_item("message", message)?;
+        Ok(d)
+    }
+}
+
+/// Registers `_estimate_batch` and its result class.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyEstimateBatch>()?;
+    m.add_function(wrap_pyfunction!(_estimate_batch, m)?)?;
+    m.add("MAX_THREADS", MAX_THREADS)
+}

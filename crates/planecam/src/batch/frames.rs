@@ -1,0 +1,255 @@
+//! Many independent frames through [`crate::estimate`]: [`estimate_batch`], one result or
+//! typed error per frame, never one error for the whole batch because of one frame.
+//!
+//! Each frame is solved by the same call as a single [`crate::estimate`] (the same
+//! observations, principal point and options), so a frame's result equals the single call's
+//! bit for bit; only the scheduling differs. The frames run on `threads` threads of a rayon
+//! pool (feature `parallel`): rayon's global pool (all cores) for `threads == 0`, the calling
+//! thread alone for 1, a pool of that many threads otherwise. The interrupt is asked on the
+//! calling thread between rounds of frames (as [`super::solve_batch`] does between rounds of
+//! chunks), so it need not be `Sync`.
+
+use nalgebra::{Vector2, Vector3};
+
+use crate::error::{Arg, Error, Result};
+use crate::estimate::{estimate, Estimate, EstimateOptions};
+use crate::interrupt::{Interrupt, Never, Throttle};
+use crate::observations::{Elements, ObjectPoints};
+
+/// The object points of one frame, owned: plane coordinates or coplanar 3-D points (as
+/// [`ObjectPoints::Plane`] and [`ObjectPoints::Space`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum FramePoints {
+    Plane(Vec<Vector2<f64>>),
+    Space(Vec<Vector3<f64>>),
+}
+
+/// One frame of a batch, owned: its object points with their pixels, and its lines, circles
+/// and points off the plane (empty when there are none).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub points: FramePoints,
+    /// One pixel per object point.
+    pub image: Vec<Vector2<f64>>,
+    pub elements: Elements,
+}
+
+impl Frame {
+    /// The frame as the single estimators take it: [`ObjectPoints::Field`] when it has
+    /// elements (its points must then be plane coordinates), else its points alone.
+    pub fn observations(&self) -> ObjectPoints<'_> {
+        match &self.points {
+            FramePoints::Plane(points) if !self.elements.is_empty() => ObjectPoints::Field {
+                points,
+                elements: &self.elements,
+            },
+            FramePoints::Plane(points) => ObjectPoints::Plane(points),
+            FramePoints::Space(points) => ObjectPoints::Space(points),
+        }
+    }
+}
+
+/// Frames per thread in one round of parallel work: the interrupt is asked between rounds
+/// (a frame of ten lines takes about 0.1 to 0.5 ms, so a round takes milliseconds), and the
+/// threads wait for the round's slowest frame at its end.
+pub const FRAMES_PER_ROUND_PER_THREAD: usize = 32;
+
+/// The most threads a batch may be asked for.
+pub const MAX_THREADS: usize = 1024;
+
+/// `solve` on every item, each outcome kept apart: on `threads` threads (0: rayon's global
+/// pool, 1: the calling thread), in rounds between which `interrupt` is asked (on the calling
+/// thread). Returns [`Error::Interrupted`] when it says stop, and an error for a `threads`
+/// above [`MAX_THREADS`] or a pool that cannot be built; the items' errors stay in their rows.
+pub fn map_frames<F, T, S>(
+    items: &[F],
+    threads: usize,
+    interrupt: &dyn Interrupt,
+    solve: S,
+) -> Result<Vec<Result<T>>>
+where
+    F: Sync,
+    T: Send,
+    S: Fn(&F) -> Result<T> + Sync,
+{
+    if threads > MAX_THREADS {
+        return Err(Error::InvalidOption {
+            option: "threads",
+            problem: format!(
+                "must be 0 (all cores) or a number of threads up to {MAX_THREADS}; got {threads}"
+            ),
+        });
+    }
+    let mut throttle = Throttle::new(interrupt);
+    #[cfg(feature = "parallel")]
+    if threads != 1 && items.len() > 1 {
+        return parallel(items, threads, &mut throttle, &solve);
+    }
+    let mut out = Vec::with_capacity(items.len());
+    for item in items {
+        throttle.check()?;
+        out.push(solve(item));
+    }
+    Ok(out)
+}
+
+#[cfg(feature = "parallel")]
+fn parallel<F, T, S>(
+    items: &[F],
+    threads: usize,
+    throttle: &mut Throttle<'_>,
+    solve: &S,
+) -> Result<Vec<Result<T>>>
+where
+    F: Sync,
+    T: Send,
+    S: Fn(&F) -> Result<T> + Sync,
+{
+    use rayon::prelude::*;
+    let pool = match threads {
+        0 => None,
+        n => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| Error::InvalidOption {
+                    option: "threads",
+                    problem: format!("could not start {n} threads ({e})"),
+                })?,
+        ),
+    };
+    let width = pool
+        .as_ref()
+        .map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
+    let round = FRAMES_PER_ROUND_PER_THREAD * width.max(1);
+    let mut out: Vec<Option<Result<T>>> = (0..items.len()).map(|_| None).collect();
+    for (these, slots) in items.chunks(round).zip(out.chunks_mut(round)) {
+        throttle.check()?;
+        let mut fill = || {
+            these
+                .par_iter()
+                .zip(slots.par_iter_mut())
+                .for_each(|(item, slot)| *slot = Some(solve(item)));
+        };
+        match &pool {
+            Some(p) => p.install(fill),
+            None => fill(),
+        }
+    }
+    const FILLED: &str = "every round fills all of its slots";
+    Ok(out.into_iter().map(|o| o.expect(FILLED)).collect())
+}
+
+/// Checks what is shared by every frame of a batch, once: at least one frame, the principal
+/// point and the options (a problem there would fail every frame alike).
+fn check_shared(count: usize, pp: &Vector2<f64>, opts: &EstimateOptions) -> Result<()> {
+    if count == 0 {
+        return Err(Error::InvalidValue {
+            arg: Arg::Frames,
+            problem: "is empty: pass a list of at least one frame (a dict of what estimate takes)"
+                .into(),
+        });
+    }
+    crate::camera::check_principal_point(pp)?;
+    opts.solve.check()?;
+    opts.check()
+}
+
+/// [`crate::estimate`] on every frame with the same principal point and options: one result
+/// or error per frame, in order, each equal to the single call's. Errors as a whole only for
+/// what every frame shares (no frame, a non-finite principal point, invalid options or
+/// `threads`) and for [`Error::Interrupted`]; see [`map_frames`] for `threads` and
+/// `interrupt`.
+pub fn estimate_batch(
+    frames: &[Frame],
+    pp: Vector2<f64>,
+    opts: &EstimateOptions,
+    threads: usize,
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<Result<Estimate>>> {
+    check_shared(frames.len(), &pp, opts)?;
+    // Each frame runs without an interrupt of its own: it is asked between rounds.
+    map_frames(frames, threads, interrupt, |frame| {
+        estimate(frame.observations(), &frame.image, pp, opts, &Never)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Intrinsics;
+    use crate::error::ErrorKind;
+    use crate::rotation::rvec_to_rotation;
+
+    fn frame(tilt: f64) -> Frame {
+        let cam = Intrinsics {
+            f: 800.0,
+            alpha: 1.0,
+            cx: 319.5,
+            cy: 239.5,
+        };
+        let r = rvec_to_rotation(&Vector3::new(tilt, -0.2, 0.05));
+        let t = Vector3::new(-0.4, -0.3, 4.0);
+        let object: Vec<Vector2<f64>> = (0..12)
+            .map(|i| Vector2::new((i % 4) as f64 * 0.3, (i / 4) as f64 * 0.3 + 0.01 * i as f64))
+            .collect();
+        let image = object
+            .iter()
+            .map(|p| cam.project(&(r * Vector3::new(p.x, p.y, 0.0) + t)).unwrap())
+            .collect();
+        Frame {
+            points: FramePoints::Plane(object),
+            image,
+            elements: Elements::default(),
+        }
+    }
+
+    #[test]
+    fn every_frame_equals_the_single_call_on_any_number_of_threads() {
+        let mut frames: Vec<Frame> = (0..40).map(|i| frame(0.3 + 0.01 * i as f64)).collect();
+        frames[7].image[3].x = f64::NAN;
+        frames[11].image.truncate(3);
+        frames[11].points = FramePoints::Plane(vec![Vector2::zeros(); 3]);
+        let pp = Vector2::new(319.5, 239.5);
+        let opts = EstimateOptions::default();
+        for threads in [0, 1, 2, 3] {
+            let out = estimate_batch(&frames, pp, &opts, threads, &Never).unwrap();
+            assert_eq!(out.len(), frames.len());
+            for (i, (f, r)) in frames.iter().zip(&out).enumerate() {
+                let single = estimate(f.observations(), &f.image, pp, &opts, &Never);
+                assert_eq!(&single, r, "frame {i} on {threads} threads");
+            }
+            assert_eq!(out[7].as_ref().unwrap_err().kind(), ErrorKind::InvalidInput);
+            assert_eq!(
+                out[11].as_ref().unwrap_err().kind(),
+                ErrorKind::InvalidInput
+            );
+            assert!(out[0].is_ok());
+        }
+    }
+
+    #[test]
+    fn shared_problems_fail_the_batch_and_an_interrupt_stops_it() {
+        let pp = Vector2::new(319.5, 239.5);
+        let opts = EstimateOptions::default();
+        let err = estimate_batch(&[], pp, &opts, 0, &Never).unwrap_err();
+        assert!(err.to_string().starts_with("frames is empty"), "{err}");
+        let frames = vec![frame(0.4); 3];
+        let nan = Vector2::new(f64::NAN, 0.0);
+        assert_eq!(
+            estimate_batch(&frames, nan, &opts, 0, &Never)
+                .unwrap_err()
+                .kind(),
+            ErrorKind::InvalidInput
+        );
+        let err = estimate_batch(&frames, pp, &opts, MAX_THREADS + 1, &Never).unwrap_err();
+        assert!(err.to_string().contains("threads"), "{err}");
+        let stop = || true;
+        for threads in [1, 2] {
+            assert_eq!(
+                estimate_batch(&frames, pp, &opts, threads, &stop),
+                Err(Error::Interrupted)
+            );
+        }
+    }
+}
