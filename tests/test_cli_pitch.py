@@ -195,3 +195,92 @@ def test_images_without_opencv_names_the_extra(
     f.write_text("{}")
     code = main(["pitch", str(f), "--images", str(tmp_path), "--out", str(tmp_path / "o")])
     assert code == 2 and "pip install 'planecam[detect]'" in capsys.readouterr().err
+
+
+def bad_folder(folder: Path, frames: list[PitchObservations]) -> list[Path]:
+    """The frames' annotations with bad files in between: two lines only, a line with one
+    point, not JSON, an unknown element (a warning), an empty annotation, a NaN coordinate."""
+    paths = write_folder(folder, frames)
+    ann = [json.loads(p.read_text()) for p in paths[:4]]
+    first = next(iter(ann[1]))
+    bad = {
+        "b0_two_lines.json": json.dumps(dict(list(ann[0].items())[:2])),
+        "b1_one_point.json": json.dumps({**ann[1], first: ann[1][first][:1]}),
+        "b2_not_json.json": "{not json",
+        "b3_unknown.json": json.dumps({**ann[2], "Stand roof": [{"x": 0.1, "y": 0.2}] * 2}),
+        "b4_empty.json": "{}",
+        "b5_nan.json": json.dumps({**ann[3], first: [{"x": float("nan"), "y": 0.5}] * 2}),
+    }
+    for name, text in bad.items():
+        (folder / name).write_text(text)
+        paths.append(folder / name)
+    return sorted(paths)
+
+
+@needs_lines
+@pytest.mark.parametrize("chunk", [1, 4, 512])
+def test_batched_folder_output_is_the_frame_by_frame_output(
+    tmp_path: Path, frames: list[PitchObservations], chunk: int
+) -> None:
+    """The default path (solve_frames over chunks, through estimate_batch) prints and writes
+    exactly what solving each frame alone with solve_frame does, bad frames listed the same."""
+    files = bad_folder(tmp_path / "ann", frames)
+    outputs = {}
+    for name, kwargs in [("batched", {"chunk": chunk}), ("single", {"solver": solve_frame})]:
+        stdout, stderr = io.StringIO(), io.StringIO()
+        code = run_frames(
+            files, (960, 540), soccer_pitch(), tmp_path / name, None,
+            stdout=stdout, stderr=stderr, **kwargs,  # type: ignore[arg-type]
+        )  # fmt: skip
+        written = {p.name: p.read_bytes() for p in sorted((tmp_path / name).iterdir())}
+        outputs[name] = (code, stdout.getvalue(), stderr.getvalue(), written)
+    assert outputs["batched"] == outputs["single"]
+    code, out, err, written = outputs["batched"]
+    assert code == 0 and out.count("f = ") == len(frames) + 1  # b3 solves, with a warning
+    assert "5 of 12 frames failed" in err and "b3_unknown.json: skipped 1 element" in err
+    for name in ("b0_two_lines", "b1_one_point", "b2_not_json", "b4_empty", "b5_nan"):
+        assert f"  {name}.json: " in err
+    assert "b4_empty.json: InvalidInputError: the frame has no usable element" in err
+    assert len([n for n in written if n.startswith("camera_")]) == len(frames) + 1
+
+
+def test_camera_json_is_json_dumps_with_indent(frames: list[PitchObservations]) -> None:
+    from planecam.cli.pitch import camera_json
+
+    for o in frames:
+        tr = o.truth
+        assert tr is not None
+        js = pc.pitch.soccernet_camera(tr.K, tr.R, tr.t, tr.dist, tr.image_size)
+        assert camera_json(js) == json.dumps(js, indent=4)
+    odd = {"a": float("nan"), "b": [float("inf"), -float("inf"), -0.0, 1e-300], "c": []}
+    assert camera_json(odd) == json.dumps(odd, indent=4)
+    assert camera_json({}) == json.dumps({}, indent=4)
+    other = {"n": 3, "s": "x", "l": [1, 2.0], "d": {"x": 1.0}}  # not floats: json.dumps
+    assert camera_json(other) == json.dumps(other, indent=4)
+
+
+def test_annotation_pixels_fast_path_equals_the_point_by_point_reading(
+    frames: list[PitchObservations],
+) -> None:
+    from planecam.pitch._observations import _pixels, _pixels_fast
+
+    for o in frames:
+        for name, points in o.to_soccernet().items():
+            fast = _pixels_fast(points, (960, 540))
+            assert fast is not None
+            # The point by point reading (what _pixels does when the fast path declines).
+            slow = np.array([[p["x"] * 959, p["y"] * 539] for p in points])
+            np.testing.assert_array_equal(fast, slow)
+            np.testing.assert_array_equal(_pixels(name, points, (960, 540)), slow)
+    for declined in (
+        [{"x": 0.1, "y": True}],
+        [{"x": 0.1}],
+        [{"x": 0.1, "y": 2.0}],
+        [{"x": float("nan"), "y": 0.1}],
+        [[0.1, 0.2]],
+        [{"x": "0.1", "y": 0.2}],
+    ):
+        assert _pixels_fast(declined, (960, 540)) is None
+        with pytest.raises(pc.InvalidInputError, match="element 'e'"):
+            _pixels("e", declined, (960, 540))
+    np.testing.assert_array_equal(_pixels_fast([{"x": 0, "y": 1}], (960, 540)), [[0.0, 539.0]])

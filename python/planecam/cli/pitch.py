@@ -1,9 +1,12 @@
 """``planecam pitch``: cameras of sports frames from annotations of the field's lines, circles
 and goals (SoccerNet's JSON format), written as SoccerNet camera JSONs and a CSV.
 
-Each frame goes through :func:`planecam.pitch.solve_frame`; a frame that fails is listed with
-its reason and the run goes on. Exit codes as the other commands: 0 when at least one frame was
-solved, 2 (bad input) when the input is unusable or every frame failed.
+The frames are read and solved in chunks of :data:`CHUNK` files, each chunk through one
+:func:`planecam.pitch.solve_frames` call (``planecam.estimate_batch``: all cores, the GIL
+released), with the same results as :func:`planecam.pitch.solve_frame` frame by frame; a frame
+that fails is listed with its reason and the run goes on. Exit codes as the other commands: 0
+when at least one frame was solved, 2 (bad input) when the input is unusable or every frame
+failed.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import math
 import sys
 import warnings
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -32,7 +36,7 @@ from ..pitch import (
     read_soccernet_annotation,
     soccer_pitch,
     soccernet_camera,
-    solve_frame,
+    solve_frames,
     tennis_court,
 )
 from ..pitch._soccernet import project_polylines, sample_polylines
@@ -50,6 +54,10 @@ CSV_COLUMNS = [
 ]  # fmt: skip
 
 Solver = Callable[[PitchObservations], FrameSolution]
+
+CHUNK = 512
+"""Annotation files read and solved together (one ``estimate_batch`` call): enough frames to
+keep every core busy, few enough that the progress bar moves and memory stays small."""
 
 
 def load_template(name: str) -> Template:
@@ -107,6 +115,32 @@ def camera_row(stem: str, solution: FrameSolution | None, error: str = "") -> di
     return row
 
 
+def _number(v: float) -> str:
+    """A float as ``json.dumps`` writes it."""
+    if v != v:
+        return "NaN"
+    if v in (math.inf, -math.inf):
+        return "Infinity" if v > 0 else "-Infinity"
+    return float.__repr__(v)
+
+
+def camera_json(camera: dict[str, Any]) -> str:
+    """``json.dumps(camera, indent=4)``, the same text, for a dict of floats and lists of
+    floats (a SoccerNet camera) written without the pure-Python encoder that ``indent`` takes
+    (five times faster); anything else goes to ``json.dumps``."""
+    items = []
+    for key, value in camera.items():
+        if type(value) is float:
+            body = _number(value)
+        elif type(value) is list and all(type(v) is float for v in value):
+            inner = ",\n".join("        " + _number(v) for v in value)
+            body = f"[\n{inner}\n    ]" if value else "[]"
+        else:
+            return json.dumps(camera, indent=4)
+        items.append(f"    {json.dumps(key)}: {body}")
+    return "{\n" + ",\n".join(items) + "\n}" if items else "{}"
+
+
 def _cv2() -> Any:
     try:
         import cv2
@@ -157,20 +191,110 @@ def _progress(stream: TextIO, i: int, n: int) -> None:
     stream.flush()
 
 
+def _read(
+    path: Path, image_size: tuple[int, int], pitch: Template
+) -> tuple[PitchObservations | Exception, list[str]]:
+    """One annotation file as observations (or the error reading it) and its warnings."""
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", PitchWarning)
+            obs: PitchObservations | Exception = read_soccernet_annotation(path, image_size, pitch)
+    except (PlanecamError, OSError) as e:
+        obs = e
+    return obs, [str(w.message) for w in caught]
+
+
+def _solve(
+    observations: list[PitchObservations], solver: Solver | None
+) -> list[FrameSolution | Exception]:
+    """The chunk's frames solved: by `solver` frame by frame, or (None) all together."""
+    if solver is None:
+        return list(solve_frames(observations))
+    out: list[FrameSolution | Exception] = []
+    for obs in observations:
+        try:
+            out.append(solver(obs))
+        except (PlanecamError, OSError) as e:
+            out.append(e)
+    return out
+
+
+class _Writer:
+    """What ``run_frames`` prints and writes, frame after frame in the files' order."""
+
+    def __init__(
+        self,
+        out: Path | None,
+        images: Path | None,
+        pitch: Template,
+        stdout: TextIO,
+        stderr: TextIO,
+        progress: bool,
+        total: int,
+    ) -> None:
+        self.out, self.images, self.pitch = out, images, pitch
+        self.stdout, self.stderr = stdout, stderr
+        self.progress, self.total, self.done = progress, total, 0
+        self.rows: list[dict[str, Any]] = []
+        self.failed: list[tuple[str, str]] = []
+
+    def chunk(
+        self,
+        part: Sequence[Path],
+        read: list[tuple[PitchObservations | Exception, list[str]]],
+        solving: Future[list[FrameSolution | Exception]],
+    ) -> None:
+        """The frames of one chunk: `read` per file, `solving` the solutions of those read."""
+        solved = iter(solving.result())
+        for path, (obs, caught) in zip(part, read):
+            for message in caught:
+                print(f"planecam: {path.name}: {message}", file=self.stderr)
+            outcome = next(solved) if isinstance(obs, PitchObservations) else obs
+            self.frame(path, outcome)
+            self.done += 1
+            if self.progress:
+                _progress(self.stderr, self.done, self.total)
+
+    def frame(self, path: Path, outcome: FrameSolution | Exception) -> None:
+        stem = path.stem
+        if isinstance(outcome, Exception):
+            reason = f"{type(outcome).__name__}: {outcome}"
+            self.failed.append((path.name, reason))
+            self.rows.append(camera_row(stem, None, reason))
+            return
+        self.rows.append(camera_row(stem, outcome))
+        cam = outcome.camera
+        f_std = "" if math.isnan(outcome.f_std) else f" ± {outcome.f_std:.2g}"
+        print(f"{path.name}: f = {cam.K[0, 0]:.1f}{f_std} px", file=self.stdout)
+        if self.out is None:
+            return
+        js = soccernet_camera(cam.K, cam.R, cam.t, cam.dist, cam.image_size)
+        (self.out / f"camera_{stem}.json").write_text(camera_json(js) + "\n")
+        if self.images is not None:
+            image = _find_image(self.images, stem)
+            if image is None:
+                print(f"planecam: {path.name}: no image {stem}.jpg/.png", file=self.stderr)
+            else:
+                write_overlay(image, cam, self.pitch, self.out / f"overlay_{stem}.png")
+
+
 def run_frames(
     files: Sequence[Path],
     image_size: tuple[int, int],
     pitch: Template,
     out: Path | None,
     images: Path | None,
-    solver: Solver = solve_frame,
+    solver: Solver | None = None,
     progress: bool = False,
     stdout: TextIO | None = None,
     stderr: TextIO | None = None,
+    chunk: int = CHUNK,
 ) -> int:
-    """Solve every annotation file with `solver`, print one line per frame, write the
-    cameras under `out` (``camera_<stem>.json`` as SoccerNet's, ``cameras.csv``) and the
-    overlays (``overlay_<stem>.png``) when `images` is given; the exit code."""
+    """Solve every annotation file, print one line per frame, write the cameras under `out`
+    (``camera_<stem>.json`` as SoccerNet's, ``cameras.csv``) and the overlays
+    (``overlay_<stem>.png``) when `images` is given; the exit code. The files are read and
+    solved `chunk` at a time, by :func:`planecam.pitch.solve_frames` (or by `solver`, one
+    frame at a time, when given); what is printed and written does not depend on `chunk`."""
     stdout = stdout or sys.stdout
     stderr = stderr or sys.stderr
     if images is not None:
@@ -181,37 +305,24 @@ def run_frames(
             raise InvalidInputError(f"--images {images} is not a folder", "images")
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    rows: list[dict[str, Any]] = []
-    failed: list[tuple[str, str]] = []
-    for i, path in enumerate(files):
-        stem = path.stem
-        try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always", PitchWarning)
-                obs = read_soccernet_annotation(path, image_size, pitch)
-            for w in caught:
-                print(f"planecam: {path.name}: {w.message}", file=stderr)
-            solution = solver(obs)
-        except (PlanecamError, OSError) as e:
-            reason = f"{type(e).__name__}: {e}"
-            failed.append((path.name, reason))
-            rows.append(camera_row(stem, None, reason))
-        else:
-            rows.append(camera_row(stem, solution))
-            cam = solution.camera
-            f_std = "" if math.isnan(solution.f_std) else f" ± {solution.f_std:.2g}"
-            print(f"{path.name}: f = {cam.K[0, 0]:.1f}{f_std} px", file=stdout)
-            if out is not None:
-                js = soccernet_camera(cam.K, cam.R, cam.t, cam.dist, cam.image_size)
-                (out / f"camera_{stem}.json").write_text(json.dumps(js, indent=4) + "\n")
-                if images is not None:
-                    image = _find_image(images, stem)
-                    if image is None:
-                        print(f"planecam: {path.name}: no image {stem}.jpg/.png", file=stderr)
-                    else:
-                        write_overlay(image, cam, pitch, out / f"overlay_{stem}.png")
-        if progress:
-            _progress(stderr, i + 1, len(files))
+    w = _Writer(out, images, pitch, stdout, stderr, progress, len(files))
+    step = max(1, chunk)
+    # Chunk k is solved in the background (estimate_batch releases the GIL) while this thread
+    # reads chunk k + 1 and then writes chunk k - 1: the reading and writing, which need the
+    # GIL, overlap the solving.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        pending: tuple[Sequence[Path], list[Any], Future[list[Any]]] | None = None
+        for first in range(0, len(files), step):
+            part = files[first : first + step]
+            read = [_read(path, image_size, pitch) for path in part]
+            todo = [o for o, _ in read if isinstance(o, PitchObservations)]
+            solving = pool.submit(_solve, todo, solver)
+            if pending is not None:
+                w.chunk(*pending)
+            pending = (part, read, solving)
+        if pending is not None:
+            w.chunk(*pending)
+    rows, failed = w.rows, w.failed
     if out is not None:
         with open(out / "cameras.csv", "w", newline="", encoding="utf-8") as f:
             writer = csv.DictWriter(f, fieldnames=CSV_COLUMNS)

@@ -33,7 +33,7 @@ from ._soccernet import (
     read_soccernet_camera,
     soccernet_camera,
 )
-from ._solve import FrameSolution, has_line_observations, solve_frame
+from ._solve import FrameSolution, has_line_observations, solve_frame, solve_frames
 from ._template import Arc, Template
 from .basketball import basketball_court
 from .soccer import soccer_pitch
@@ -60,5 +60,6 @@ __all__ = [
     "soccer_pitch",
     "soccernet_camera",
     "solve_frame",
+    "solve_frames",
     "tennis_court",
 ]

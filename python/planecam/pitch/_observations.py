@@ -205,6 +205,31 @@ def _size(image_size: object) -> tuple[int, int]:
     raise InvalidInputError(f"image_size must be {what}, got {image_size!r}", "image_size")
 
 
+_NUMBERS = (float, int)
+
+
+def _pixels_fast(points: Sequence[Any], size: tuple[int, int]) -> F64 | None:
+    """The pixels of a list of ``{"x": number, "y": number}`` dicts (JSON's floats and ints)
+    all finite and within the normalised range, vectorised; None for anything else (then
+    :func:`_pixels` reads it point by point and says what is wrong). Equal to the point by
+    point reading whenever it returns an array."""
+    try:
+        xy = [(p["x"], p["y"]) for p in points if type(p) is dict]
+    except KeyError:
+        return None
+    if len(xy) != len(points):
+        return None
+    for u, v in xy:
+        if type(u) not in _NUMBERS or type(v) not in _NUMBERS:
+            return None
+    a = np.array(xy, dtype=np.float64).reshape(-1, 2)
+    lo, hi = -MAX_NORMALISED_OUTSIDE, 1.0 + MAX_NORMALISED_OUTSIDE
+    if not ((a >= lo) & (a <= hi)).all():  # also false for NaN and inf
+        return None
+    out: F64 = a * np.array([size[0] - 1, size[1] - 1], dtype=np.float64)
+    return out
+
+
 def _pixels(name: str, points: object, size: tuple[int, int]) -> F64:
     """The annotated points of element `name` scaled to pixels, checked."""
     if not isinstance(points, Sequence) or isinstance(points, (str, bytes)):
@@ -213,6 +238,9 @@ def _pixels(name: str, points: object, size: tuple[int, int]) -> F64:
             f"{type(points).__name__}",
             name,
         )
+    fast = _pixels_fast(points, size)
+    if fast is not None:
+        return fast
     out = np.empty((len(points), 2))
     lo, hi = -MAX_NORMALISED_OUTSIDE, 1.0 + MAX_NORMALISED_OUTSIDE
     for i, p in enumerate(points):

@@ -138,7 +138,10 @@ def soccernet_camera(
         raise InvalidInputError(
             "K must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (SoccerNet has no skew)", "K"
         )
-    if abs(np.linalg.det(R_) - 1.0) > 1e-6 or not np.allclose(R_ @ R_.T, np.eye(3), atol=1e-6):
+    # np.allclose(R R^T, I, atol=1e-6) written out (rtol 1e-5 on |I|): a tenth of its time.
+    eye = np.eye(3)
+    orthonormal = bool((np.abs(R_ @ R_.T - eye) <= 1e-6 + 1e-5 * eye).all())
+    if abs(np.linalg.det(R_) - 1.0) > 1e-6 or not orthonormal:
         raise InvalidInputError("R must be a rotation matrix (orthonormal, det +1)", "R")
     if resolution is not None:
         K_ = _scale(size, _size(resolution)) @ K_

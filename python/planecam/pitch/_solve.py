@@ -1,19 +1,22 @@
-"""One frame's camera from its line, circle and point observations, through the planned
-``planecam.estimate(..., lines=, circles=, off_plane=)`` of issue 18.
+"""One frame's camera from its line, circle and point observations, through
+``planecam.estimate(..., lines=, circles=, off_plane=)`` (:func:`solve_frame`), and many
+frames at once through ``planecam.estimate_batch`` (:func:`solve_frames`, the same results).
 
-Until the core accepts lines and circles, :func:`has_line_observations` is False and
-:func:`solve_frame` raises InvalidInputError saying so; nothing else changes when it lands.
+Where ``estimate`` takes no lines and circles (an older core), :func:`has_line_observations`
+is False and both raise (or return) InvalidInputError saying so.
 """
 
 from __future__ import annotations
 
 import inspect
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Union
 
 import numpy as np
 
-from .._errors import InvalidInputError
+from .._batch import estimate_batch
+from .._errors import InvalidInputError, PlanecamError
 from .._planecam import estimate
 from ._observations import PitchCamera, PitchObservations
 
@@ -52,7 +55,7 @@ def solve_frame(obs: PitchObservations, **options: Any) -> FrameSolution:
     if not has_line_observations():
         raise InvalidInputError(NO_LINES_MESSAGE, "lines")
     if not obs.lines and not obs.circles and not obs.keypoints:
-        raise InvalidInputError("the frame has no usable element", "lines")
+        raise _nothing_usable()
     kwargs = obs.estimate_kwargs()
     if kwargs.get("off_plane") is None:
         kwargs.pop("off_plane")
@@ -66,3 +69,55 @@ def solve_frame(obs: PitchObservations, **options: Any) -> FrameSolution:
         obs.image_size,
     )
     return FrameSolution(camera, float(std.get("f", float("nan"))), e)
+
+
+FRAME_KEYS = ("object_points", "image_points", "lines", "circles", "off_plane")
+"""The observation arguments of ``planecam.estimate``: the keys of an ``estimate_batch``
+frame."""
+
+Outcome = Union[FrameSolution, PlanecamError]
+
+
+def _nothing_usable() -> InvalidInputError:
+    return InvalidInputError("the frame has no usable element", "lines")
+
+
+def solve_frames(
+    observations: Sequence[PitchObservations], threads: int | None = None, **options: Any
+) -> list[Outcome]:
+    """:func:`solve_frame` on each frame, through one ``planecam.estimate_batch`` call per
+    image size (on `threads` threads, None: all cores): per frame its :class:`FrameSolution`,
+    or the error ``solve_frame`` raises for it, returned in its place (never raised). The
+    results equal :func:`solve_frame`'s frame by frame. `options` go to every frame's
+    ``estimate`` (not ``image_size``: each frame's own is used)."""
+    out: list[Outcome | None] = [None] * len(observations)
+    if not has_line_observations():
+        return [InvalidInputError(NO_LINES_MESSAGE, "lines") for _ in observations]
+    by_size: dict[tuple[int, int], list[int]] = {}
+    for i, obs in enumerate(observations):
+        if not obs.lines and not obs.circles and not obs.keypoints:
+            out[i] = _nothing_usable()
+        else:
+            by_size.setdefault(obs.image_size, []).append(i)
+    for size, indices in by_size.items():
+        frames = []
+        for i in indices:
+            kwargs = observations[i].estimate_kwargs()
+            frames.append({k: kwargs[k] for k in FRAME_KEYS if kwargs[k] is not None})
+        r = estimate_batch(frames, image_size=size, threads=threads, **options)
+        for j, i in enumerate(indices):
+            if not r.ok[j]:
+                try:
+                    r.frame(j)
+                except PlanecamError as e:
+                    out[i] = e
+                continue
+            camera = PitchCamera(
+                r.K[j].copy(), r.R[j].copy(), r.t[j].copy(), r.dist[j].copy(), size
+            )
+            out[i] = FrameSolution(camera, float(r.std["f"][j]), r.frame(j))
+    done: list[Outcome] = []
+    for o in out:
+        assert o is not None
+        done.append(o)
+    return done
