@@ -5,12 +5,15 @@
 //! Every problem is solved by [`crate::solve::solve_p4p`], the same code as
 //! a single call, so a batch row equals the single solve of that row bit for bit.
 //!
-//! [`frames`]: the same for [`crate::estimate`] over frames of any kind (points, lines,
-//! circles, points off the plane): [`estimate_batch`], one result or error per frame.
+//! [`frames`]: the same for [`crate::estimate`] and [`crate::estimate_robust`] over frames of
+//! any kind (points, lines, circles, points off the plane): [`estimate_batch`] and
+//! [`estimate_robust_batch`], one result or error per frame.
 
 pub mod frames;
 
-pub use frames::{estimate_batch, map_frames, Frame, FramePoints, MAX_THREADS};
+pub use frames::{
+    estimate_batch, estimate_robust_batch, map_frames, Frame, FramePoints, MAX_THREADS,
+};
 
 use nalgebra::{Vector2, Vector3};
 

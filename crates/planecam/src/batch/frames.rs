@@ -15,6 +15,7 @@ use crate::error::{Arg, Error, Result};
 use crate::estimate::{estimate, Estimate, EstimateOptions};
 use crate::interrupt::{Interrupt, Never, Throttle};
 use crate::observations::{Elements, ObjectPoints};
+use crate::robust::{estimate_robust, RobustEstimate, RobustOptions};
 
 /// The object points of one frame, owned: plane coordinates or coplanar 3-D points (as
 /// [`ObjectPoints::Plane`] and [`ObjectPoints::Space`]).
@@ -174,6 +175,22 @@ pub fn estimate_batch(
     })
 }
 
+/// [`crate::estimate_robust`] on every frame (without scores) with the same principal point
+/// and options, as [`estimate_batch`] does for [`crate::estimate`]: one result or error per
+/// frame, each equal to the single call's.
+pub fn estimate_robust_batch(
+    frames: &[Frame],
+    pp: Vector2<f64>,
+    opts: &RobustOptions,
+    threads: usize,
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<Result<RobustEstimate>>> {
+    check_shared(frames.len(), &pp, &opts.estimate)?;
+    map_frames(frames, threads, interrupt, |frame| {
+        estimate_robust(frame.observations(), &frame.image, pp, None, opts, &Never)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,6 +243,25 @@ mod tests {
             );
             assert!(out[0].is_ok());
         }
+    }
+
+    #[test]
+    fn robust_frames_equal_the_single_robust_call() {
+        let mut frames: Vec<Frame> = (0..12).map(|i| frame(0.3 + 0.02 * i as f64)).collect();
+        for (i, f) in frames.iter_mut().enumerate() {
+            f.image[i % 12].x += 40.0; // one outlier per frame
+        }
+        frames[5].image.truncate(2);
+        let pp = Vector2::new(319.5, 239.5);
+        let opts = RobustOptions::default();
+        let out = estimate_robust_batch(&frames, pp, &opts, 2, &Never).unwrap();
+        for (i, (f, r)) in frames.iter().zip(&out).enumerate() {
+            let single = estimate_robust(f.observations(), &f.image, pp, None, &opts, &Never);
+            assert_eq!(&single, r, "frame {i}");
+        }
+        assert!(out[5].is_err());
+        let r = out[0].as_ref().unwrap();
+        assert!(!r.inliers[0] && r.n_inliers == 11);
     }
 
     #[test]
