@@ -260,18 +260,35 @@ def test_camera_json_is_json_dumps_with_indent(frames: list[PitchObservations]) 
 
 
 def test_annotation_pixels_fast_path_equals_the_point_by_point_reading(
-    frames: list[PitchObservations],
+    frames: list[PitchObservations], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from planecam.pitch._observations import _pixels, _pixels_fast
+    """read_soccernet_annotation reads a file's pixels in one go when it can; the result is
+    the element-by-element reading's, bit for bit, and it declines whatever that reading would
+    refuse (which then says what is wrong)."""
+    import planecam.pitch._observations as module
 
-    for o in frames:
-        for name, points in o.to_soccernet().items():
-            fast = _pixels_fast(points, (960, 540))
-            assert fast is not None
-            # The point by point reading (what _pixels does when the fast path declines).
-            slow = np.array([[p["x"] * 959, p["y"] * 539] for p in points])
-            np.testing.assert_array_equal(fast, slow)
-            np.testing.assert_array_equal(_pixels(name, points, (960, 540)), slow)
+    def known(name: str) -> bool:
+        return name in soccer_pitch().segments or name.rstrip() in {
+            k.rstrip() for k in soccer_pitch().segments
+        }
+
+    annotations = [o.to_soccernet() for o in frames]
+    annotations[0]["Line unknown"] = [{"x": 2.0, "y": "?"}]  # ignored, never read
+    annotations[1]["Stand roof"] = [{"x": 0.5, "y": 0.5}] * 2  # unknown: skipped
+    annotations[2][next(iter(annotations[2]))] = [{"x": 0, "y": 1}, {"x": 1, "y": 0}]  # ints
+    with pytest.warns(pc.pitch.PitchWarning, match="Stand roof"):
+        fast = [module.read_soccernet_annotation(a) for a in annotations]
+    with monkeypatch.context() as m, pytest.warns(pc.pitch.PitchWarning, match="Stand roof"):
+        m.setattr(module, "_pixels_fast", lambda *args: None)
+        slow = [module.read_soccernet_annotation(a) for a in annotations]
+    for f, s in zip(fast, slow):
+        assert f.names == s.names and f.skipped == s.skipped
+        for a, b in zip(f.lines + f.circles, s.lines + s.circles):
+            np.testing.assert_array_equal(a[-1], b[-1])
+    assert module._pixels_fast(annotations[0], known, (960, 540)) is not None
+    np.testing.assert_array_equal(fast[2].lines[0][2], [[0.0, 539.0], [959.0, 0.0]])
+    good = annotations[3]
+    name = next(iter(good))
     for declined in (
         [{"x": 0.1, "y": True}],
         [{"x": 0.1}],
@@ -279,8 +296,17 @@ def test_annotation_pixels_fast_path_equals_the_point_by_point_reading(
         [{"x": float("nan"), "y": 0.1}],
         [[0.1, 0.2]],
         [{"x": "0.1", "y": 0.2}],
+        [{"x": 10**400, "y": 0.2}],
     ):
-        assert _pixels_fast(declined, (960, 540)) is None
-        with pytest.raises(pc.InvalidInputError, match="element 'e'"):
-            _pixels("e", declined, (960, 540))
-    np.testing.assert_array_equal(_pixels_fast([{"x": 0, "y": 1}], (960, 540)), [[0.0, 539.0]])
+        bad = {**good, name: declined}
+        assert module._pixels_fast(bad, known, (960, 540)) is None
+        with pytest.raises(pc.InvalidInputError, match=f"element {name!r}"):
+            module.read_soccernet_annotation(bad)
+    assert module._pixels_fast({3: [], **good}, known, (960, 540)) is None
+    # A tuple of points: declined by the fast path, read one by one.
+    as_tuple = {**good, name: tuple(good[name])}
+    assert module._pixels_fast(as_tuple, known, (960, 540)) is None
+    np.testing.assert_array_equal(
+        module.read_soccernet_annotation(as_tuple).lines[0][2],
+        module.read_soccernet_annotation(good).lines[0][2],
+    )

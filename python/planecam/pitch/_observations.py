@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Union
@@ -205,29 +205,49 @@ def _size(image_size: object) -> tuple[int, int]:
     raise InvalidInputError(f"image_size must be {what}, got {image_size!r}", "image_size")
 
 
-_NUMBERS = (float, int)
+_NUMBER_TYPES = {float, int}
 
 
-def _pixels_fast(points: Sequence[Any], size: tuple[int, int]) -> F64 | None:
-    """The pixels of a list of ``{"x": number, "y": number}`` dicts (JSON's floats and ints)
-    all finite and within the normalised range, vectorised; None for anything else (then
-    :func:`_pixels` reads it point by point and says what is wrong). Equal to the point by
-    point reading whenever it returns an array."""
-    try:
-        xy = [(p["x"], p["y"]) for p in points if type(p) is dict]
-    except KeyError:
-        return None
-    if len(xy) != len(points):
-        return None
-    for u, v in xy:
-        if type(u) not in _NUMBERS or type(v) not in _NUMBERS:
+def _ignored(name: str) -> bool:
+    return name in IGNORED_NAMES or name.startswith("Goal unknown")
+
+
+def _pixels_fast(
+    data: Mapping[Any, Any], known: Callable[[str], bool], size: tuple[int, int]
+) -> dict[str, F64] | None:
+    """The pixels of every element of an annotation whose (stripped) name is `known`, read
+    in one go: when every such element is a list of ``{"x": number, "y": number}`` dicts
+    (JSON's floats and ints) all within the normalised range and every name is a string.
+    None for anything else; then :func:`read_soccernet_annotation` reads the elements one by
+    one (:func:`_pixels`) and says what is wrong. Equal to the one-by-one reading whenever it
+    returns."""
+    rows: list[tuple[Any, Any]] = []
+    spans: list[tuple[str, int, int]] = []
+    for raw, points in data.items():
+        if type(raw) is not str:
             return None
-    a = np.array(xy, dtype=np.float64).reshape(-1, 2)
+        name = raw.rstrip()
+        if _ignored(name) or not known(name):
+            continue
+        if type(points) is not list:
+            return None
+        first = len(rows)
+        try:
+            rows.extend([(p["x"], p["y"]) for p in points])
+        except (KeyError, TypeError, IndexError):
+            return None
+        spans.append((raw, first, len(rows)))
+    if not {type(c) for row in rows for c in row} <= _NUMBER_TYPES:
+        return None
+    try:
+        a = np.array(rows, dtype=np.float64).reshape(-1, 2)
+    except (OverflowError, ValueError):
+        return None
     lo, hi = -MAX_NORMALISED_OUTSIDE, 1.0 + MAX_NORMALISED_OUTSIDE
     if not ((a >= lo) & (a <= hi)).all():  # also false for NaN and inf
         return None
-    out: F64 = a * np.array([size[0] - 1, size[1] - 1], dtype=np.float64)
-    return out
+    a *= np.array([size[0] - 1, size[1] - 1], dtype=np.float64)
+    return {raw: a[first:last] for raw, first, last in spans}
 
 
 def _pixels(name: str, points: object, size: tuple[int, int]) -> F64:
@@ -238,9 +258,6 @@ def _pixels(name: str, points: object, size: tuple[int, int]) -> F64:
             f"{type(points).__name__}",
             name,
         )
-    fast = _pixels_fast(points, size)
-    if fast is not None:
-        return fast
     out = np.empty((len(points), 2))
     lo, hi = -MAX_NORMALISED_OUTSIDE, 1.0 + MAX_NORMALISED_OUTSIDE
     for i, p in enumerate(points):
@@ -254,7 +271,7 @@ def _pixels(name: str, points: object, size: tuple[int, int]) -> F64:
                 raise InvalidInputError(
                     f"element {name!r}, point {i}: {key} must be a number, got {v!r}", name
                 )
-            if not math.isfinite(v):
+            if not isinstance(v, int) and not math.isfinite(v):  # ints are finite
                 raise InvalidInputError(
                     f"element {name!r}, point {i}: {key} is {v!r}; remove the point", name
                 )
@@ -300,16 +317,21 @@ def read_soccernet_annotation(
     circles: list[tuple[str, F64, float, F64]] = []
     keypoints: list[tuple[str, F64, F64]] = []
     skipped: list[str] = []
+
+    def known(name: str) -> bool:
+        return name in seg_names or name in arc_names or name in kp_names
+
+    fast = _pixels_fast(data, known, size)
     for raw, points in data.items():
         if not isinstance(raw, str):
             raise InvalidInputError(f"element names must be strings, got {raw!r}", "source")
         name = raw.rstrip()
-        if name in IGNORED_NAMES or name.startswith("Goal unknown"):
+        if _ignored(name):
             continue
-        if name not in seg_names and name not in arc_names and name not in kp_names:
+        if not known(name):
             skipped.append(raw)
             continue
-        px = _pixels(raw, points, size)
+        px = fast[raw] if fast is not None else _pixels(raw, points, size)
         if name in seg_names:
             key = seg_names[name]
             if len(px) < 2:
@@ -319,7 +341,8 @@ def read_soccernet_annotation(
                     raw,
                 )
             seg = pitch.segments[key]
-            lines.append((key, seg[:, :2].copy() if not seg[:, 2].any() else seg.copy(), px))
+            planar = seg[0, 2] == 0.0 and seg[1, 2] == 0.0  # (not seg[:, 2].any(), faster)
+            lines.append((key, seg[:, :2].copy() if planar else seg.copy(), px))
         elif name in arc_names:
             key = arc_names[name]
             if len(px) < 3:
