@@ -376,3 +376,45 @@ def test_estimate_batch_frame_index(mixed_frames) -> None:
     for bad in (3, -4, 1.0, True):
         with pytest.raises(IndexError):
             r.frame(bad)  # type: ignore[arg-type]
+
+
+def test_estimate_batch_releases_the_gil_while_solving(mixed_frames) -> None:
+    """Another Python thread runs while the frames are solved (the GIL is released)."""
+    import threading
+
+    ticks = 0
+    stop = threading.Event()
+
+    def count() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+
+    frames = [f for f in mixed_frames[:120] if "lines" in f] * 2
+    pc.estimate_batch(frames[:5], image_size=SIZE, threads=1)  # warm up
+    thread = threading.Thread(target=count)
+    thread.start()
+    try:
+        before = ticks
+        pc.estimate_batch(frames, image_size=SIZE, threads=1)
+        during = ticks - before
+    finally:
+        stop.set()
+        thread.join()
+    # Holding the GIL, the batch would let the counter run only at the interpreter's switch
+    # interval (5 ms) at best; released, it counts all along.
+    assert during > 10_000
+
+
+def test_the_batch_page_examples_print_what_it_says(capsys) -> None:
+    """docs/batch.md: each ```python block, run in order, prints the ```text block after it."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).parent.parent / "docs" / "batch.md").read_text()
+    pairs = re.findall(r"```python\n(.*?)```\s*\nprints\s*\n\s*```text\n(.*?)```", text, re.S)
+    assert len(pairs) >= 2
+    namespace: dict[str, object] = {}
+    for code, expected in pairs:
+        exec(compile(code, "docs/batch.md", "exec"), namespace)
+        assert capsys.readouterr().out == expected

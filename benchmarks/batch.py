@@ -1,0 +1,177 @@
+"""`planecam.estimate_batch`: frames per second on one thread and on two (issue 19 floor: the
+batch on 2 cores at least 1.8 times the single-thread rate).
+
+Frames: `--frames` simulated broadcast frames of lines and circles
+(`planecam.simulate_pitch_frames`, fixed seed, 1280 x 720, 1 px noise, k1 drawn from the prior)
+and as many of keypoints (`planecam.simulate_broadcast`, the same cameras), each solved with
+`estimate`'s defaults (image size given: principal point and k1 under their priors, square
+pixels). Per kind of frame, the same frames:
+
+- loop: a Python loop of `planecam.estimate(**frame, image_size=...)`, one call per frame (the
+  single-thread rate the floor is measured against);
+- batch, 1 thread: `planecam.estimate_batch(frames, image_size=..., threads=1)`;
+- batch, 2 threads: `planecam.estimate_batch(frames, image_size=..., threads=2)`.
+
+The three are run in turn, `--repeat` rounds; the median of the rounds is quoted (and the best).
+The machine is shared: the load average is recorded at the start and the end.
+
+    python benchmarks/batch.py [--frames 500] [--repeat 7] [--seed 0]
+
+writes benchmarks/batch.json and benchmarks/batch.md and prints the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import planecam as pc
+
+HERE = Path(__file__).resolve().parent
+SIZE = (1280, 720)
+FLOOR = 1.8
+KEYS = ("object_points", "image_points", "lines", "circles", "off_plane")
+
+
+def machine() -> dict[str, Any]:
+    return {
+        "cores": os.cpu_count(),
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "planecam": pc.__version__,
+        "load_average_at_start": os.getloadavg()[0],
+    }
+
+
+def pitch_frames(seed: int, n: int) -> list[dict[str, Any]]:
+    out = []
+    for o in pc.simulate_pitch_frames(seed, n, image_size=SIZE):
+        kwargs = o.estimate_kwargs()
+        out.append({k: kwargs[k] for k in KEYS if kwargs[k] is not None})
+    return out
+
+
+def point_frames(seed: int, n: int) -> list[dict[str, Any]]:
+    return [
+        {"object_points": f.object_points, "image_points": f.image_points}
+        for f in pc.simulate_broadcast(seed, n, image_size=SIZE)
+    ]
+
+
+def loop(frames: list[dict[str, Any]]) -> None:
+    for frame in frames:
+        try:
+            pc.estimate(**frame, image_size=SIZE)
+        except pc.PlanecamError:
+            pass
+
+
+def runners(frames: list[dict[str, Any]]) -> dict[str, Callable[[], object]]:
+    return {
+        "loop of estimate": lambda: loop(frames),
+        "estimate_batch, 1 thread": lambda: pc.estimate_batch(frames, image_size=SIZE, threads=1),
+        "estimate_batch, 2 threads": lambda: pc.estimate_batch(frames, image_size=SIZE, threads=2),
+    }
+
+
+def cpu_seconds() -> float:
+    """CPU seconds of this process, all threads."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def measure(frames: list[dict[str, Any]], repeat: int) -> dict[str, dict[str, float]]:
+    run = runners(frames)
+    seconds: dict[str, list[float]] = {name: [] for name in run}
+    cpu: dict[str, list[float]] = {name: [] for name in run}
+    for fn in run.values():  # warm-up
+        fn()
+    for _ in range(repeat):
+        for name, fn in run.items():
+            c0, t0 = cpu_seconds(), time.perf_counter()
+            fn()
+            seconds[name].append(time.perf_counter() - t0)
+            cpu[name].append(cpu_seconds() - c0)
+    return {
+        name: {
+            "fps_median": len(frames) / float(np.median(s)),
+            "fps_best": len(frames) / min(s),
+            "ms_per_frame_median": 1e3 * float(np.median(s)) / len(frames),
+            # CPU seconds over wall seconds: the cores the run actually got (2 threads on a
+            # machine busy with other work get less than 2).
+            "cores_used_median": float(np.median(np.array(cpu[name]) / np.array(s))),
+        }
+        for name, s in seconds.items()
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--frames", type=int, default=500)
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    info = machine()
+    kinds = {
+        "lines and circles": pitch_frames(args.seed, args.frames),
+        "keypoints": point_frames(args.seed, args.frames),
+    }
+    results: dict[str, Any] = {}
+    for kind, frames in kinds.items():
+        rates = measure(frames, args.repeat)
+        single = rates["loop of estimate"]["fps_median"]
+        two = rates["estimate_batch, 2 threads"]["fps_median"]
+        one = rates["estimate_batch, 1 thread"]["fps_median"]
+        ok = int(pc.estimate_batch(frames, image_size=SIZE).ok.sum())
+        results[kind] = {
+            "frames": len(frames),
+            "solved": ok,
+            "rates": rates,
+            "speedup_2_threads_vs_loop": two / single,
+            "speedup_2_threads_vs_1_thread": two / one,
+        }
+        print(kind, json.dumps(results[kind], indent=1), flush=True)
+    info["load_average_at_end"] = os.getloadavg()[0]
+    out = {"machine": info, "floor": FLOOR, "seed": args.seed, "results": results}
+    (HERE / "batch.json").write_text(json.dumps(out, indent=2) + "\n")
+    md = [
+        "# `estimate_batch`: frames per second",
+        "",
+        f"Generated by `python benchmarks/batch.py --frames {args.frames} --repeat "
+        f"{args.repeat} --seed {args.seed}` on {info['cores']} cores (load average "
+        f"{info['load_average_at_start']:.2f} at the start, {info['load_average_at_end']:.2f} "
+        "at the end; the machine is shared, so the rates move with the other work on it). "
+        f"Medians over {args.repeat} rounds (best in brackets); cores: CPU seconds over wall "
+        "seconds, the cores the run got. Floor: 2 threads at least "
+        f"{FLOOR}x the single-thread rate.",
+        "",
+        "| frames | loop of `estimate` | batch, 1 thread | batch, 2 threads | 2 threads / loop "
+        "| 2 threads / 1 thread |",
+        "|---|---|---|---|---|---|",
+    ]
+    for kind, r in results.items():
+        cells = [
+            f"{v['fps_median']:.0f} ({v['fps_best']:.0f}) fps, {v['ms_per_frame_median']:.3f} ms, "
+            f"{v['cores_used_median']:.2f} cores"
+            for v in r["rates"].values()
+        ]
+        md.append(
+            f"| {kind} ({r['frames']}, {r['solved']} solved) | "
+            + " | ".join(cells)
+            + f" | **{r['speedup_2_threads_vs_loop']:.2f}x** "
+            f"| {r['speedup_2_threads_vs_1_thread']:.2f}x |"
+        )
+    md.append("")
+    (HERE / "batch.md").write_text("\n".join(md))
+    print("\n".join(md))
+
+
+if __name__ == "__main__":
+    main()
