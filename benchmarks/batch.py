@@ -149,7 +149,9 @@ def main() -> None:
         f"{info['load_average_at_start']:.2f} at the start, {info['load_average_at_end']:.2f} "
         "at the end; the machine is shared, so the rates move with the other work on it). "
         f"Medians over {args.repeat} rounds (best in brackets); cores: CPU seconds over wall "
-        "seconds, the cores the run got. Floor: 2 threads at least "
+        "seconds, the cores the run got (below 2 for the 2-thread run when another session "
+        "kept a core busy: Linux's autogroup scheduler shares the cores equally between "
+        "sessions, whatever their number of threads). Floor: 2 threads at least "
         f"{FLOOR}x the single-thread rate.",
         "",
         "| frames | loop of `estimate` | batch, 1 thread | batch, 2 threads | 2 threads / loop "
