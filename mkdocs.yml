@@ -70,6 +70,7 @@ nav:
       - Sports fields and SoccerNet files: pitch.md
       - Outliers: outliers.md
       - Many problems at once: batches.md
+      - Many frames at once (estimate_batch): batch.md
       - A season on Dask: dask.md
       - Click on a photo (the page): page.md
       - The page's pitch mode: ui-pitch.md

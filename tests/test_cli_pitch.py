@@ -190,3 +190,117 @@ def test_images_without_opencv_names_the_extra(
     f.write_text("{}")
     code = main(["pitch", str(f), "--images", str(tmp_path), "--out", str(tmp_path / "o")])
     assert code == 2 and "pip install 'planecam[detect]'" in capsys.readouterr().err
+
+
+def bad_folder(folder: Path, frames: list[PitchObservations]) -> list[Path]:
+    """The frames' annotations with bad files in between: two lines only, a line with one
+    point, not JSON, an unknown element (a warning), an empty annotation, a NaN coordinate."""
+    paths = write_folder(folder, frames)
+    ann = [json.loads(p.read_text()) for p in paths[:4]]
+    first = next(iter(ann[1]))
+    bad = {
+        "b0_two_lines.json": json.dumps(dict(list(ann[0].items())[:2])),
+        "b1_one_point.json": json.dumps({**ann[1], first: ann[1][first][:1]}),
+        "b2_not_json.json": "{not json",
+        "b3_unknown.json": json.dumps({**ann[2], "Stand roof": [{"x": 0.1, "y": 0.2}] * 2}),
+        "b4_empty.json": "{}",
+        "b5_nan.json": json.dumps({**ann[3], first: [{"x": float("nan"), "y": 0.5}] * 2}),
+    }
+    for name, text in bad.items():
+        (folder / name).write_text(text)
+        paths.append(folder / name)
+    return sorted(paths)
+
+
+@pytest.mark.parametrize("chunk", [1, 4, 512])
+def test_batched_folder_output_is_the_frame_by_frame_output(
+    tmp_path: Path, frames: list[PitchObservations], chunk: int
+) -> None:
+    """The default path (solve_frames over chunks, through estimate_batch) prints and writes
+    exactly what solving each frame alone with solve_frame does, bad frames listed the same."""
+    files = bad_folder(tmp_path / "ann", frames)
+    outputs = {}
+    for name, kwargs in [("batched", {"chunk": chunk}), ("single", {"solver": solve_frame})]:
+        stdout, stderr = io.StringIO(), io.StringIO()
+        code = run_frames(
+            files, (960, 540), soccer_pitch(), tmp_path / name, None,
+            stdout=stdout, stderr=stderr, **kwargs,  # type: ignore[arg-type]
+        )  # fmt: skip
+        written = {p.name: p.read_bytes() for p in sorted((tmp_path / name).iterdir())}
+        outputs[name] = (code, stdout.getvalue(), stderr.getvalue(), written)
+    assert outputs["batched"] == outputs["single"]
+    code, out, err, written = outputs["batched"]
+    assert code == 0 and out.count("f = ") == len(frames) + 1  # b3 solves, with a warning
+    assert "5 of 12 frames failed" in err and "b3_unknown.json: skipped 1 element" in err
+    for name in ("b0_two_lines", "b1_one_point", "b2_not_json", "b4_empty", "b5_nan"):
+        assert f"  {name}.json: " in err
+    assert "b4_empty.json: InvalidInputError: the frame has no usable element" in err
+    assert len([n for n in written if n.startswith("camera_")]) == len(frames) + 1
+
+
+def test_camera_json_is_json_dumps_with_indent(frames: list[PitchObservations]) -> None:
+    from planecam.cli.pitch import camera_json
+
+    for o in frames:
+        tr = o.truth
+        assert tr is not None
+        js = pc.pitch.soccernet_camera(tr.K, tr.R, tr.t, tr.dist, tr.image_size)
+        assert camera_json(js) == json.dumps(js, indent=4)
+    odd = {"a": float("nan"), "b": [float("inf"), -float("inf"), -0.0, 1e-300], "c": []}
+    assert camera_json(odd) == json.dumps(odd, indent=4)
+    assert camera_json({}) == json.dumps({}, indent=4)
+    other = {"n": 3, "s": "x", "l": [1, 2.0], "d": {"x": 1.0}}  # not floats: json.dumps
+    assert camera_json(other) == json.dumps(other, indent=4)
+
+
+def test_annotation_pixels_fast_path_equals_the_point_by_point_reading(
+    frames: list[PitchObservations], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """read_soccernet_annotation reads a file's pixels in one go when it can; the result is
+    the element-by-element reading's, bit for bit, and it declines whatever that reading would
+    refuse (which then says what is wrong)."""
+    import planecam.pitch._observations as module
+
+    def known(name: str) -> bool:
+        return name in soccer_pitch().segments or name.rstrip() in {
+            k.rstrip() for k in soccer_pitch().segments
+        }
+
+    annotations = [o.to_soccernet() for o in frames]
+    annotations[0]["Line unknown"] = [{"x": 2.0, "y": "?"}]  # ignored, never read
+    annotations[1]["Stand roof"] = [{"x": 0.5, "y": 0.5}] * 2  # unknown: skipped
+    annotations[2][next(iter(annotations[2]))] = [{"x": 0, "y": 1}, {"x": 1, "y": 0}]  # ints
+    with pytest.warns(pc.pitch.PitchWarning, match="Stand roof"):
+        fast = [module.read_soccernet_annotation(a) for a in annotations]
+    with monkeypatch.context() as m, pytest.warns(pc.pitch.PitchWarning, match="Stand roof"):
+        m.setattr(module, "_pixels_fast", lambda *args: None)
+        slow = [module.read_soccernet_annotation(a) for a in annotations]
+    for f, s in zip(fast, slow):
+        assert f.names == s.names and f.skipped == s.skipped
+        for a, b in zip(f.lines + f.circles, s.lines + s.circles):
+            np.testing.assert_array_equal(a[-1], b[-1])
+    assert module._pixels_fast(annotations[0], known, (960, 540)) is not None
+    np.testing.assert_array_equal(fast[2].lines[0][2], [[0.0, 539.0], [959.0, 0.0]])
+    good = annotations[3]
+    name = next(iter(good))
+    for declined in (
+        [{"x": 0.1, "y": True}],
+        [{"x": 0.1}],
+        [{"x": 0.1, "y": 2.0}],
+        [{"x": float("nan"), "y": 0.1}],
+        [[0.1, 0.2]],
+        [{"x": "0.1", "y": 0.2}],
+        [{"x": 10**400, "y": 0.2}],
+    ):
+        bad = {**good, name: declined}
+        assert module._pixels_fast(bad, known, (960, 540)) is None
+        with pytest.raises(pc.InvalidInputError, match=f"element {name!r}"):
+            module.read_soccernet_annotation(bad)
+    assert module._pixels_fast({3: [], **good}, known, (960, 540)) is None
+    # A tuple of points: declined by the fast path, read one by one.
+    as_tuple = {**good, name: tuple(good[name])}
+    assert module._pixels_fast(as_tuple, known, (960, 540)) is None
+    np.testing.assert_array_equal(
+        module.read_soccernet_annotation(as_tuple).lines[0][2],
+        module.read_soccernet_annotation(good).lines[0][2],
+    )

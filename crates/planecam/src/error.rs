@@ -64,7 +64,8 @@ pub enum Arg {
     Circles,
     /// Points off the plane (3-D, in the plane's frame) and their pixels.
     OffPlane,
-    /// The frames of a sequence ([`crate::sequence`]).
+    /// The frames of a sequence ([`crate::sequence`]) or of a batch
+    /// ([`crate::batch::estimate_batch`]), each one view's observations.
     Frames,
 }
 

@@ -33,7 +33,7 @@ from ._soccernet import (
     read_soccernet_camera,
     soccernet_camera,
 )
-from ._solve import FrameSolution, solve_frame
+from ._solve import FrameSolution, solve_frame, solve_frames
 from ._template import Arc, Template
 from .basketball import basketball_court
 from .soccer import soccer_pitch
@@ -59,5 +59,6 @@ __all__ = [
     "soccer_pitch",
     "soccernet_camera",
     "solve_frame",
+    "solve_frames",
     "tennis_court",
 ]
