@@ -309,6 +309,17 @@ def test_every_page_is_in_the_site_navigation():
     assert listed - pages == set(), "the nav lists pages that do not exist"
 
 
+def test_every_public_name_is_in_the_api_reference():
+    """Every name of planecam.__all__ (constants aside: docs/api.md has their table) has its
+    ::: entry on the reference page."""
+    import planecam
+
+    text = (DOCS / "api.md").read_text(encoding="utf-8")
+    documented = set(re.findall(r"^::: planecam\.(\w+)\s*$", text, re.M))
+    names = {n for n in planecam.__all__ if not n.isupper() and not n.startswith("_")}
+    assert names - documented == set(), "add a '::: planecam.NAME' line to docs/api.md"
+
+
 def test_every_benchmark_table_is_on_the_measurements_page():
     # docs/measurements.md includes benchmarks/*.md as they are (scripts/mkdocs_hooks.py).
     text = (DOCS / "measurements.md").read_text(encoding="utf-8")
