@@ -4,6 +4,8 @@ scene generator), and the real chessboard data."""
 from __future__ import annotations
 
 import json
+import os
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,6 +14,26 @@ import pytest
 
 DATA = Path(__file__).parent / "data"
 EXAMPLES = Path(__file__).parent.parent / "examples"
+
+NO_CHROMIUM = (
+    "no Chromium found (apt-get install chromium, or set PLANECAM_CHROMIUM); "
+    "scripts/test.sh installs it"
+)
+
+
+def chromium() -> str | None:
+    """The browser of the Playwright tests of `planecam ui`: $PLANECAM_CHROMIUM, else the
+    first of chromium, chromium-browser, google-chrome on the PATH."""
+    env = os.environ.get("PLANECAM_CHROMIUM")
+    if env:
+        return env
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
 REFERENCE = {"left": (962.9, 962.5, 322.2, 270.9), "right": (968.2, 966.5, 337.3, 245.2)}
 
 

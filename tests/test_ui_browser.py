@@ -11,38 +11,25 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import planecam as pc
 import pytest
-from conftest import EXAMPLES
+from conftest import EXAMPLES, NO_CHROMIUM, chromium
 
 ROOT = Path(__file__).parent.parent
 PHOTO = EXAMPLES / "chessboard" / "left13.jpg"  # its corners: examples/left13.json
 
 
-def _chromium() -> str | None:
-    env = os.environ.get("PLANECAM_CHROMIUM")
-    if env:
-        return env
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
-
-
 sync_api = pytest.importorskip(
     "playwright.sync_api", reason="playwright is not installed (pip install '.[dev]')"
 )
-CHROMIUM = _chromium()
+CHROMIUM = chromium()
 pytestmark = pytest.mark.skipif(
     CHROMIUM is None,
-    reason="no Chromium found (apt-get install chromium, or set PLANECAM_CHROMIUM); "
-    "scripts/test.sh installs it",
+    reason=NO_CHROMIUM,
 )
 
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -23,7 +22,7 @@ from typing import Any
 import numpy as np
 import planecam as pc
 import pytest
-from conftest import EXAMPLES
+from conftest import EXAMPLES, NO_CHROMIUM, chromium
 from planecam.broadcast import pitch_observations
 from planecam.pitch import PitchCamera, read_soccernet_annotation, soccer_pitch, soccernet_camera
 
@@ -34,25 +33,13 @@ SIZE = (1280, 720)
 NOISE = 0.5
 
 
-def _chromium() -> str | None:
-    env = os.environ.get("PLANECAM_CHROMIUM")
-    if env:
-        return env
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
-
-
 sync_api = pytest.importorskip(
     "playwright.sync_api", reason="playwright is not installed (pip install '.[dev]')"
 )
-CHROMIUM = _chromium()
+CHROMIUM = chromium()
 pytestmark = pytest.mark.skipif(
     CHROMIUM is None,
-    reason="no Chromium found (apt-get install chromium, or set PLANECAM_CHROMIUM); "
-    "scripts/test.sh installs it",
+    reason=NO_CHROMIUM,
 )
 
 
