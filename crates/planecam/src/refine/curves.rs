@@ -158,6 +158,12 @@ pub(crate) fn foot(camera: &Camera, pose: &Pose, curve: &Curve, q: &Vector2<f64>
             break;
         }
         let mut ds = -e.dot(&tangent) / h;
+        // Converged: the step would move the foot by less than STEP_TOL, so it is not taken
+        // (the distance is stationary there; taking it changes the residual at the 1e-14 px
+        // level only, and costs one more evaluation).
+        if ds.abs() * h.sqrt() <= STEP_TOL {
+            break;
+        }
         let cost = e.norm_squared();
         let mut moved = false;
         for _ in 0..30 {
