@@ -13,6 +13,12 @@ use crate::refine::{
     covariance, refine_interruptible, Mode, Modes, Pose, Problem, Refined, ViewData,
 };
 
+/// Each pass stops when its step is below this part of the parameters' standard deviation
+/// ([`Problem::with_std_tolerance`], as the calibration does): far below what the data
+/// resolve, and it saves the last few steps of each pass, each a pass over the foot points
+/// of the lines and circles.
+const STD_TOLERANCE: f64 = 1e-3;
+
 /// What the fit found.
 pub(crate) struct Fitted {
     /// The camera at the solution.
@@ -48,8 +54,13 @@ pub(crate) fn fit(
     let mut pose = pose;
     let (mut iterations, mut converged) = (0, true);
     let mut last: Option<Refined> = None;
-    // Refines (unless told not to) and returns the pixel cost at the result.
-    let mut run = |problem: &Problem<'_>, camera: &mut Camera, pose: &mut Pose| -> Result<f64> {
+    // Refines (unless told not to) and returns the pixel cost at the result and whether `last`
+    // is now this refinement.
+    let mut run = |problem: &Problem<'_>,
+                   camera: &mut Camera,
+                   pose: &mut Pose,
+                   last: &mut Option<Refined>|
+     -> Result<(f64, bool)> {
         if opts.refine {
             let r =
                 refine_interruptible(problem, camera, &[*pose], opts.max_iterations, interrupt)?;
@@ -59,13 +70,14 @@ pub(crate) fn fit(
                 *camera = r.camera;
                 *pose = r.poses[0];
                 let cost = r.pixel_cost;
-                last = Some(r);
-                return Ok(cost);
+                *last = Some(r);
+                return Ok((cost, true));
             }
         }
-        Ok(problem
+        let cost = problem
             .pixel_cost(camera, &[*pose])
-            .unwrap_or(f64::INFINITY))
+            .unwrap_or(f64::INFINITY);
+        Ok((cost, false))
     };
     // Pass 1: the parameters under a prior held at their means (the paper's camera when the
     // principal point is known and there is no distortion to estimate). The broad prior on f
@@ -80,8 +92,10 @@ pub(crate) fn fit(
     if modes.0[1].has_prior() {
         held.0[1] = Mode::Fixed;
     }
-    let first = Problem::new(views, held, 1.0).with_elements(elements);
-    let mut cost = run(&first, &mut camera, &mut pose)?;
+    let first = Problem::new(views, held, 1.0)
+        .with_elements(elements)
+        .with_std_tolerance(STD_TOLERANCE);
+    let mut cost = run(&first, &mut camera, &mut pose, &mut last)?.0;
     // The pixel noise that weighs the data against the priors: given, or estimated.
     let mut sigma = opts.sigma.or_else(|| noise(&first, &camera, cost, None));
     let floor = NOISE_FLOOR;
@@ -91,12 +105,22 @@ pub(crate) fn fit(
             // Without a noise estimate (no degree of freedom) the data must win: a negligible
             // pixel noise (1e-3 px) leaves the priors only what the points do not fix.
             let weight = sigma.unwrap_or(1e-3).max(floor);
-            let problem = Problem::new(views, modes, weight).with_elements(elements);
-            cost = run(&problem, &mut camera, &mut pose)?;
+            let problem = Problem::new(views, modes, weight)
+                .with_elements(elements)
+                .with_std_tolerance(STD_TOLERANCE);
+            let fresh;
+            (cost, fresh) = run(&problem, &mut camera, &mut pose, &mut last)?;
             if opts.sigma.is_some() {
                 break;
             }
-            let cov = covariance(&problem, &camera, &[pose]);
+            // From the normal equations this refinement already formed (at the solution, or
+            // at the point before its last step, less than STD_TOLERANCE of the std away):
+            // no pass over the foot points.
+            let cov = last
+                .as_ref()
+                .filter(|_| fresh)
+                .and_then(|r| r.covariance(&problem))
+                .or_else(|| covariance(&problem, &camera, &[pose]));
             let next = noise(&problem, &camera, cost, cov.as_ref());
             let settled = match (next, sigma) {
                 (Some(a), Some(b)) => (a.max(floor) / b.max(floor) - 1.0).abs() < 0.01,
