@@ -13,10 +13,12 @@ use crate::refine::{
     covariance, refine_interruptible, Mode, Modes, Pose, Problem, Refined, ViewData,
 };
 
-/// Each pass stops when its step is below this part of the parameters' standard deviation
-/// ([`Problem::with_std_tolerance`], as the calibration does): far below what the data
-/// resolve, and it saves the last few steps of each pass, each a pass over the foot points
-/// of the lines and circles.
+/// With lines or circles, each pass stops when its step is below this part of the parameters'
+/// standard deviation ([`Problem::with_std_tolerance`], as the calibration does): far below
+/// what the data resolve, and it saves the last few steps of each pass, each a pass over the
+/// foot points (on pitch frames the answer moves by at most 1.3e-3 of its std). Points alone
+/// converge to rounding as before: there a step costs little, and on a slowly converging
+/// fit (unmodelled distortion) the tolerance moved f by up to 0.035 of its std.
 const STD_TOLERANCE: f64 = 1e-3;
 
 /// What the fit found.
@@ -92,9 +94,14 @@ pub(crate) fn fit(
     if modes.0[1].has_prior() {
         held.0[1] = Mode::Fixed;
     }
+    let tolerance = if elements.iter().any(|e| !e.is_empty()) {
+        STD_TOLERANCE
+    } else {
+        0.0
+    };
     let first = Problem::new(views, held, 1.0)
         .with_elements(elements)
-        .with_std_tolerance(STD_TOLERANCE);
+        .with_std_tolerance(tolerance);
     let mut cost = run(&first, &mut camera, &mut pose, &mut last)?.0;
     // The pixel noise that weighs the data against the priors: given, or estimated.
     let mut sigma = opts.sigma.or_else(|| noise(&first, &camera, cost, None));
@@ -107,14 +114,14 @@ pub(crate) fn fit(
             let weight = sigma.unwrap_or(1e-3).max(floor);
             let problem = Problem::new(views, modes, weight)
                 .with_elements(elements)
-                .with_std_tolerance(STD_TOLERANCE);
+                .with_std_tolerance(tolerance);
             let fresh;
             (cost, fresh) = run(&problem, &mut camera, &mut pose, &mut last)?;
             if opts.sigma.is_some() {
                 break;
             }
             // From the normal equations this refinement already formed (at the solution, or
-            // at the point before its last step, less than STD_TOLERANCE of the std away):
+            // at the point before its last step, less than `tolerance` of the std away):
             // no pass over the foot points.
             let cov = last
                 .as_ref()
