@@ -153,6 +153,13 @@ def test_bad_input_names_the_frame():
         pc.calibrate_sequence(other, SIZE)
     with pytest.raises(pc.InvalidInputError, match=r"^frames\[1\]: .*has the key 'points'"):
         pc.calibrate_sequence([frames[0], {"points": []}], SIZE)
+    # Points without their pixels, and 3-D points: read as estimate reads them.
+    half = [frames[0], {"object_points": np.zeros((4, 2))}]
+    with pytest.raises(pc.InvalidInputError, match=r"^frames\[1\]: image_points is needed"):
+        pc.calibrate_sequence(half, SIZE)
+    space = [frames[0], {"object_points": np.eye(4, 3), "image_points": np.zeros((4, 2))}]
+    with pytest.raises(pc.InvalidInputError, match=r"^frames\[1\]: object_points must be \(N, 2\)"):
+        pc.calibrate_sequence(space, SIZE)
     with pytest.raises(pc.InvalidInputError, match=r"^frames\[0\]: .*must hold dicts"):
         pc.calibrate_sequence([[1, 2]], SIZE)
     with pytest.raises(pc.InvalidInputError, match="smoothness"):

@@ -15,10 +15,10 @@ use planecam::interrupt::Interrupt;
 use planecam::sequence::{CentreModel, SequenceOptions, Smoothness, DEFAULT_MIN_SHOT_FRAMES};
 use planecam::{Arg, Elements, Error, ObjectPoints, View};
 
-use crate::convert::{read_image_points, read_object_points, read_pair, ObjectArray};
+use crate::convert::{read_pair, ObjectArray};
 use crate::elements::read_elements;
 use crate::errors::to_py_err;
-use crate::estimate::read_alpha;
+use crate::estimate::{read_alpha, read_observed};
 use crate::options::{choice, finish, guard, optional_number, whole, Signals};
 
 /// The distortion model of the Python API's `calibrate_sequence` when none is given: k1
@@ -116,10 +116,13 @@ fn read_frame(py: Python<'_>, obj: &Bound<'_, PyAny>, size: (f64, f64)) -> PyRes
         get("circles")?.as_ref(),
         get("off_plane")?.as_ref(),
     )?;
-    let (points, image) = match (get("object_points")?, get("image_points")?) {
-        (Some(o), Some(i)) => match read_object_points(py, &o)? {
-            ObjectArray::Plane(p) => (p, read_image_points(py, &i)?),
-            ObjectArray::Space(_) => {
+    let (object, image) = (get("object_points")?, get("image_points")?);
+    let (points, image) = match (object, image) {
+        // Nothing observed: not an error in a sequence (the frame is flagged).
+        (None, None) if elements.is_empty() => (Vec::new(), Vec::new()),
+        (o, i) => match read_observed(py, o.as_ref(), i.as_ref(), &elements)? {
+            (ObjectArray::Plane(p), image) => (p, image),
+            (ObjectArray::Space(_), _) => {
                 return Err(to_py_err(
                     py,
                     Error::InvalidValue {
@@ -129,21 +132,6 @@ fn read_frame(py: Python<'_>, obj: &Bound<'_, PyAny>, size: (f64, f64)) -> PyRes
                 ))
             }
         },
-        (None, None) => (Vec::new(), Vec::new()),
-        (o, _) => {
-            let arg = if o.is_none() {
-                Arg::ObjectPoints
-            } else {
-                Arg::ImagePoints
-            };
-            return Err(to_py_err(
-                py,
-                Error::InvalidValue {
-                    arg,
-                    problem: "needs its partner: give object_points and image_points together".into(),
-                },
-            ));
-        }
     };
     Ok(FrameData {
         points,
