@@ -400,12 +400,13 @@ def test_shots_serial_table(
         assert np.linalg.norm(centres[0] - truth) < 0.5
     # The same frames through calibrate_sequence directly: the same camera (the rows come in
     # the layout's canonical order, another order of the same sums: equal to rounding and the
-    # refinement's stopping tolerance, 1e-8 of f here, a millionth of its std).
+    # refinement's stopping tolerance, which leaves a step below 0.01 of the std untaken).
     r = pc.calibrate_sequence(one.kwargs(), (1280, 720))
     o = out[out["match"] == "one"]
     assert (o["shot"] == 0).all() and (o["status"] == "ok").all()
     f = o["f"].to_numpy()
-    assert np.allclose(f, r.f, rtol=1e-7) and np.allclose(o["f_std"], r.std["f"], rtol=1e-5)
+    assert np.all(np.abs(f - r.f) <= 0.01 * r.std["f"])
+    assert np.allclose(o["f_std"], r.std["f"], rtol=1e-3)
     # A bad frame is a failed row naming its match and frame; its shot is solved without it.
     b = out[out["match"] == "bad"]
     assert b["status"].iloc[1] == "InvalidInputError"

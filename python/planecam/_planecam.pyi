@@ -209,6 +209,7 @@ def _calibrate_sequence(
     distortion: str | None = None,
     sigma: float | None = None,
     max_iterations: int | None = None,
+    threads: int | None = None,
     progress: Callable[[int, float], object] | None = None,
 ) -> dict[str, Any]:
     """The arrays of ``planecam.calibrate_sequence`` as a dict (f, R, t, rvecs, center,

@@ -91,6 +91,7 @@ def calibrate_sequence(
     distortion: str = DEFAULT_SEQUENCE_DISTORTION,
     sigma: float | None = None,
     max_iterations: int = DEFAULT_SEQUENCE_MAX_ITERATIONS,
+    threads: int | None = None,
     progress: Callable[[int, float], object] | None = None,
 ) -> SequenceResult:
     """One camera over the frames of a shot: the camera centre, principal point, alpha and
@@ -116,6 +117,8 @@ def calibrate_sequence(
         ``"none"`` (the pinhole).
     sigma: the pixel noise, px, if known (else estimated from all residuals).
     max_iterations: the limit of the joint refinement's iterations.
+    threads: the threads the frames' work runs on (None: all cores; 1: the calling thread).
+        The result is the same on any number.
     progress: called as ``progress(iteration, cost)`` after each accepted step (with the GIL;
         an exception it raises stops the fit and is raised).
 
@@ -134,6 +137,7 @@ def calibrate_sequence(
         distortion=distortion,
         sigma=sigma,
         max_iterations=max_iterations,
+        threads=threads,
         progress=progress,
     )
     f = np.asarray(d["f"], dtype=np.float64)

@@ -12,6 +12,7 @@ use pyo3::types::{PyDict, PyList, PyString};
 
 use planecam::estimate::AlphaModel;
 use planecam::interrupt::Interrupt;
+use planecam::parallel::MAX_THREADS;
 use planecam::sequence::{CentreModel, SequenceOptions, Smoothness, DEFAULT_MIN_SHOT_FRAMES};
 use planecam::{Arg, Elements, Error, ObjectPoints, View};
 
@@ -298,7 +299,7 @@ fn rows3<'py>(py: Python<'py>, v: &[nalgebra::Vector3<f64>]) -> Bound<'py, PyAny
 
 /// A camera over a sequence of frames (see planecam.calibrate_sequence): a dict of arrays.
 #[pyfunction]
-#[pyo3(signature = (frames, image_size, *, center=None, smoothness=None, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, sigma=None, max_iterations=None, progress=None))]
+#[pyo3(signature = (frames, image_size, *, center=None, smoothness=None, alpha=None, alpha_sigma=None, principal_point_sigma=None, distortion=None, sigma=None, max_iterations=None, threads=None, progress=None))]
 fn _calibrate_sequence<'py>(
     py: Python<'py>,
     frames: &Bound<'py, PyAny>,
@@ -311,6 +312,7 @@ fn _calibrate_sequence<'py>(
     distortion: Option<&Bound<'py, PyAny>>,
     sigma: Option<&Bound<'py, PyAny>>,
     max_iterations: Option<&Bound<'py, PyAny>>,
+    threads: Option<&Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let wh = read_pair(py, Arg::ImageSize, image_size, "a pair (width, height)")?;
@@ -326,6 +328,11 @@ fn _calibrate_sequence<'py>(
         sigma,
         max_iterations,
     )?;
+    let what = format!("None (all cores) or a whole number of threads in [1, {MAX_THREADS}]");
+    let opts = SequenceOptions {
+        threads: whole(py, "threads", threads, 0, (1, MAX_THREADS as i128), &what)?,
+        ..opts
+    };
     let data = read_frames(py, frames, size)?;
     let progress: Option<Py<PyAny>> = progress.filter(|p| !p.is_none()).map(Bound::unbind);
     let signals = Signals::default();

@@ -39,6 +39,7 @@ pub mod experiment;
 pub mod homography;
 pub mod interrupt;
 pub mod observations;
+pub mod parallel;
 pub mod plane;
 pub mod refine;
 pub mod rng;

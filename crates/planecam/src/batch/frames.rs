@@ -15,6 +15,7 @@ use crate::error::{Arg, Error, Result};
 use crate::estimate::{estimate, Estimate, EstimateOptions};
 use crate::interrupt::{Interrupt, Never, Throttle};
 use crate::observations::{Elements, ObjectPoints};
+use crate::parallel::Workers;
 use crate::robust::{estimate_robust, RobustEstimate, RobustOptions};
 
 /// The object points of one frame, owned: plane coordinates or coplanar 3-D points (as
@@ -55,8 +56,7 @@ impl Frame {
 /// threads wait for the round's slowest frame at its end.
 pub const FRAMES_PER_ROUND_PER_THREAD: usize = 32;
 
-/// The most threads a batch may be asked for.
-pub const MAX_THREADS: usize = 1024;
+pub use crate::parallel::MAX_THREADS;
 
 /// `solve` on every item, each outcome kept apart: on `threads` threads (0: rayon's global
 /// pool, 1: the calling thread), in rounds between which `interrupt` is asked (on the calling
@@ -73,72 +73,19 @@ where
     T: Send,
     S: Fn(&F) -> Result<T> + Sync,
 {
-    if threads > MAX_THREADS {
-        return Err(Error::InvalidOption {
-            option: "threads",
-            problem: format!(
-                "must be 0 (all cores) or a number of threads up to {MAX_THREADS}; got {threads}"
-            ),
-        });
-    }
+    let workers = Workers::new(threads)?;
     let mut throttle = Throttle::new(interrupt);
-    #[cfg(feature = "parallel")]
-    if threads != 1 && items.len() > 1 {
-        return parallel(items, threads, &mut throttle, &solve);
-    }
+    let round = if workers.width() > 1 {
+        FRAMES_PER_ROUND_PER_THREAD * workers.width()
+    } else {
+        1
+    };
     let mut out = Vec::with_capacity(items.len());
-    for item in items {
+    for these in items.chunks(round) {
         throttle.check()?;
-        out.push(solve(item));
+        out.extend(workers.map(these.len(), |k| solve(&these[k])));
     }
     Ok(out)
-}
-
-#[cfg(feature = "parallel")]
-fn parallel<F, T, S>(
-    items: &[F],
-    threads: usize,
-    throttle: &mut Throttle<'_>,
-    solve: &S,
-) -> Result<Vec<Result<T>>>
-where
-    F: Sync,
-    T: Send,
-    S: Fn(&F) -> Result<T> + Sync,
-{
-    use rayon::prelude::*;
-    let pool = match threads {
-        0 => None,
-        n => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| Error::InvalidOption {
-                    option: "threads",
-                    problem: format!("could not start {n} threads ({e})"),
-                })?,
-        ),
-    };
-    let width = pool
-        .as_ref()
-        .map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
-    let round = FRAMES_PER_ROUND_PER_THREAD * width.max(1);
-    let mut out: Vec<Option<Result<T>>> = (0..items.len()).map(|_| None).collect();
-    for (these, slots) in items.chunks(round).zip(out.chunks_mut(round)) {
-        throttle.check()?;
-        let mut fill = || {
-            these
-                .par_iter()
-                .zip(slots.par_iter_mut())
-                .for_each(|(item, slot)| *slot = Some(solve(item)));
-        };
-        match &pool {
-            Some(p) => p.install(fill),
-            None => fill(),
-        }
-    }
-    const FILLED: &str = "every round fills all of its slots";
-    Ok(out.into_iter().map(|o| o.expect(FILLED)).collect())
 }
 
 /// Checks what is shared by every frame of a batch, once: at least one frame, the principal

@@ -197,7 +197,7 @@ fn anchors(points: &[Vector2<f64>], el: &Elements) -> Vec<Vector2<f64>> {
 }
 
 /// Plane points and their pixels.
-type Correspondences = (Vec<Vector2<f64>>, Vec<Vector2<f64>>);
+pub(crate) type Correspondences = (Vec<Vector2<f64>>, Vec<Vector2<f64>>);
 
 /// Correspondences implied by the homography of the points and plane lines: the points
 /// themselves, and for each plane line its first and last pixels with their plane points
@@ -357,15 +357,16 @@ pub(crate) fn estimate_field(
 
 /// The linear start of a field alone, as [`estimate_field`] starts (the homography of its
 /// points and plane lines, the implied correspondences, eq. 10), with the principal point at
-/// `pp`, in the caller's frame: (intrinsics, pose). For estimators that refine many frames
-/// together ([`crate::sequence`]); the field is assumed checked ([`check_field`]).
+/// `pp`, in the caller's frame: (intrinsics, pose, the implied correspondences (plane points,
+/// pixels)). For estimators that refine many frames together ([`crate::sequence`]); the field
+/// is assumed checked ([`check_field`]).
 pub(crate) fn field_start(
     points: &[Vector2<f64>],
     image: &[Vector2<f64>],
     el: &Elements,
     pp: Vector2<f64>,
     opts: &EstimateOptions,
-) -> Result<(crate::camera::Intrinsics, Pose)> {
+) -> Result<(crate::camera::Intrinsics, Pose, Correspondences)> {
     let a = anchors(points, el);
     let c = if a.is_empty() {
         Vector2::zeros()
@@ -381,11 +382,13 @@ pub(crate) fn field_start(
     intrinsics.cy = pp.y;
     // X_cam = R (X - c) + t = R X + (t - R c).
     let translation = pose.translation - pose.rotation * Vector3::new(c.x, c.y, 0.0);
+    let object = object4.iter().map(|p| p + c).collect();
     Ok((
         intrinsics,
         Pose {
             rotation: pose.rotation,
             translation,
         },
+        (object, image4),
     ))
 }

@@ -171,7 +171,7 @@ fn element_rows_are_those_of_the_finite_difference_jacobian() {
         }
         let w = 1.0 / (0.7 * 0.7);
         let (jtj, jtr) = (jac.transpose() * &jac * w, jac.transpose() * &r * w);
-        let s = view_block(&problem, &cam, &pose, 0).unwrap();
+        let s = view_block(&problem, &cam, &pose, 0, None).unwrap();
         let analytic = |i: usize, j: usize| match (i < nc, j < nc) {
             (true, true) => s.u[(i, j)],
             (true, false) => s.w[(i, j - nc)],

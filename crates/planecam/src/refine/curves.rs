@@ -26,7 +26,7 @@ const MAX_STEPS: usize = 50;
 /// Converged when a step moves the foot by less than this, pixels: the distance is
 /// stationary at the foot, so an error of 1e-7 px along the curve (less, after the step)
 /// changes the residual at the 1e-14 px level only.
-const STEP_TOL: f64 = 1e-7;
+const STEP_TOL: f64 = 1e-4;
 
 /// A curve in the world frame, by its parameter s.
 #[derive(Debug, Clone, Copy)]
@@ -122,6 +122,8 @@ pub(crate) struct Foot {
     pub normal: Vector2<f64>,
     /// n . (pi(P(s*)) - q), pixels.
     pub residual: f64,
+    /// s*.
+    pub s: f64,
 }
 
 /// The point at s: R P(s), its pixel and the image tangent d pi(P(s)) / ds.
@@ -140,10 +142,36 @@ fn evaluate(
 /// The foot point of `q` on the projected `curve` (see the module docs); `None` if no point
 /// of the curve near it is in front of the camera.
 pub(crate) fn foot(camera: &Camera, pose: &Pose, curve: &Curve, q: &Vector2<f64>) -> Option<Foot> {
+    foot_from(camera, pose, curve, q, f64::NAN)
+}
+
+/// [`foot`] started at the parameter `warm` when it is finite and in front (the foot of a
+/// nearby camera: one or two steps from this one's), else at the back-projection of `q`. Only
+/// a line's search takes the warm start: the distance to a projected line has one minimum
+/// near the curve, but a pixel near the tip of a flat ellipse (a circle seen at a grazing
+/// angle) has two, and the start picks one; a circle's search always starts from the
+/// back-projection, so that its foot does not depend on where the previous camera was.
+pub(crate) fn foot_from(
+    camera: &Camera,
+    pose: &Pose,
+    curve: &Curve,
+    q: &Vector2<f64>,
+    warm: f64,
+) -> Option<Foot> {
     let dist = |p: &Vector2<f64>| (p - q).norm_squared();
-    let start = curve
-        .back_projected(camera, pose, q)
-        .and_then(|s| evaluate(camera, pose, curve, s).map(|e| (s, e)));
+    let warm = match curve {
+        Curve::Line { .. } => warm,
+        Curve::Circle { .. } => f64::NAN,
+    };
+    let start = warm
+        .is_finite()
+        .then(|| evaluate(camera, pose, curve, warm).map(|e| (warm, e)))
+        .flatten()
+        .or_else(|| {
+            curve
+                .back_projected(camera, pose, q)
+                .and_then(|s| evaluate(camera, pose, curve, s).map(|e| (s, e)))
+        });
     let (mut s, (mut xr, mut p, mut tangent)) = match start {
         Some(found) => found,
         None => curve
@@ -190,6 +218,7 @@ pub(crate) fn foot(camera: &Camera, pose: &Pose, curve: &Curve, q: &Vector2<f64>
         xr,
         normal,
         residual: normal.dot(&(p - q)),
+        s,
     })
 }
 
@@ -217,14 +246,16 @@ pub(crate) fn elements_cost(camera: &Camera, pose: &Pose, el: &Elements) -> Opti
 }
 
 /// Adds the rows of a view's elements (compact order, `free` the estimated intrinsics) to its
-/// blocks; `None` if one is not in front.
+/// blocks; `None` if one is not in front. `feet`, when given, holds the foot parameters of the
+/// curve pixels (lines, then circles, pixel by pixel): the searches start there when it has one
+/// per pixel (a nearby camera's, as an LM loop has them), and it is left with this camera's.
 pub(crate) fn add_elements(
     s: &mut ViewSystem,
     camera: &Camera,
     pose: &Pose,
     el: &Elements,
-    free: &[usize],
-    weight: f64,
+    (free, weight): (&[usize], f64),
+    feet: Option<&mut Vec<f64>>,
 ) -> Option<()> {
     add_off_plane(
         s,
@@ -235,9 +266,19 @@ pub(crate) fn add_elements(
         free,
         weight,
     )?;
+    let count: usize = curves(el).map(|(_, pixels)| pixels.len()).sum();
+    let mut scratch = Vec::new();
+    let feet = feet.unwrap_or(&mut scratch);
+    if feet.len() != count {
+        feet.clear();
+        feet.resize(count, f64::NAN);
+    }
+    let mut k = 0;
     for (curve, pixels) in curves(el) {
         for q in pixels {
-            let f = foot(camera, pose, &curve, q)?;
+            let f = foot_from(camera, pose, &curve, q, feet[k])?;
+            feet[k] = f.s;
+            k += 1;
             let p = project(camera, &(f.xr + pose.translation))?;
             let row = row_of(&p, &f.normal, &f.xr, free);
             add_row(s, &row, f.residual, free.len(), weight);

@@ -28,7 +28,7 @@ pub(super) fn assemble(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -
     let mut views = Vec::with_capacity(poses.len());
     let mut pixel_cost = 0.0;
     for (i, pose) in poses.iter().enumerate() {
-        let s = view_block(problem, camera, pose, i)?;
+        let s = view_block(problem, camera, pose, i, None)?;
         u += s.u;
         g_c += s.g_c;
         pixel_cost += s.pixel_cost;
@@ -48,12 +48,14 @@ pub(super) fn assemble(problem: &Problem<'_>, camera: &Camera, poses: &[Pose]) -
 }
 
 /// One view's normal equations: its points by the vectorised path, then its other elements
-/// (lines, circles, points off the plane) by the scalar one, into the same blocks.
+/// (lines, circles, points off the plane) by the scalar one, into the same blocks; `feet` the
+/// foot parameters of its curve pixels (see [`add_elements`]).
 pub(super) fn view_block(
     problem: &Problem<'_>,
     camera: &Camera,
     pose: &Pose,
     view: usize,
+    feet: Option<&mut Vec<f64>>,
 ) -> Option<ViewSystem> {
     let mut s = view_system(problem, camera, pose, view)?;
     if let Some(el) = problem.elements.get(view).filter(|el| !el.is_empty()) {
@@ -62,8 +64,8 @@ pub(super) fn view_block(
             camera,
             pose,
             el,
-            problem.free.indices(),
-            problem.weight(),
+            (problem.free.indices(), problem.weight()),
+            feet,
         )?;
     }
     Some(s)
@@ -74,14 +76,16 @@ pub(super) fn view_block(
 /// zero rows and columns for the intrinsics the problem keeps fixed: the same rows as
 /// [`view_block`] (the vectorised points, then the elements), for estimators that change
 /// variables per view before eliminating (the sequences of [`crate::sequence`]). Weighted by
-/// 1 / pixel_sigma^2; with the unweighted pixel cost. `None` if a point is not in front.
+/// 1 / pixel_sigma^2; with the unweighted pixel cost; `feet` as [`view_block`]'s. `None` if a
+/// point is not in front.
 pub(crate) fn full_view_system(
     problem: &Problem<'_>,
     camera: &Camera,
     pose: &Pose,
     view: usize,
+    feet: Option<&mut Vec<f64>>,
 ) -> Option<(Mat15, Vec15, f64)> {
-    let s = view_block(problem, camera, pose, view)?;
+    let s = view_block(problem, camera, pose, view, feet)?;
     let free = problem.free.indices();
     let nc = free.len();
     let mut h = Mat15::zeros();

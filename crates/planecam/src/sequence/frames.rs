@@ -3,15 +3,16 @@
 //! ([`solve_alone`]), its camera centre C = -R^T t and that centre's covariance from the
 //! estimate's ([`centre_of`]), and the robust combination of the centres (a weighted median).
 
-use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
+use nalgebra::{Matrix3, Matrix4, SMatrix, Vector2, Vector3, Vector4};
 
 use crate::camera::Camera;
 use crate::error::{Arg, Error, Result};
-use crate::estimate::field::{check_field, field_start};
+use crate::estimate::field::{check_field, field_start, Correspondences};
 use crate::estimate::{estimate, AlphaModel, DistortionModel, Estimate, EstimateOptions};
 use crate::interrupt::Interrupt;
 use crate::observations::{Elements, ObjectPoints, View};
 use crate::refine::{full_view_system, Mode, Modes, Problem, ViewData};
+use crate::rotation::{nearest_rotation, rvec_to_rotation};
 
 /// One frame's observations, in the plane's frame (no centring: every frame shares it).
 #[derive(Debug, Clone)]
@@ -125,7 +126,7 @@ pub(crate) fn solve_alone(
 
 /// A frame's own start: the linear solution of [`crate::estimate`] (no refinement), its
 /// camera centre and that centre's covariance.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct Start {
     pub f: f64,
     pub rotation: Matrix3<f64>,
@@ -135,6 +136,8 @@ pub(crate) struct Start {
     /// scaled by the start's residual variance; `None` if there are too few residuals or the
     /// information is singular.
     pub centre_cov: Option<Matrix3<f64>>,
+    /// The correspondences the start implies (plane points, pixels: [`field_start`]'s).
+    pub implied: Correspondences,
 }
 
 /// The frame's linear start (see [`Start`]), `None` if it cannot be started alone (too few
@@ -147,7 +150,7 @@ pub(crate) fn start_alone(
     if frame.observations() == 0 {
         return None;
     }
-    let (intrinsics, pose) =
+    let (intrinsics, pose, implied) =
         field_start(&frame.points, &frame.image, &frame.elements, pp, opts).ok()?;
     if !(intrinsics.f.is_finite() && intrinsics.f > 0.0) {
         return None;
@@ -160,23 +163,128 @@ pub(crate) fn start_alone(
         Problem::new(&views, modes, 1.0).with_elements(std::slice::from_ref(&frame.elements));
     let camera = Camera::pinhole(intrinsics);
     let dof = frame.residuals() as f64 - 7.0;
-    let centre_cov = full_view_system(&problem, &camera, &pose, 0).and_then(|(h, _, cost)| {
-        if !(dof > 0.0) {
-            return None;
-        }
-        let idx = [0, 9, 10, 11, 12, 13, 14];
-        let m = SMatrix::<f64, 7, 7>::from_fn(|i, j| h[(idx[i], idx[j])]);
-        let inv = m.cholesky()?.inverse() * (cost / dof);
-        let pose_cov = inv.fixed_view::<6, 6>(1, 1).into_owned();
-        let (_, cov) = centre_and_cov(&pose.rotation, &pose.translation, &pose_cov);
-        cov.iter().all(|v| v.is_finite()).then_some(cov)
-    });
+    let centre_cov =
+        full_view_system(&problem, &camera, &pose, 0, None).and_then(|(h, _, cost)| {
+            if !(dof > 0.0) {
+                return None;
+            }
+            let idx = [0, 9, 10, 11, 12, 13, 14];
+            let m = SMatrix::<f64, 7, 7>::from_fn(|i, j| h[(idx[i], idx[j])]);
+            let inv = m.cholesky()?.inverse() * (cost / dof);
+            let pose_cov = inv.fixed_view::<6, 6>(1, 1).into_owned();
+            let (_, cov) = centre_and_cov(&pose.rotation, &pose.translation, &pose_cov);
+            cov.iter().all(|v| v.is_finite()).then_some(cov)
+        });
     Some(Start {
         f: intrinsics.f,
         rotation: pose.rotation,
         centre,
         centre_cov,
+        implied,
     })
+}
+
+/// The f and rotation of a frame's start moved to a given camera centre: Levenberg-Marquardt
+/// over (the rotation's increment on the camera axes, ln f) on the start's implied
+/// correspondences, for the pinhole camera of `alpha` and principal point `pp`. The start's
+/// centre is off by its noise (by much more when the lens bends the lines or the frame is near
+/// eq. 11's degenerate case), so its rotation seen from the shared centre misses the pixels;
+/// moved, it misses them by about the start's own residuals, and the joint fit starts near its
+/// minimum. Started from the better of the start's own rotation and the rotation that best
+/// aligns the rays (Wahba's problem, as [`nearest_rotation`]), at the start's f and at
+/// `typical_f` (a start's f can be far off where its centre is). Returns (f, rotation, RMS
+/// error of the correspondences in px); `None` if every point is behind the camera from
+/// every start.
+pub(crate) fn start_at_centre(
+    start: &Start,
+    centre: &Vector3<f64>,
+    (alpha, pp): (f64, &Vector2<f64>),
+    typical_f: f64,
+) -> Option<(f64, Matrix3<f64>, f64)> {
+    let (object, pixels) = &start.implied;
+    let world: Vec<Vector3<f64>> = object
+        .iter()
+        .map(|x| Vector3::new(x.x, x.y, 0.0) - centre)
+        .collect();
+    // The cost (px^2) and the normal equations in (omega, ln f).
+    let system = |f: f64, r: &Matrix3<f64>| -> Option<(f64, Matrix4<f64>, Vector4<f64>)> {
+        let (mut cost, mut h, mut g) = (0.0, Matrix4::zeros(), Vector4::zeros());
+        for (x, q) in world.iter().zip(pixels) {
+            let y = r * x;
+            if !(y.z > 0.0) {
+                return None;
+            }
+            let (u, v) = (y.x / y.z, y.y / y.z);
+            let e = Vector2::new(f * u + pp.x - q.x, alpha * f * v + pp.y - q.y);
+            cost += e.norm_squared();
+            // d Y / d omega = -[Y]x, then d(u, v) / d Y.
+            let dy = -y.cross_matrix();
+            let du = Vector3::new(1.0 / y.z, 0.0, -u / y.z).transpose() * dy;
+            let dv = Vector3::new(0.0, 1.0 / y.z, -v / y.z).transpose() * dy;
+            let af = alpha * f;
+            let rows = [
+                Vector4::new(f * du[0], f * du[1], f * du[2], f * u),
+                Vector4::new(af * dv[0], af * dv[1], af * dv[2], af * v),
+            ];
+            for (row, ek) in rows.iter().zip([e.x, e.y]) {
+                h += row * row.transpose();
+                g += row * ek;
+            }
+        }
+        Some((cost, h, g))
+    };
+    // The rotation taking the world directions onto the pixels' rays at f.
+    let aligned = |f: f64| -> Option<Matrix3<f64>> {
+        let m = world
+            .iter()
+            .zip(pixels)
+            .fold(Matrix3::zeros(), |m, (x, q)| {
+                let ray = Vector3::new((q.x - pp.x) / f, (q.y - pp.y) / (alpha * f), 1.0);
+                m + ray.normalize() * x.normalize().transpose()
+            });
+        nearest_rotation(&m)
+    };
+    let mut candidates = vec![(start.f, start.rotation)];
+    for f in [start.f, typical_f] {
+        if f.is_finite() && f > 0.0 {
+            candidates.extend(aligned(f).map(|r| (f, r)));
+        }
+    }
+    let ((mut f, mut r), (mut cost, mut h, mut g)) = candidates
+        .into_iter()
+        .filter_map(|(f, r)| system(f, &r).map(|s| ((f, r), s)))
+        .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))?;
+    let mut lambda = 1e-6;
+    for _ in 0..50 {
+        let mut damped = h;
+        for k in 0..4 {
+            damped[(k, k)] += lambda * h[(k, k)].max(1e-12);
+        }
+        let Some(step) = damped.cholesky().map(|c| -c.solve(&g)) else {
+            lambda *= 10.0;
+            continue;
+        };
+        let r_next = rvec_to_rotation(&Vector3::new(step[0], step[1], step[2])) * r;
+        let f_next = f * step[3].exp();
+        match system(f_next, &r_next) {
+            Some((c, hn, gn)) if c <= cost => {
+                let small = step.amax() < 1e-10 || cost - c <= 1e-10 * cost;
+                (f, r, cost, h, g) = (f_next, r_next, c, hn, gn);
+                lambda = (lambda * 0.1).max(1e-12);
+                if small {
+                    break;
+                }
+            }
+            _ => {
+                lambda *= 10.0;
+                if lambda > 1e8 {
+                    break;
+                }
+            }
+        }
+    }
+    let rms = (cost / object.len().max(1) as f64).sqrt();
+    (f.is_finite() && f > 0.0).then_some((f, r, rms))
 }
 
 /// The camera centre of an estimate and its covariance (from the pose block of the

@@ -8,35 +8,74 @@ use nalgebra::{Matrix4, Vector4};
 use super::frames::Frame;
 use super::solve::{solve, Blocks};
 use super::system::{
-    focal_prior_cost, frame_blocks, shared_priors, smoothness_cost, smoothness_rows, Model, State,
-    VecS, NS,
+    focal_prior, frame_blocks, shared_priors, smoothness_cost, smoothness_rows, FrameBlocks, Model,
+    State, VecS, NS,
 };
 use crate::error::Result;
 use crate::interrupt::{Interrupt, Throttle};
+use crate::parallel::Workers;
 
 /// The fit stops when a step moves the parameters by less than this fraction of their
 /// standard deviation (jointly: the step's Mahalanobis length).
 const STD_TOLERANCE: f64 = 0.01;
 
+/// The damping below which a step is the Gauss-Newton step for the convergence test (its
+/// length is changed by less than this fraction).
+const UNDAMPED: f64 = 1e-3;
+
+/// What every fit of a sequence shares: the frames, the model, where the frames' blocks are
+/// formed, the interrupt.
+pub(crate) struct Job<'a> {
+    pub frames: &'a [Frame],
+    pub model: &'a Model,
+    pub workers: &'a Workers,
+    pub interrupt: &'a dyn Interrupt,
+}
+
 /// The outcome of [`fit`].
 #[derive(Debug, Clone)]
 pub(crate) struct Fitted {
     pub state: State,
+    /// The pixel blocks of the active frames at `state` (`None` if they could not be formed).
+    pub data: Option<Vec<FrameBlocks>>,
     /// Each active frame's pixel cost (px^2).
     pub pixel_costs: Vec<f64>,
     pub iterations: usize,
     pub converged: bool,
 }
 
-/// The normal equations over the frames of `active` at `state`, with the priors; the
-/// weighted cost and each frame's pixel cost. `None` if a point is not in front.
-pub(crate) fn assemble(
-    frames: &[Frame],
+/// The pixel blocks of the frames of `active` at `state`, in that order, formed on the job's
+/// workers (the foot points of the curves are most of a fit's time), their foot searches
+/// started at those of `near` (the blocks of a nearby state over the same frames) when given;
+/// `None` if a point is not in front.
+pub(crate) fn frames_data(
+    job: &Job<'_>,
+    active: &[usize],
+    state: &State,
+    near: Option<&[FrameBlocks]>,
+) -> Option<Vec<FrameBlocks>> {
+    // The interrupt need not be Sync: the pieces see the frames and the model only.
+    let (frames, model) = (job.frames, job.model);
+    job.workers
+        .map(active.len(), |k| {
+            let i = active[k];
+            let warm = near.map_or(&[][..], |d| d[k].feet.as_slice());
+            frame_blocks(&frames[i], state, i, model, warm)
+        })
+        .into_iter()
+        .collect()
+}
+
+/// The normal equations of the frames' pixel blocks `data` (at `state`, over `active`)
+/// weighted by `weight` (1 / pixel sigma^2), with the priors; and the cost (the weighted
+/// pixel cost plus the priors', whitened).
+pub(crate) fn weighted(
+    data: &[FrameBlocks],
     active: &[usize],
     state: &State,
     model: &Model,
     weight: f64,
-) -> Option<(Blocks, f64, Vec<f64>)> {
+) -> (Blocks, f64) {
     let n = active.len();
     let mut blocks = Blocks {
         a: Vec::with_capacity(n),
@@ -46,16 +85,24 @@ pub(crate) fn assemble(
         u: Default::default(),
         g_s: VecS::zeros(),
     };
-    let mut pixel_costs = Vec::with_capacity(n);
-    for &i in active {
-        let fb = frame_blocks(&frames[i], state, i, model, weight)?;
-        blocks.a.push(fb.a);
-        blocks.b.push(fb.b);
-        blocks.g_l.push(fb.g_l);
+    let (mut pixels, mut priors) = (0.0, 0.0);
+    for (fb, &i) in data.iter().zip(active) {
+        // The log-normal prior on f (per frame).
+        let (cost, info, grad) = focal_prior(state, i, model);
+        let mut a = fb.a * weight;
+        let mut g_l = fb.g_l * weight;
+        a[(3, 3)] += info;
+        g_l[3] += grad;
+        blocks.a.push(a);
+        blocks.b.push(fb.b * weight);
+        blocks.g_l.push(g_l);
         blocks.u += fb.u;
         blocks.g_s += fb.g_s;
-        pixel_costs.push(fb.pixel_cost);
+        pixels += fb.pixel_cost;
+        priors += cost;
     }
+    blocks.u *= weight;
+    blocks.g_s *= weight;
     let (diag, grad, prior_cost) = shared_priors(state, model);
     for k in 0..NS {
         blocks.u[(k, k)] += diag[k];
@@ -75,38 +122,34 @@ pub(crate) fn assemble(
             blocks.g_l[k + 1] += jb.transpose() * r;
         }
     }
-    let cost = pixel_costs.iter().sum::<f64>() * weight
-        + prior_cost
-        + focal_prior_cost(state, active, model)
-        + smoothness_cost(state, active, model);
-    Some((blocks, cost, pixel_costs))
+    let cost = pixels * weight + priors + prior_cost + smoothness_cost(state, active, model);
+    (blocks, cost)
 }
 
-/// Levenberg-Marquardt over the frames of `active` from `state`; `progress` gets (accepted
-/// iteration, cost) after each accepted step; `interrupt` is asked between iterations.
-#[allow(clippy::too_many_arguments)]
+/// Levenberg-Marquardt over the frames of `active` from `state` (`data`: the frames' pixel
+/// blocks at `state` when the caller has them, else they are formed); `progress` gets
+/// (accepted iteration, cost) after each accepted step; the interrupt is asked between
+/// iterations.
 pub(crate) fn fit(
-    frames: &[Frame],
+    job: &Job<'_>,
     active: &[usize],
-    state: State,
-    model: &Model,
+    (state, data): (State, Option<Vec<FrameBlocks>>),
     weight: f64,
     max_iterations: usize,
     progress: &mut dyn FnMut(usize, f64),
-    interrupt: &dyn Interrupt,
 ) -> Result<Fitted> {
-    let mut throttle = Throttle::new(interrupt);
+    let mut throttle = Throttle::new(job.interrupt);
     let mut state = state;
-    let Some((mut blocks, mut current, mut pixel_costs)) =
-        assemble(frames, active, &state, model, weight)
-    else {
+    let Some(mut data) = data.or_else(|| frames_data(job, active, &state, None)) else {
         return Ok(Fitted {
             state,
+            data: None,
             pixel_costs: vec![f64::INFINITY; active.len()],
             iterations: 0,
             converged: false,
         });
     };
+    let (mut blocks, mut current) = weighted(&data, active, &state, job.model, weight);
     let mut lambda = 1e-9;
     let mut nu = 2.0;
     let mut iterations = 0;
@@ -122,11 +165,6 @@ pub(crate) fn fit(
             }
             continue;
         };
-        let candidate = state.moved(active, &dl, &ds);
-        // The foot points of the curves dominate both the cost and the normal equations: form
-        // the candidate's at once, and keep them if it is taken (as the engine's loop does).
-        let assembled = assemble(frames, active, &candidate, model, weight);
-        let next = assembled.as_ref().map(|a| a.1);
         // The predicted decrease of the damped Gauss-Newton model: -g.dx - 1/2 dx^T H dx =
         // 1/2 (-g.dx + lambda dx^T D dx).
         let g_dx: f64 = blocks.g_s.dot(&ds)
@@ -136,8 +174,24 @@ pub(crate) fn fit(
                 .zip(&dl)
                 .map(|(g, d)| g.dot(d))
                 .sum::<f64>();
-        match next {
-            Some(next) if next.is_finite() && next <= current => {
+        // Converged before the step is tried when it is (nearly) the Gauss-Newton step and a
+        // negligible part of the uncertainty (see below): taking it would move the answer by
+        // less than STD_TOLERANCE of its std, and trying it costs a pass over every pixel.
+        if lambda <= UNDAMPED && -g_dx <= STD_TOLERANCE * STD_TOLERANCE {
+            converged = true;
+            break;
+        }
+        let candidate = state.moved(active, &dl, &ds);
+        // The foot points of the curves dominate both the cost and the normal equations: form
+        // the candidate's at once, and keep them if it is taken (as the engine's loop does).
+        let formed = frames_data(job, active, &candidate, Some(&data))
+            .map(|d| {
+                let (b, c) = weighted(&d, active, &candidate, job.model, weight);
+                (d, b, c)
+            })
+            .filter(|f| f.2.is_finite());
+        match formed {
+            Some((d, b, next)) if next <= current => {
                 let damping: f64 = (0..NS)
                     .map(|k| blocks.u[(k, k)].max(1e-12) * ds[k] * ds[k])
                     .sum::<f64>()
@@ -164,12 +218,7 @@ pub(crate) fn fit(
                 iterations += 1;
                 progress(iterations, next);
                 let small = step_size(&state, &dl, &ds);
-                let Some((b, c, p)) = assembled else {
-                    break;
-                };
-                blocks = b;
-                current = c;
-                pixel_costs = p;
+                (data, blocks, current) = (d, b, next);
                 // Converged when the step is negligible, or a negligible part of the
                 // uncertainty: its squared Mahalanobis length under the Gauss-Newton
                 // covariance (-g . dx, in the cost's whitened units) below STD_TOLERANCE^2.
@@ -193,10 +242,20 @@ pub(crate) fn fit(
     }
     Ok(Fitted {
         state,
-        pixel_costs,
+        pixel_costs: data.iter().map(|fb| fb.pixel_cost).collect(),
+        data: Some(data),
         iterations,
         converged,
     })
+}
+
+/// The per-frame RMS errors of a fit's frames (their pixel costs over their observations).
+pub(crate) fn rms_of(frames: &[Frame], active: &[usize], fitted: &Fitted) -> Vec<f64> {
+    active
+        .iter()
+        .zip(&fitted.pixel_costs)
+        .map(|(&i, c)| (c / frames[i].observations().max(1) as f64).sqrt())
+        .collect()
 }
 
 /// The largest step component: ln f, ln alpha, rotations and the distortion as they are, the

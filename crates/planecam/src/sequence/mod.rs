@@ -6,10 +6,13 @@
 //! ([`crate::estimate::AlphaModel`]) and k1 under its prior ([`crate::estimate`]'s defaults);
 //! per frame, the rotation and f (the zoom). [`split_shots`] finds where the camera changes.
 //!
-//! How: each frame alone with [`crate::estimate`]'s linear start; the shared centre the
-//! median of the frames' centres; frames whose own centre is far from it (in its own std, and
-//! by [`shots::MIN_JUMP`] of its distance) are set aside (another camera, a replay, wrong
-//! annotations); frames that cannot be solved alone (two lines and an arc) start from their
+//! How ([`start`]): each frame alone with [`crate::estimate`]'s linear start; the shared
+//! centre the median of the frames' centres; each frame's f and rotation moved to that centre
+//! (fitted to the correspondences its start implies); a frame whose moved start misses its
+//! observations by far more than the median start does (another camera, a replay, wrong
+//! annotations, a wrong f) is set aside, and so is a frame whose own centre is far from the
+//! shared one (in its own std, and by [`shots::MIN_JUMP`] of its distance) unless its moved
+//! start fits; frames that cannot be started alone (two lines and an arc) start from their
 //! neighbours (ln f and the rotation interpolated).
 //! Then the joint maximum a posteriori fit: Levenberg-Marquardt over the normal equations of
 //! the one engine ([`crate::refine`], per frame in its (pose 6 | intrinsics 9) order), changed
@@ -18,15 +21,19 @@
 //! priors [`Smoothness`]), so each step is linear in the number of frames. The pixel noise is
 //! estimated from all residuals; frames whose RMS error exceeds
 //! [`SequenceOptions::residual_gate`] times it are flagged and the fit repeated without them.
-//! The covariance is the inverse of the joint information matrix (by the same blocks).
+//! The frames set aside are tried again against the fitted camera ([`start::rescue`]). The
+//! covariance is the inverse of the joint information matrix (by the same blocks). The
+//! frames' blocks are formed on [`SequenceOptions::threads`] threads; the result does not
+//! depend on their number.
 //!
 //! Per-frame centres (`center="free"`) are not a sequence model: those frames are independent
 //! ([`crate::estimate`] per frame).
 //!
-//! Files: [`options`], [`frames`] (input, starts, centres), [`system`] (the parameters, the
-//! change of variables, the priors), [`solve`] (the Schur / block-tridiagonal solve and the
-//! covariance), [`lm`] (the LM loop), [`pipeline`] (the entry point), [`shots`]
-//! ([`split_shots`]), [`result`].
+//! Files: [`options`], [`frames`] (input, each frame's start and centre), [`start`] (the
+//! starts of the joint fit, the frames set aside and tried again), [`system`] (the
+//! parameters, the change of variables, the priors), [`solve`] (the Schur / block-tridiagonal
+//! solve and the covariance), [`lm`] (the LM loop), [`pipeline`] (the entry point),
+//! [`shots`] ([`split_shots`]), [`result`].
 
 pub(crate) mod frames;
 pub(crate) mod lm;
@@ -35,6 +42,7 @@ pub mod pipeline;
 pub mod result;
 pub mod shots;
 pub(crate) mod solve;
+pub(crate) mod start;
 pub mod system;
 
 pub use options::{

@@ -95,6 +95,9 @@ pub struct SequenceOptions {
     pub centre_gate: f64,
     /// See [`DEFAULT_RESIDUAL_GATE`].
     pub residual_gate: f64,
+    /// The threads the frames' work runs on ([`crate::parallel::Workers`]: 0 all cores, the
+    /// default; 1 the calling thread). The result does not depend on it.
+    pub threads: usize,
 }
 
 impl Default for SequenceOptions {
@@ -111,6 +114,7 @@ impl Default for SequenceOptions {
             max_iterations: 100,
             centre_gate: DEFAULT_CENTRE_GATE,
             residual_gate: DEFAULT_RESIDUAL_GATE,
+            threads: 0,
         }
     }
 }

@@ -1,70 +1,28 @@
-//! [`calibrate_sequence`] as a whole: the frames alone (the starts), the shared centre from
-//! their centres, the frames that do not fit it flagged, the frames that cannot be solved alone
-//! started from their neighbours, the joint fit with the noise estimated from its residuals,
-//! the frames whose residuals do not fit flagged and the fit repeated without them, and the
-//! covariance.
+//! [`calibrate_sequence`] as a whole: the starts ([`super::start`]), the joint fit with the
+//! noise estimated from its residuals, the frames whose residuals do not fit flagged and the
+//! fit repeated without them, the frames set aside tried again against the fitted camera, and
+//! the covariance. A round that changes neither the state nor a frame keeps the frames' pixel
+//! blocks (a new noise level only re-weighs them), so it costs no pass over the pixels.
 
 use nalgebra::{Matrix3, Vector2, Vector3, Vector4};
 
-use super::frames::{
-    alone_options, mahalanobis2, read_frames, robust_centre, solve_alone, start_alone, Frame, Start,
-};
-use super::lm::{assemble, fit, Fitted};
+use super::frames::{alone_options, read_frames, solve_alone, Frame};
+use super::lm::{fit, frames_data, rms_of, weighted, Fitted, Job};
 use super::options::{SequenceOptions, K1_SIGMA};
 use super::result::{Flagged, Sequence};
-use super::shots::MIN_JUMP;
 use super::solve::covariance;
-use super::system::{frame_pixel_cost, image_centre, Model, State, NS};
+use super::start::{median, rescue, start, Started, MIN_NOISE, START_ROUND};
+use super::system::{image_centre, FrameBlocks, Model, NS};
 use crate::camera::{principal_point_from_image_size, Distortion};
-use crate::error::{Arg, Error, Result};
+use crate::error::Result;
 use crate::estimate::{default_focal_prior, AlphaModel};
-use crate::interrupt::Interrupt;
+use crate::interrupt::{Interrupt, Never};
 use crate::observations::View;
+use crate::parallel::Workers;
 use crate::refine::{Mode, Modes};
-use crate::rotation::{rotation_to_rvec, rvec_to_rotation};
-
-const NO_OBSERVATIONS: &str = "no observations";
 
 /// The most rounds of leaving out the frames whose residuals do not fit.
 const MAX_FLAG_ROUNDS: usize = 8;
-
-/// The least pixel noise the fit assumes (px): below it the residuals are rounding, and the
-/// gates on them would flag rounding.
-const MIN_NOISE: f64 = 1e-6;
-
-/// The degrees of freedom a frame's observations give its 4 unknowns (rotation, f) when the
-/// centre and the intrinsics are known: 2 per point, 2 per line, up to 5 per circle (an
-/// ellipse), 1 per curve pixel otherwise.
-fn frame_dof(frame: &Frame) -> usize {
-    2 * frame.points.len()
-        + frame
-            .elements
-            .lines
-            .iter()
-            .map(|l| l.pixels.len().min(2))
-            .sum::<usize>()
-        + frame
-            .elements
-            .circles
-            .iter()
-            .map(|c| c.pixels.len().min(5))
-            .sum::<usize>()
-        + 2 * frame.elements.off_plane.len()
-}
-
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
-}
 
 /// The model of the shared parameters for the options.
 fn model_for(opts: &SequenceOptions, size: (f64, f64), pp: &Vector2<f64>) -> Model {
@@ -108,102 +66,6 @@ fn model_for(opts: &SequenceOptions, size: (f64, f64), pp: &Vector2<f64>) -> Mod
     }
 }
 
-/// The rotation a fraction `s` of the way from `a` to `b`.
-fn interpolate(a: &Matrix3<f64>, b: &Matrix3<f64>, s: f64) -> Matrix3<f64> {
-    rvec_to_rotation(&(rotation_to_rvec(&(b * a.transpose())) * s)) * a
-}
-
-/// f and R of the frames that were not solved alone, from the nearest solved frames on either
-/// side (ln f and the rotation interpolated; the nearest one alone at the ends).
-fn fill_from_neighbours(state: &mut State, known: &[bool], targets: &[usize]) {
-    for &i in targets {
-        let before = (0..i).rev().find(|&j| known[j]);
-        let after = (i + 1..known.len()).find(|&j| known[j]);
-        let (f, r) = match (before, after) {
-            (Some(a), Some(b)) => {
-                let s = (i - a) as f64 / (b - a) as f64;
-                (
-                    (state.f[a].ln() * (1.0 - s) + state.f[b].ln() * s).exp(),
-                    interpolate(&state.r[a], &state.r[b], s),
-                )
-            }
-            (Some(a), None) | (None, Some(a)) => (state.f[a], state.r[a]),
-            (None, None) => continue,
-        };
-        state.f[i] = f;
-        state.r[i] = r;
-    }
-}
-
-/// The per-frame RMS errors of a fit's frames (their pixel costs over their observations).
-fn rms_of(frames: &[Frame], active: &[usize], fitted: &Fitted) -> Vec<f64> {
-    active
-        .iter()
-        .zip(&fitted.pixel_costs)
-        .map(|(&i, c)| (c / frames[i].observations().max(1) as f64).sqrt())
-        .collect()
-}
-
-/// The frames of `candidates` whose residuals fit the shared camera of `state` (f and the
-/// rotation fitted with everything shared fixed, from their own start and from their
-/// neighbours' in `active`, the better kept): their RMS error at most `gate` px. Their f and
-/// rotation are kept in `state`.
-fn rescue(
-    frames: &[Frame],
-    candidates: &[usize],
-    active: &[usize],
-    state: &mut State,
-    model: &Model,
-    (weight, gate): (f64, f64),
-    interrupt: &dyn Interrupt,
-) -> Result<Vec<usize>> {
-    let local = Model {
-        estimated: [false; NS],
-        smooth_log_f: None,
-        smooth_rotation: None,
-        ..*model
-    };
-    let mut known = vec![false; frames.len()];
-    for &i in active {
-        known[i] = true;
-    }
-    let mut back = Vec::new();
-    for &i in candidates {
-        let one = [i];
-        // Two starts: the frame's own (if it has one) and its fitted neighbours'.
-        let mut neighbours = state.clone();
-        fill_from_neighbours(&mut neighbours, &known, &one);
-        let mut best: Option<(f64, State)> = None;
-        for start in [state.clone(), neighbours] {
-            if !start.f[i].is_finite() || frame_pixel_cost(&frames[i], &start, i).is_none() {
-                continue;
-            }
-            let fitted = fit(
-                frames,
-                &one,
-                start,
-                &local,
-                weight,
-                50,
-                &mut |_, _| {},
-                interrupt,
-            )?;
-            let rms = rms_of(frames, &one, &fitted)[0];
-            if best.as_ref().is_none_or(|b| rms < b.0) {
-                best = Some((rms, fitted.state));
-            }
-        }
-        if let Some((rms, fitted)) = best {
-            if rms <= gate {
-                state.f[i] = fitted.f[i];
-                state.r[i] = fitted.r[i];
-                back.push(i);
-            }
-        }
-    }
-    Ok(back)
-}
-
 /// The pixel noise from the residuals of the fit: sum of squares / (residuals - unknowns).
 fn noise(frames: &[Frame], active: &[usize], fitted: &Fitted, model: &Model) -> Option<f64> {
     let n: usize = active.iter().map(|&i| frames[i].residuals()).sum();
@@ -239,115 +101,45 @@ pub fn calibrate_sequence(
         opts.pp_sigma(image_size),
         opts.distortion,
     );
-    let mut starts: Vec<Option<Start>> = Vec::with_capacity(n);
-    for (i, frame) in frames.iter().enumerate() {
-        if i % 64 == 0 {
-            crate::interrupt::check(interrupt)?;
-        }
-        starts.push(start_alone(frame, pp0, &alone_opts));
-    }
-    let solved_alone: Vec<bool> = starts.iter().map(Option::is_some).collect();
-    let centres: Vec<Option<(Vector3<f64>, Matrix3<f64>)>> = starts
-        .iter()
-        .map(|s| s.and_then(|s| s.centre_cov.map(|c| (s.centre, c))))
-        .collect();
-    let known: Vec<(Vector3<f64>, Matrix3<f64>)> = centres.iter().flatten().copied().collect();
-    let centre0 = robust_centre(&known).ok_or_else(|| Error::InvalidValue {
-        arg: Arg::Frames,
-        problem: format!(
-            "has no frame that can be solved alone ({n} frames): at least one frame needs 4 points or lines on the plane in general position"
-        ),
-    })?;
-    let mut flagged: Vec<Flagged> = Vec::new();
-    // Frames whose own (linear, pinhole) start puts the centre far away: tried again against
-    // the shared camera once it is fitted (the start ignores the distortion and the principal
-    // point's offset, so its centre can be off by more than its std says).
-    let mut retry: Vec<usize> = Vec::new();
+    let workers = Workers::new(opts.threads)?;
+    let Started {
+        mut state,
+        mut active,
+        mut flagged,
+        mut retry,
+        solved_alone,
+    } = start(
+        &frames,
+        image_size,
+        opts,
+        (&alone_opts, &workers),
+        interrupt,
+    )?;
     let mut in_fit = vec![false; n];
-    let mut usable = vec![false; n];
-    for (i, frame) in frames.iter().enumerate() {
-        if frame.observations() == 0 {
-            flagged.push(Flagged {
-                frame: i,
-                reason: NO_OBSERVATIONS.into(),
-            });
-        } else if frame_dof(frame) < 4 {
-            flagged.push(Flagged {
-                frame: i,
-                reason: format!(
-                    "too few observations to be solved even within the sequence ({} constraints on its 4 unknowns, rotation and f)",
-                    frame_dof(frame)
-                ),
-            });
-        } else if let Some((c, cov)) = centres[i] {
-            let d2 = mahalanobis2(&c, &centre0, &cov);
-            if d2 > opts.centre_gate && (c - centre0).norm() > MIN_JUMP * centre0.norm() {
-                retry.push(i);
-                flagged.push(Flagged {
-                    frame: i,
-                    reason: format!(
-                        "its own camera centre is {:.2} m from the shared one ({:.1} of its std): another camera, a replay or wrong annotations",
-                        (c - centre0).norm(),
-                        d2.sqrt()
-                    ),
-                });
-            } else {
-                usable[i] = true;
-            }
-        } else {
-            usable[i] = true;
-        }
-    }
-    // The start: each frame's own f and R (its linear start); the shared camera square
-    // pixels, the principal point at the image centre, no distortion.
-    let alpha0 = match opts.alpha {
-        AlphaModel::Fixed(a) => a,
-        _ => 1.0,
-    };
-    let mut state = State {
-        centre: centre0,
-        shared: [alpha0, pp0.x, pp0.y, 0.0, 0.0, 0.0, 0.0, 0.0],
-        f: starts.iter().map(|s| s.map_or(f64::NAN, |s| s.f)).collect(),
-        r: starts
-            .iter()
-            .map(|s| s.map_or(Matrix3::identity(), |s| s.rotation))
-            .collect(),
-    };
-    let known_start: Vec<bool> = (0..n).map(|i| usable[i] && solved_alone[i]).collect();
-    let targets: Vec<usize> = (0..n).filter(|&i| usable[i] && !solved_alone[i]).collect();
-    fill_from_neighbours(&mut state, &known_start, &targets);
     let model = model_for(opts, image_size, &pp0);
-    let mut active: Vec<usize> = Vec::with_capacity(n);
-    for i in (0..n).filter(|&i| usable[i]) {
-        if state.f[i].is_finite() && frame_pixel_cost(&frames[i], &state, i).is_some() {
-            active.push(i);
-        } else {
-            // Its start sees points behind the camera from the shared centre: tried again
-            // from its fitted neighbours.
-            retry.push(i);
-            flagged.push(Flagged {
-                frame: i,
-                reason: "its start does not fit the shared camera (points behind it), nor did a start from its neighbours".into(),
-            });
-        }
-    }
     let mut sigma = opts.sigma.unwrap_or(1.0);
     let mut iterations = 0;
     let mut warnings = Vec::new();
+    let job = Job {
+        frames: &frames,
+        model: &model,
+        workers: &workers,
+        interrupt,
+    };
     let mut fitted;
+    // The frames' pixel blocks at `state` over `active`, when a round changed neither.
+    let mut data = None;
     // The fit, the noise from its residuals and the fit again at that noise (the priors weigh
     // against the data by it), then the frames whose residuals do not fit left out.
     let (mut noise_rounds, mut flag_rounds) = (0, 0);
     loop {
         fitted = fit(
-            &frames,
+            &job,
             &active,
-            state.clone(),
-            &model,
+            (state.clone(), data.take()),
             1.0 / (sigma * sigma),
             opts.max_iterations,
             progress,
-            interrupt,
         )?;
         iterations += fitted.iterations;
         state = fitted.state.clone();
@@ -378,25 +170,54 @@ pub fn calibrate_sequence(
                     ),
                 });
             }
-            active.retain(|i| !bad.iter().any(|b| b.0 == *i));
+            // The other frames' pixel blocks stand (the state is the fit's).
+            let keep: Vec<bool> = active
+                .iter()
+                .map(|i| !bad.iter().any(|b| b.0 == *i))
+                .collect();
+            data = fitted.data.take().map(|d| {
+                d.into_iter()
+                    .zip(&keep)
+                    .filter_map(|(fb, &k)| k.then_some(fb))
+                    .collect()
+            });
+            active = active
+                .iter()
+                .zip(&keep)
+                .filter_map(|(&i, &k)| k.then_some(i))
+                .collect();
             flag_rounds += 1;
             continue;
         }
         // Then the frames left out tried once against the fitted shared camera.
         if !retry.is_empty() {
             let back = rescue(
-                &frames,
+                &job,
                 &std::mem::take(&mut retry),
                 &active,
                 &mut state,
-                &model,
                 (1.0 / (sigma * sigma), gate),
-                interrupt,
             )?;
             if !back.is_empty() {
                 flagged.retain(|f| !back.contains(&f.frame));
-                active.extend(back);
-                active.sort_unstable();
+                // The frames back get their pixel blocks; the others' stand (only the frames
+                // back moved).
+                let joined = fitted
+                    .data
+                    .take()
+                    .zip(frames_data(&job, &back, &state, None));
+                let mut rows: Vec<(usize, Option<FrameBlocks>)> = match joined {
+                    Some((old, new)) => active
+                        .iter()
+                        .copied()
+                        .zip(old.into_iter().map(Some))
+                        .chain(back.iter().copied().zip(new.into_iter().map(Some)))
+                        .collect(),
+                    None => active.iter().chain(&back).map(|&i| (i, None)).collect(),
+                };
+                rows.sort_unstable_by_key(|r| r.0);
+                active = rows.iter().map(|r| r.0).collect();
+                data = rows.into_iter().map(|r| r.1).collect();
                 continue;
             }
         }
@@ -409,6 +230,8 @@ pub fn calibrate_sequence(
                 sigma = s;
                 if changed && noise_rounds < 8 {
                     noise_rounds += 1;
+                    // The same frames at the same state: their pixel blocks stand.
+                    data = fitted.data.take();
                     continue;
                 }
             }
@@ -422,8 +245,11 @@ pub fn calibrate_sequence(
         ));
     }
     let weight = 1.0 / (sigma * sigma);
-    let cov =
-        assemble(&frames, &active, &state, &model, weight).and_then(|(b, _, _)| covariance(&b));
+    // The last fit's pixel blocks are at the final state, over the final frames.
+    let cov = fitted
+        .data
+        .as_ref()
+        .and_then(|d| covariance(&weighted(d, &active, &state, &model, weight).0));
     if cov.is_none() {
         warnings.push(
             "the joint covariance is singular: some parameter is not determined; std are NaN"
@@ -488,13 +314,25 @@ pub fn calibrate_sequence(
             out.std_rotation[i] = Vector3::new(d[0], d[1], d[2]);
         }
     }
-    // Flagged frames solved alone keep their own camera ([`crate::estimate`] of the frame).
-    for fl in &flagged {
-        if fl.reason == NO_OBSERVATIONS || !out.solved_alone[fl.frame] {
-            continue;
+    // Flagged frames solved alone keep their own camera ([`crate::estimate`] of the frame), in
+    // rounds on the workers, the interrupt asked between them.
+    let alone: Vec<usize> = flagged
+        .iter()
+        .map(|fl| fl.frame)
+        .filter(|&i| out.solved_alone[i] && frames[i].observations() > 0)
+        .collect();
+    let mut solved = Vec::with_capacity(alone.len());
+    for these in alone.chunks(START_ROUND) {
+        crate::interrupt::check(interrupt)?;
+        let round = workers.map(these.len(), |k| {
+            solve_alone(&frames[these[k]], pp0, &alone_opts, &Never)
+        });
+        for e in round {
+            solved.push(e?);
         }
-        if let Some(e) = &solve_alone(&frames[fl.frame], pp0, &alone_opts, interrupt)? {
-            let i = fl.frame;
+    }
+    for (&i, e) in alone.iter().zip(&solved) {
+        if let Some(e) = e {
             out.f[i] = e.intrinsics.f;
             out.rotations[i] = e.rotation;
             out.translations[i] = e.translation;

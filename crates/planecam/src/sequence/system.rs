@@ -12,8 +12,8 @@
 //! dt_i = -[t_i]x omega_i - R_i dC (from t_i = -exp([omega_i]x) R_i (C + dC)); then
 //! H' = T_i^T H T_i, g' = T_i^T g ([`frame_blocks`]; checked against finite differences in
 //! the tests). Priors: alpha, the principal point and k1 as [`crate::estimate`]'s (on the
-//! shared block), the default log-normal prior on f per frame, and the optional smoothness
-//! priors between consecutive frames ([`add_smoothness`]).
+//! shared block), the default log-normal prior on f per frame ([`focal_prior`]), and the
+//! optional smoothness priors between consecutive frames ([`smoothness_rows`]).
 
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector2, Vector3, Vector4};
 
@@ -100,8 +100,10 @@ pub(crate) struct Model {
     pub smooth_rotation: Option<f64>,
 }
 
-/// A frame's blocks after the change of variables: local (4) x local, local x shared, shared
-/// x shared, and the gradients; the weighted cost and the pixel cost.
+/// A frame's blocks after the change of variables, of its pixels alone (unweighted: pixel
+/// sigma 1, no prior): local (4) x local, local x shared, shared x shared, and the gradients;
+/// the pixel cost; the foot parameters of its curve pixels (the next state's searches start
+/// there).
 #[derive(Debug, Clone)]
 pub(crate) struct FrameBlocks {
     pub a: Matrix4<f64>,
@@ -110,6 +112,7 @@ pub(crate) struct FrameBlocks {
     pub g_l: Vector4<f64>,
     pub g_s: VecS,
     pub pixel_cost: f64,
+    pub feet: Vec<f64>,
 }
 
 /// The every-intrinsic-free modes of the per-frame problems (so that the engine returns
@@ -146,37 +149,44 @@ pub(crate) fn change_of_variables(
     j
 }
 
-/// The blocks of frame `i` (see the module docs); `None` if a point is not in front.
+/// The blocks of frame `i`'s pixels (see the module docs and [`FrameBlocks`]), the foot
+/// searches started at `warm` (a nearby state's feet; empty: from the pixels'
+/// back-projections); `None` if a point is not in front.
 pub(crate) fn frame_blocks(
     frame: &Frame,
     state: &State,
     i: usize,
     model: &Model,
-    weight: f64,
+    warm: &[f64],
 ) -> Option<FrameBlocks> {
     let views = [frame.view_data()];
-    let problem = Problem::new(&views, ALL_FREE, 1.0 / weight.sqrt())
-        .with_elements(std::slice::from_ref(&frame.elements));
+    let problem =
+        Problem::new(&views, ALL_FREE, 1.0).with_elements(std::slice::from_ref(&frame.elements));
     let pose = state.pose(i);
-    let (h, g, pixel_cost) = full_view_system(&problem, &state.camera(i), &pose, 0)?;
+    let mut feet = warm.to_vec();
+    let (h, g, pixel_cost) =
+        full_view_system(&problem, &state.camera(i), &pose, 0, Some(&mut feet))?;
     let t = change_of_variables(&pose.rotation, &pose.translation, &model.estimated);
     let ht = h * t;
     let hh = t.transpose() * ht;
     let gg = t.transpose() * g;
-    let mut a = hh.fixed_view::<4, 4>(0, 0).into_owned();
-    let mut g_l = gg.fixed_rows::<4>(0).into_owned();
-    // The log-normal prior on f (per frame): ((ln f - ln median) / sigma)^2.
-    let (median, sl) = model.focal_prior;
-    a[(3, 3)] += 1.0 / (sl * sl);
-    g_l[3] += (state.f[i] / median).ln() / (sl * sl);
     Some(FrameBlocks {
-        a,
+        a: hh.fixed_view::<4, 4>(0, 0).into_owned(),
         b: hh.fixed_view::<4, NS>(0, 4).into_owned(),
         u: hh.fixed_view::<NS, NS>(4, 4).into_owned(),
-        g_l,
+        g_l: gg.fixed_rows::<4>(0).into_owned(),
         g_s: gg.fixed_rows::<NS>(4).into_owned(),
         pixel_cost,
+        feet,
     })
+}
+
+/// The log-normal prior on frame `i`'s f: ((ln f - ln median) / sigma)^2, with its
+/// information and gradient in ln f: (cost, information, gradient).
+pub(crate) fn focal_prior(state: &State, i: usize, model: &Model) -> (f64, f64, f64) {
+    let (median, sl) = model.focal_prior;
+    let rho = (state.f[i] / median).ln() / sl;
+    (rho * rho, 1.0 / (sl * sl), rho / sl)
 }
 
 /// The pixel cost of frame `i` (px^2); `None` if a point is not in front.
@@ -211,15 +221,6 @@ pub(crate) fn shared_priors(state: &State, model: &Model) -> (VecS, VecS, f64) {
         cost += rho * rho;
     }
     (diag, grad, cost)
-}
-
-/// The cost of the per-frame priors on f over `active`.
-pub(crate) fn focal_prior_cost(state: &State, active: &[usize], model: &Model) -> f64 {
-    let (median, sl) = model.focal_prior;
-    active
-        .iter()
-        .map(|&i| ((state.f[i] / median).ln() / sl).powi(2))
-        .sum()
 }
 
 /// The inverse of the left Jacobian of SO(3) at phi: exp(delta) exp([phi]x) =

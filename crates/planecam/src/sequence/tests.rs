@@ -5,7 +5,7 @@
 use nalgebra::{DMatrix, DVector, Matrix4, Vector2, Vector3, Vector4};
 
 use super::frames::Frame;
-use super::lm::assemble;
+use super::lm::{frames_data, weighted, Job};
 use super::solve::{covariance, solve, Blocks};
 use super::system::{
     change_of_variables, frame_blocks, frame_pixel_cost, Mat4S, MatS, Model, State, VecS, NS,
@@ -14,6 +14,7 @@ use super::*;
 use crate::error::Error;
 use crate::interrupt::Never;
 use crate::observations::{Elements, ObjectPoints, View};
+use crate::parallel::Workers;
 use crate::refine::{Mode, Modes};
 use crate::rotation::{rotation_to_rvec, rvec_to_rotation};
 use crate::sim_shots::{shot, Shot, SHOT_IMAGE_SIZE};
@@ -311,18 +312,15 @@ fn the_change_of_variables_matches_finite_differences() {
             );
         }
     }
-    // And the gradient of the frame's cost (pixels and the f prior) by the sequence's variables
-    // is twice T^T g (cost = r^T r).
+    // And the gradient of the frame's pixel cost by the sequence's variables is twice T^T g
+    // (cost = r^T r).
     let frame = Frame {
         points: Vec::new(),
         image: Vec::new(),
         elements: s.elements[i].clone(),
     };
-    let fb = frame_blocks(&frame, &state, i, &model, 1.0).unwrap();
-    let cost = |st: &State| {
-        let (m, sl) = model.focal_prior;
-        frame_pixel_cost(&frame, st, i).unwrap() + ((st.f[i] / m).ln() / sl).powi(2)
-    };
+    let fb = frame_blocks(&frame, &state, i, &model, &[]).unwrap();
+    let cost = |st: &State| frame_pixel_cost(&frame, st, i).unwrap();
     let h = 1e-6;
     for k in 0..15 {
         if k >= 4 && !model.estimated[k - 4] {
@@ -386,7 +384,15 @@ fn the_schur_solve_matches_a_dense_solve() {
     for smooth in [false, true] {
         let model = test_model(smooth);
         let active: Vec<usize> = (0..6).collect();
-        let (blocks, _, _) = assemble(&frames, &active, &state, &model, 1.0).unwrap();
+        let workers = Workers::new(1).unwrap();
+        let job = Job {
+            frames: &frames,
+            model: &model,
+            workers: &workers,
+            interrupt: &Never,
+        };
+        let data = frames_data(&job, &active, &state, None).unwrap();
+        let (blocks, _) = weighted(&data, &active, &state, &model, 1.0);
         let (h, g) = dense(&blocks);
         let lambda = 1e-3;
         let mut hd = h.clone();
@@ -442,4 +448,38 @@ fn block_types_are_consistent() {
     let (dl, ds) = solve(&b, 0.0).unwrap();
     assert!((dl[0] + Vector4::new(1.0, 2.0, 3.0, 4.0)).norm() < 1e-12);
     assert!((ds + VecS::from_element(1.0)).norm() < 1e-12);
+}
+
+#[test]
+fn warm_started_foot_points_give_the_cold_blocks() {
+    // The blocks at a state with the foot searches started at a nearby state's feet equal the
+    // blocks with the searches started from the pixels' back-projections.
+    let s = shot(6, Vector3::new(0.0, 80.0, -17.0), 1.0, 8);
+    let model = test_model(false);
+    let near = state_of(&s);
+    for (size, rot) in [(1e-3, 1e-4), (1e-2, 1e-3), (0.1, 1e-2)] {
+        let mut far = near.clone();
+        far.centre += Vector3::new(size, -size, size) * 10.0;
+        far.shared[3] += size * 0.1;
+        for (k, r) in far.r.iter_mut().enumerate() {
+            *r = rvec_to_rotation(&Vector3::new(rot, -rot * k as f64 * 0.3, rot * 0.5)) * *r;
+        }
+        for i in 0..6 {
+            let frame = Frame {
+                points: Vec::new(),
+                image: Vec::new(),
+                elements: s.elements[i].clone(),
+            };
+            let from = frame_blocks(&frame, &near, i, &model, &[]).unwrap();
+            let cold = frame_blocks(&frame, &far, i, &model, &[]).unwrap();
+            let warm = frame_blocks(&frame, &far, i, &model, &from.feet).unwrap();
+            let rel = (warm.pixel_cost - cold.pixel_cost).abs() / cold.pixel_cost;
+            assert!(
+                rel < 1e-9,
+                "frame {i}: {} vs {}",
+                warm.pixel_cost,
+                cold.pixel_cost
+            );
+        }
+    }
 }

@@ -1,0 +1,114 @@
+//! The threads a job runs its independent pieces on: the frames of a batch
+//! ([`crate::batch`]), the frames' blocks of a sequence step ([`crate::sequence`]). With the
+//! feature `parallel` a rayon pool: rayon's global pool (all cores) for `threads == 0`, the
+//! calling thread alone for 1, a pool of that many threads otherwise; without it, the calling
+//! thread. The pieces' results come back in their order, so a job's result does not depend on
+//! the number of threads.
+
+use crate::error::{Error, Result};
+
+/// The most threads a job may be asked for.
+pub const MAX_THREADS: usize = 1024;
+
+/// Where a job's pieces run (see the module docs).
+pub struct Workers {
+    #[cfg(feature = "parallel")]
+    pool: Option<rayon::ThreadPool>,
+    threads: usize,
+}
+
+impl Workers {
+    /// Workers for `threads` (0: all cores, 1: the calling thread, n: n threads); an error
+    /// naming the option `threads` above [`MAX_THREADS`] or when the pool cannot be started.
+    pub fn new(threads: usize) -> Result<Workers> {
+        if threads > MAX_THREADS {
+            return Err(Error::InvalidOption {
+                option: "threads",
+                problem: format!(
+                    "must be 0 (all cores) or a number of threads up to {MAX_THREADS}; got {threads}"
+                ),
+            });
+        }
+        #[cfg(feature = "parallel")]
+        let pool = match threads {
+            0 | 1 => None,
+            n => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .map_err(|e| Error::InvalidOption {
+                        option: "threads",
+                        problem: format!("could not start {n} threads ({e})"),
+                    })?,
+            ),
+        };
+        Ok(Workers {
+            #[cfg(feature = "parallel")]
+            pool,
+            threads,
+        })
+    }
+
+    /// The number of threads the pieces run on.
+    pub fn width(&self) -> usize {
+        #[cfg(feature = "parallel")]
+        {
+            match (&self.pool, self.threads) {
+                (_, 1) => 1,
+                (Some(p), _) => p.current_num_threads(),
+                (None, _) => rayon::current_num_threads(),
+            }
+        }
+        #[cfg(not(feature = "parallel"))]
+        {
+            1
+        }
+    }
+
+    /// Runs `op` where the workers' parallel iterators run (the pool, or rayon's global one).
+    #[cfg(feature = "parallel")]
+    pub fn install<R: Send>(&self, op: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            Some(p) => p.install(op),
+            None => op(),
+        }
+    }
+
+    /// `piece(k)` for k in 0..n, in order.
+    pub fn map<T, F>(&self, n: usize, piece: F) -> Vec<T>
+    where
+        T: Send,
+        F: Fn(usize) -> T + Sync,
+    {
+        #[cfg(feature = "parallel")]
+        if self.threads != 1 && n > 1 {
+            use rayon::prelude::*;
+            return self.install(|| (0..n).into_par_iter().map(&piece).collect());
+        }
+        (0..n).map(piece).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn map_keeps_the_order_on_any_number_of_threads() {
+        let want: Vec<usize> = (0..1000).map(|k| k * k).collect();
+        for threads in [0, 1, 2, 3] {
+            let w = Workers::new(threads).unwrap();
+            assert_eq!(w.map(1000, |k| k * k), want, "threads {threads}");
+            assert!(w.width() >= 1);
+        }
+        assert_eq!(Workers::new(1).unwrap().width(), 1);
+    }
+
+    #[test]
+    fn too_many_threads_is_an_error_naming_the_option() {
+        let Err(e) = Workers::new(MAX_THREADS + 1) else {
+            panic!("accepted {} threads", MAX_THREADS + 1);
+        };
+        assert!(e.to_string().contains("threads"), "{e}");
+    }
+}
