@@ -81,14 +81,17 @@ def alone(shot: pc.SimulatedShot) -> tuple[list[dict[str, float]], float]:
     return out, seconds
 
 
-def sequence(shot: pc.SimulatedShot, repeats: int) -> tuple[pc.SequenceResult, float]:
-    """`calibrate_sequence` on the shot, the median wall time of `repeats` runs."""
+def sequence(
+    shot: pc.SimulatedShot, repeats: int, threads: int | None = None
+) -> tuple[pc.SequenceResult, float]:
+    """`calibrate_sequence` on the shot on `threads` threads (None: all cores), the median wall
+    time of `repeats` runs."""
     frames = shot.kwargs()
     times = []
     r = None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        r = pc.calibrate_sequence(frames, SIZE)
+        r = pc.calibrate_sequence(frames, SIZE, threads=threads)
         times.append(time.perf_counter() - t0)
     assert r is not None
     return r, statistics.median(times)
@@ -127,6 +130,9 @@ def main() -> None:
         shot = pc.simulate_shot(args.seed + k, args.frames)
         a, a_seconds = alone(shot)
         r, seconds = sequence(shot, args.repeats)
+        r1, seconds_1 = sequence(shot, args.repeats, threads=1)
+        # The same answer on one thread as on all cores.
+        assert np.array_equal(r1.f, r.f, equal_nan=True)
         s = per_frame(shot, r)
         alone_all += a
         seq_all += s
@@ -140,6 +146,7 @@ def main() -> None:
                 "centre_error_m": float(np.linalg.norm(r.center - shot.centre[0])),
                 "median_centre_error_alone_m": statistics.median(x["centre"] for x in a),
                 "sequence_ms": 1e3 * seconds,
+                "sequence_1_thread_ms": 1e3 * seconds_1,
                 "alone_ms": 1e3 * a_seconds,
                 "iterations": r.iterations,
                 "pixel_sigma": r.pixel_sigma,
@@ -176,6 +183,9 @@ def main() -> None:
         "coverage_f_2std": float(np.mean(np.abs(z) <= 2.0)),
         "frames_in_coverage": int(len(z)),
         "median_sequence_ms_250": statistics.median(r["sequence_ms"] for r in rows),
+        "median_sequence_1_thread_ms_250": statistics.median(
+            r["sequence_1_thread_ms"] for r in rows
+        ),
         "median_alone_ms_250": statistics.median(r["alone_ms"] for r in rows),
         "cut": {
             "second_camera_frames": int(len(second)),
@@ -232,16 +242,19 @@ def main() -> None:
         f"{c['flagged_first_camera_frames']} of the first camera's; the centre "
         f"{c['centre_error_m']:.3f} m off; `split_shots`: {c['split_shots']}.",
         f"- Time per {args.frames}-frame shot (median of {args.repeats} runs per shot, median "
-        f"over shots): `calibrate_sequence` {s['median_sequence_ms_250']:.0f} ms; `estimate` "
-        f"frame by frame {s['median_alone_ms_250']:.0f} ms (floor: 50 ms for the sequence). "
+        f"over shots): `calibrate_sequence` {s['median_sequence_ms_250']:.0f} ms on all "
+        f"{m['cores']} cores, {s['median_sequence_1_thread_ms_250']:.0f} ms on one thread "
+        f"(`threads=1`, the same answer); `estimate` frame by frame "
+        f"{s['median_alone_ms_250']:.0f} ms (floor: 50 ms for the sequence). "
         f"CPU: {m['cpu']}, {m['cores']} cores, load average at the start "
         f"{m.get('load_average_at_start', 'n/a')}.",
         "",
         "Per shot:",
         "",
         "| seed | frames | weak | not solved alone | flagged | centre error (m) "
-        "| alone: median centre error (m) | sequence (ms) | alone (ms) | iterations |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| alone: median centre error (m) | sequence (ms) | sequence, 1 thread (ms) "
+        "| alone (ms) | iterations |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     md = "\n".join(lines) + "\n"
     for r in rows:
@@ -249,7 +262,7 @@ def main() -> None:
             f"| {r['seed']} | {r['frames']} | {r['weak_frames']} | {r['not_solved_alone']} | "
             f"{len(r['flagged'])} | {r['centre_error_m']:.4f} | "
             f"{r['median_centre_error_alone_m']:.3f} | {r['sequence_ms']:.0f} | "
-            f"{r['alone_ms']:.0f} | {r['iterations']} |\n"
+            f"{r['sequence_1_thread_ms']:.0f} | {r['alone_ms']:.0f} | {r['iterations']} |\n"
         )
     (HERE / "sequence.md").write_text(md)
 

@@ -175,6 +175,20 @@ def test_bad_input_names_the_frame():
     assert np.all(np.isfinite(r.f[[0, 1, 2, 4, 5, 6]]))
 
 
+def test_the_answer_does_not_depend_on_the_threads(shots, fits):
+    # The frames' blocks are formed on the threads and summed in order: bit for bit the same.
+    one = pc.calibrate_sequence(shots[0].kwargs(), SIZE, threads=1)
+    two = pc.calibrate_sequence(shots[0].kwargs(), SIZE, threads=2)
+    for r in (one, two):
+        assert np.array_equal(r.f, fits[0].f, equal_nan=True)
+        assert np.array_equal(r.center, fits[0].center)
+        assert np.array_equal(r.std["f"], fits[0].std["f"], equal_nan=True)
+    for bad in (0, -1, 2.5, "2"):
+        with pytest.raises(pc.InvalidInputError, match="threads") as e:
+            pc.calibrate_sequence(shots[0].kwargs()[:5], SIZE, threads=bad)
+        assert e.value.argument == "threads"
+
+
 def test_simulate_shot_checks_its_arguments():
     with pytest.raises(pc.InvalidInputError, match="n_frames"):
         pc.simulate_shot(0, 0)

@@ -22,6 +22,8 @@ use pyo3::types::{PyDict, PyList, PyString, PyType};
 use crate::errors::to_py_err;
 use crate::estimate::{estimate_options, read_frame, PyEstimate};
 use crate::options::{finish, guard, whole, Given, Signals};
+use crate::overlap::read_and_solve;
+use planecam::interrupt::Interrupt;
 
 static PLANECAM_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
@@ -66,35 +68,59 @@ fn invalid_frames(py: Python<'_>, problem: String) -> PyErr {
     )
 }
 
-/// The frames' dicts, each read as `estimate` reads its observations: a frame's own problem
-/// becomes its outcome (Err), a frame that is not a dict of known keys raises.
-fn read_frames(py: Python<'_>, frames: &Bound<'_, PyAny>) -> PyResult<Vec<PyResult<Frame>>> {
-    if frames.is_instance_of::<PyString>() || frames.is_instance_of::<PyDict>() {
-        return Err(invalid_frames(
-            py,
-            "must be a list of frames, each a dict of what estimate takes (object_points, image_points, lines, circles, off_plane)".into(),
-        ));
-    }
-    let items = frames.try_iter().map_err(|_| {
-        invalid_frames(
-            py,
-            "must be a list of frames, each a dict of what estimate takes (object_points, image_points, lines, circles, off_plane)".into(),
-        )
-    })?;
-    let planecam_error = PLANECAM_ERROR.import(py, "planecam._errors", "PlanecamError")?;
-    let mut out = Vec::new();
-    for (i, item) in items.enumerate() {
-        let item = item?;
-        let dict = item.cast::<PyDict>().map_err(|_| {
-            invalid_frame(
-                py,
-                i,
-                format!(
-                    "must be a dict of what estimate takes (object_points, image_points, lines, circles, off_plane); got {}",
-                    item.get_type().name().map_or_else(|_| "?".into(), |n| n.to_string())
-                ),
-            )
+/// The frames' dicts, read chunk by chunk as `estimate` reads its observations: a frame's
+/// own problem becomes its outcome (Err), a frame that is not a dict of known keys raises.
+struct FrameReader<'py> {
+    py: Python<'py>,
+    items: Bound<'py, pyo3::types::PyIterator>,
+    planecam_error: Bound<'py, PyType>,
+    read: usize,
+}
+
+impl<'py> FrameReader<'py> {
+    fn new(py: Python<'py>, frames: &Bound<'py, PyAny>) -> PyResult<Self> {
+        if frames.is_instance_of::<PyString>() || frames.is_instance_of::<PyDict>() {
+            return Err(invalid_frames(
+                        py,
+                        "must be a list of frames, each a dict of what estimate takes (object_points, image_points, lines, circles, off_plane)".into(),
+                ));
+        }
+        let items = frames.try_iter().map_err(|_| {
+                invalid_frames(
+                        py,
+                        "must be a list of frames, each a dict of what estimate takes (object_points, image_points, lines, circles, off_plane)".into(),
+                )
         })?;
+        let planecam_error = PLANECAM_ERROR
+            .import(py, "planecam._errors", "PlanecamError")?
+            .clone();
+        Ok(FrameReader {
+            py,
+            items,
+            planecam_error,
+            read: 0,
+        })
+    }
+
+    /// The next frame, `None` after the last.
+    fn next_frame(&mut self) -> PyResult<Option<PyResult<Frame>>> {
+        let py = self.py;
+        let Some(item) = self.items.next() else {
+            return Ok(None);
+        };
+        let item = item?;
+        let i = self.read;
+        self.read += 1;
+        let dict = item.cast::<PyDict>().map_err(|_| {
+                invalid_frame(
+                    py,
+                    i,
+                    format!(
+                        "must be a dict of what estimate takes (object_points, image_points, lines, circles, off_plane); got {}",
+                        item.get_type().name().map_or_else(|_| "?".into(), |n| n.to_string())
+                    ),
+                )
+            })?;
         let mut given: [Option<Bound<'_, PyAny>>; 5] = Default::default();
         for (key, value) in dict.iter() {
             let slot = key.cast::<PyString>().ok().and_then(|k| {
@@ -103,19 +129,19 @@ fn read_frames(py: Python<'_>, frames: &Bound<'_, PyAny>) -> PyResult<Vec<PyResu
                     .and_then(|k| FRAME_KEYS.iter().position(|n| *n == k))
             });
             match slot {
-                Some(s) => given[s] = Some(value),
-                None => {
-                    return Err(invalid_frame(
-                        py,
-                        i,
-                        format!(
-                            "has the key {}, which estimate_batch does not take per frame: a frame's keys are {} (the options are shared by all frames)",
-                            key.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
-                            FRAME_KEYS.join(", ")
-                        ),
-                    ))
+                    Some(s) => given[s] = Some(value),
+                    None => {
+                        return Err(invalid_frame(
+                            py,
+                            i,
+                            format!(
+                                "has the key {}, which estimate_batch does not take per frame: a frame's keys are {} (the options are shared by all frames)",
+                                key.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
+                                FRAME_KEYS.join(", ")
+                            ),
+                        ))
+                    }
                 }
-            }
         }
         let [object_points, image_points, lines, circles, off_plane] = &given;
         let frame = read_frame(
@@ -127,11 +153,10 @@ fn read_frames(py: Python<'_>, frames: &Bound<'_, PyAny>) -> PyResult<Vec<PyResu
             off_plane.as_ref(),
         );
         match frame {
-            Err(e) if !e.is_instance(py, planecam_error) => return Err(e),
-            other => out.push(other),
+            Err(e) if !e.is_instance(py, &self.planecam_error) => Err(e),
+            other => Ok(Some(other)),
         }
     }
-    Ok(out)
 }
 
 /// `estimate` on every frame of `frames` (a list of dicts of its observation arguments) with
@@ -178,32 +203,36 @@ fn _estimate_batch(
         )?;
         let what = format!("None (all cores) or a whole number of threads in [1, {MAX_THREADS}]");
         let threads: usize = whole(py, "threads", threads, 0, (1, MAX_THREADS as i128), &what)?;
-        let read = read_frames(py, frames)?;
-        if read.is_empty() {
+        // The frames are read (with the GIL) while those read are solved (without it).
+        let mut reader = FrameReader::new(py, frames)?;
+        let mut slots: Vec<Option<PyErr>> = Vec::new();
+        let mut read = |k: usize| -> PyResult<Option<Vec<Frame>>> {
+            let mut good = Vec::new();
+            for _ in 0..k {
+                match reader.next_frame()? {
+                    None if good.is_empty() => return Ok(None),
+                    None => break,
+                    Some(Ok(frame)) => {
+                        slots.push(None);
+                        good.push(frame);
+                    }
+                    Some(Err(e)) => slots.push(Some(e)),
+                }
+            }
+            Ok(Some(good))
+        };
+        // Ctrl-C is honoured between rounds of frames (planecam::interrupt).
+        let signals = Signals::default();
+        let solve = |chunk: &[Frame], stop: &dyn Interrupt| {
+            planecam::estimate_batch(chunk, pp, &opts, threads, stop)
+        };
+        let result = read_and_solve(py, &signals, &mut read, &solve)?;
+        let solved = finish(py, &signals, result)?;
+        if slots.is_empty() {
             // The core's error for an empty batch.
             let e = planecam::estimate_batch(&[], pp, &opts, threads, &planecam::interrupt::Never);
             return Err(to_py_err(py, e.err().unwrap_or(Error::Interrupted)));
         }
-        let mut good = Vec::with_capacity(read.len());
-        let mut slots = Vec::with_capacity(read.len());
-        for r in read {
-            match r {
-                Ok(frame) => {
-                    slots.push(None);
-                    good.push(frame);
-                }
-                Err(e) => slots.push(Some(e)),
-            }
-        }
-        let solved = if good.is_empty() {
-            Vec::new()
-        } else {
-            // Ctrl-C is honoured between rounds of frames (planecam::interrupt).
-            let signals = Signals::default();
-            let result =
-                py.detach(|| planecam::estimate_batch(&good, pp, &opts, threads, &signals));
-            finish(py, &signals, result)?
-        };
         let mut solved = solved.into_iter();
         let outcomes = slots
             .into_iter()

@@ -17,6 +17,7 @@ mod experiment;
 mod frames;
 mod geometry;
 mod options;
+mod overlap;
 mod result;
 mod robust;
 mod sequence;

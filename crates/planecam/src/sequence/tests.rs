@@ -483,3 +483,36 @@ fn warm_started_foot_points_give_the_cold_blocks() {
         }
     }
 }
+
+#[test]
+fn the_answer_does_not_depend_on_the_number_of_threads() {
+    let s = shot(40, Vector3::new(2.0, 80.0, -17.0), 1.0, 5);
+    let on = |threads| {
+        run(
+            &s.elements,
+            &SequenceOptions {
+                threads,
+                ..SequenceOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let one = on(1);
+    for threads in [0, 2, 3] {
+        let other = on(threads);
+        assert_eq!(other.f, one.f, "threads {threads}");
+        assert_eq!(other.centre, one.centre, "threads {threads}");
+        assert_eq!(other.std_f, one.std_f, "threads {threads}");
+        assert_eq!(other.iterations, one.iterations, "threads {threads}");
+    }
+    let Err(e) = run(
+        &s.elements,
+        &SequenceOptions {
+            threads: crate::parallel::MAX_THREADS + 1,
+            ..SequenceOptions::default()
+        },
+    ) else {
+        panic!("accepted too many threads");
+    };
+    assert!(e.to_string().contains("threads"), "{e}");
+}
