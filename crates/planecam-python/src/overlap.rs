@@ -30,6 +30,10 @@ impl Interrupt for Flag {
     }
 }
 
+/// A chunk's solver: its items' outcomes in order (stopping when the interrupt says so).
+pub(crate) type Solve<'a, F, T> =
+    dyn Fn(&[F], &dyn Interrupt) -> planecam::Result<Vec<T>> + Sync + 'a;
+
 /// The items `read(k)` returns (those of the next k frames, `None` once there are no more), read with
 /// the GIL on the calling thread, each chunk solved by `solve` on another thread as soon as it
 /// is read; the outcomes of all chunks in order. Python's signal handlers run between chunks
@@ -39,7 +43,7 @@ pub(crate) fn read_and_solve<F, T>(
     py: Python<'_>,
     signals: &Signals,
     read: &mut dyn FnMut(usize) -> PyResult<Option<Vec<F>>>,
-    solve: &(dyn Fn(&[F], &dyn Interrupt) -> planecam::Result<Vec<T>> + Sync),
+    solve: &Solve<'_, F, T>,
 ) -> PyResult<planecam::Result<Vec<T>>>
 where
     F: Send,
