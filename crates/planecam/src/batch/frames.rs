@@ -52,9 +52,10 @@ impl Frame {
 }
 
 /// Frames per thread in one round of parallel work: the interrupt is asked between rounds
-/// (a frame of ten lines takes about 0.1 to 0.5 ms, so a round takes milliseconds), and the
-/// threads wait for the round's slowest frame at its end.
-pub const FRAMES_PER_ROUND_PER_THREAD: usize = 32;
+/// (a frame of ten lines takes about 0.1 to 0.5 ms, so a round takes tens of milliseconds),
+/// and the threads wait for the round's slowest frame at its end (the longer the round, the
+/// smaller that wait is beside it).
+pub const FRAMES_PER_ROUND_PER_THREAD: usize = 128;
 
 pub use crate::parallel::MAX_THREADS;
 
