@@ -124,7 +124,8 @@ pub fn estimate_batch(
 
 /// [`crate::estimate_robust`] on every frame (without scores) with the same principal point
 /// and options, as [`estimate_batch`] does for [`crate::estimate`]: one result or error per
-/// frame, each equal to the single call's.
+/// frame, each equal to the single call's. The robust options (threshold, confidence, ...)
+/// are shared too, so invalid ones fail the batch as a whole.
 pub fn estimate_robust_batch(
     frames: &[Frame],
     pp: Vector2<f64>,
@@ -133,6 +134,7 @@ pub fn estimate_robust_batch(
     interrupt: &dyn Interrupt,
 ) -> Result<Vec<Result<RobustEstimate>>> {
     check_shared(frames.len(), &pp, &opts.estimate)?;
+    opts.check(0, None)?;
     map_frames(frames, threads, interrupt, |frame| {
         estimate_robust(frame.observations(), &frame.image, pp, None, opts, &Never)
     })
@@ -225,6 +227,12 @@ mod tests {
                 .kind(),
             ErrorKind::InvalidInput
         );
+        let bad = RobustOptions {
+            threshold: -1.0,
+            ..RobustOptions::default()
+        };
+        let err = estimate_robust_batch(&frames, pp, &bad, 0, &Never).unwrap_err();
+        assert!(err.to_string().starts_with("threshold"), "{err}");
         let err = estimate_batch(&frames, pp, &opts, MAX_THREADS + 1, &Never).unwrap_err();
         assert!(err.to_string().contains("threads"), "{err}");
         let stop = || true;
