@@ -19,6 +19,7 @@ mod geometry;
 mod options;
 mod result;
 mod robust;
+mod robust_frames;
 mod sequence;
 mod solve;
 
@@ -34,6 +35,7 @@ fn _planecam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     batch::register(m)?;
     frames::register(m)?;
     robust::register(m)?;
+    robust_frames::register(m)?;
     calibrate::register(m)?;
     sequence::register(m)?;
     m.add("DEFAULT_DEGENERACY_TOL", planecam::DEFAULT_DEGENERACY_TOL)?;

@@ -1,7 +1,9 @@
 //! Binding of the robust estimator (`planecam::robust`): conversion only.
 
+use nalgebra::Vector2;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
+use planecam::batch::Frame;
 use planecam::robust::{
     DEFAULT_ALPHA_RANGE, DEFAULT_CONFIDENCE, DEFAULT_MAX_ITERATIONS, DEFAULT_MIN_INLIERS,
     DEFAULT_THRESHOLD,
@@ -11,10 +13,9 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
-use crate::convert::{fmt_vec, g, read_array, read_pair, ObjectArray};
-use crate::elements::read_elements;
+use crate::convert::{fmt_vec, g, read_array, read_pair};
 use crate::errors::{shape_error, to_py_err};
-use crate::estimate::read_observed;
+use crate::estimate::read_frame;
 use crate::options::solve_options;
 use crate::options::{detached, finish, flag, optional_number, whole, Given, Signals};
 use crate::result::{estimate_result_class, estimate_view, CameraView, HasCamera, HasEstimate};
@@ -26,7 +27,7 @@ static NO_MODEL: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 /// The core error as a Python exception; "no model found" becomes `NoModelError` (a subclass
 /// of `InvalidInputError`) carrying the counts.
-fn robust_err(py: Python<'_>, e: Error) -> PyErr {
+pub(crate) fn robust_err(py: Python<'_>, e: Error) -> PyErr {
     let Error::NoModelFound {
         iterations,
         best_inliers,
@@ -64,7 +65,7 @@ fn rejections_dict<'py>(py: Python<'py>, r: &planecam::Rejections) -> PyResult<B
 /// inliers, and what the sampling did. Immutable; array attributes are fresh copies.
 #[pyclass(frozen, name = "RobustEstimate", module = "planecam")]
 pub struct PyRobustEstimate {
-    inner: planecam::RobustEstimate,
+    pub(crate) inner: planecam::RobustEstimate,
 }
 
 impl HasEstimate for PyRobustEstimate {
@@ -198,6 +199,145 @@ fn range(
     }
 }
 
+/// The options with their principal point, the principal point and the image size if given.
+type RobustSetup = (RobustOptions, Vector2<f64>, Option<(f64, f64)>);
+
+/// `estimate_robust`'s options as read before the observations: the options (the principal
+/// point's part still to come) and whether `min_inliers` was given (then a frame with fewer
+/// elements is an error, not a lower bar).
+pub(crate) struct RobustArgs {
+    opts: RobustOptions,
+    min_inliers_given: bool,
+}
+
+impl RobustArgs {
+    /// The error `estimate_robust` raises when `min_inliers` was given larger than the frame's
+    /// correspondences (with lines, circles or off_plane: its elements).
+    pub(crate) fn check_support(&self, frame: &Frame) -> Result<(), Error> {
+        let e = &frame.elements;
+        let n = frame.image.len() + e.lines.len() + e.circles.len() + e.off_plane.len();
+        let min_inliers = self.opts.min_inliers;
+        if self.min_inliers_given && min_inliers > n {
+            // A support larger than the data can never be reached: say so rather than lower it.
+            return Err(Error::InvalidOption {
+                option: "min_inliers",
+                problem: format!(
+                    "must be at most the number of correspondences (with lines, circles or \
+                     off_plane: of elements) ({n}); got {min_inliers}"
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The options with the principal point as in `estimate` (known if given, else under a
+    /// prior at the image centre), and the principal point; the image size if given.
+    pub(crate) fn with_principal_point(
+        &self,
+        py: Python<'_>,
+        principal_point: Option<&Bound<'_, PyAny>>,
+        image_size: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<RobustSetup> {
+        let (pp, pp_sigma, size) =
+            crate::estimate::principal_point_setup(py, principal_point, image_size, None)?;
+        let mut opts = self.opts;
+        opts.estimate = EstimateOptions {
+            principal_point_sigma: pp_sigma,
+            ..opts.estimate
+        }
+        .with_image_size(size);
+        Ok((opts, pp, size))
+    }
+}
+
+/// `estimate_robust`'s options as given, but for the observations, the scores and the
+/// principal point (read after the observations, whose errors come first): shared with
+/// `estimate_robust_batch` (crate::robust_frames), so that a batch frame is the single call.
+pub(crate) fn robust_options(
+    py: Python<'_>,
+    principal_point: Option<&Bound<'_, PyAny>>,
+    alpha: Option<&Bound<'_, PyAny>>,
+    alpha_sigma: Option<&Bound<'_, PyAny>>,
+    threshold: &Given<'_>,
+    confidence: &Given<'_>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    fix_alpha: Option<&Bound<'_, PyAny>>,
+    f_range: Option<&Bound<'_, PyAny>>,
+    alpha_range: Option<&Bound<'_, PyAny>>,
+    min_inliers: Option<&Bound<'_, PyAny>>,
+    local_optimization: &Given<'_>,
+    sigma: Option<&Bound<'_, PyAny>>,
+    refine_iterations: Option<&Bound<'_, PyAny>>,
+    degeneracy_tol: &Given<'_>,
+    planarity_tol: &Given<'_>,
+) -> PyResult<RobustArgs> {
+    let threshold = threshold.number(py, "threshold", DEFAULT_THRESHOLD)?;
+    let confidence = confidence.number(py, "confidence", DEFAULT_CONFIDENCE)?;
+    let what = format!("a whole number in [1, {MAX_SAMPLES}]");
+    // 0 is let through to the core, which says "at least 1".
+    let max_iterations = whole(
+        py,
+        "max_iterations",
+        max_iterations,
+        DEFAULT_MAX_ITERATIONS,
+        (0, MAX_SAMPLES as i128),
+        &what,
+    )?;
+    let any = (i128::MIN, i128::MAX);
+    let seed: u64 = whole(py, "seed", seed, 0, any, "an integer from 0 to 2**64 - 1")?;
+    let known_pp = principal_point.is_some_and(|p| !p.is_none());
+    let alpha = crate::estimate::read_alpha(py, alpha, fix_alpha, alpha_sigma, known_pp)?;
+    let f_range = range(py, Arg::FRange, f_range, None)?;
+    let alpha_range =
+        range(py, Arg::AlphaRange, alpha_range, Some(DEFAULT_ALPHA_RANGE))?.unwrap_or_default();
+    let min_inliers_given = min_inliers.is_some_and(|o| !o.is_none());
+    let min_inliers = whole(
+        py,
+        "min_inliers",
+        min_inliers,
+        DEFAULT_MIN_INLIERS,
+        any,
+        "a whole number >= 4",
+    )?;
+    let local_optimization = flag(py, "local_optimization", local_optimization, true)?;
+    let sigma = optional_number(py, "sigma", sigma)?;
+    let limit = planecam::estimate::MAX_ITERATIONS_LIMIT;
+    let what = format!("a whole number in [0, {limit}]");
+    let refine_iterations = whole(
+        py,
+        "refine_iterations",
+        refine_iterations,
+        100,
+        (0, limit as i128),
+        &what,
+    )?;
+    let solve = solve_options(py, degeneracy_tol, planarity_tol)?;
+    let opts = RobustOptions {
+        threshold,
+        confidence,
+        max_iterations,
+        seed,
+        f_range,
+        alpha_range,
+        min_inliers,
+        local_optimization,
+        estimate: EstimateOptions {
+            alpha,
+            refine: true,
+            sigma,
+            max_iterations: refine_iterations,
+            solve,
+            distortion: planecam::estimate::DEFAULT_DISTORTION_MODEL,
+            ..EstimateOptions::default()
+        },
+    };
+    Ok(RobustArgs {
+        opts,
+        min_inliers_given,
+    })
+}
+
 /// f, alpha, R, t from N >= 4 coplanar correspondences, or lines, circles and points off the
 /// plane, with outliers (see planecam.estimate_robust).
 #[pyfunction]
@@ -231,104 +371,41 @@ fn estimate_robust(
     circles: Option<&Bound<'_, PyAny>>,
     off_plane: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyRobustEstimate> {
-    let threshold = threshold.number(py, "threshold", DEFAULT_THRESHOLD)?;
-    let confidence = confidence.number(py, "confidence", DEFAULT_CONFIDENCE)?;
-    let what = format!("a whole number in [1, {MAX_SAMPLES}]");
-    // 0 is let through to the core, which says "at least 1".
-    let max_iterations = whole(
+    let args = robust_options(
         py,
-        "max_iterations",
-        max_iterations,
-        DEFAULT_MAX_ITERATIONS,
-        (0, MAX_SAMPLES as i128),
-        &what,
-    )?;
-    let any = (i128::MIN, i128::MAX);
-    let seed: u64 = whole(py, "seed", seed, 0, any, "an integer from 0 to 2**64 - 1")?;
-    let known_pp = principal_point.is_some_and(|p| !p.is_none());
-    let alpha = crate::estimate::read_alpha(py, alpha, fix_alpha, alpha_sigma, known_pp)?;
-    let f_range = range(py, Arg::FRange, f_range, None)?;
-    let alpha_range =
-        range(py, Arg::AlphaRange, alpha_range, Some(DEFAULT_ALPHA_RANGE))?.unwrap_or_default();
-    let min_inliers_given = min_inliers.is_some_and(|o| !o.is_none());
-    let min_inliers = whole(
-        py,
-        "min_inliers",
-        min_inliers,
-        DEFAULT_MIN_INLIERS,
-        any,
-        "a whole number >= 4",
-    )?;
-    let local_optimization = flag(py, "local_optimization", &local_optimization, true)?;
-    let sigma = optional_number(py, "sigma", sigma)?;
-    let limit = planecam::estimate::MAX_ITERATIONS_LIMIT;
-    let what = format!("a whole number in [0, {limit}]");
-    let refine_iterations = whole(
-        py,
-        "refine_iterations",
-        refine_iterations,
-        100,
-        (0, limit as i128),
-        &what,
-    )?;
-    let solve = solve_options(py, &degeneracy_tol, &planarity_tol)?;
-    let elements = read_elements(py, lines, circles, off_plane)?;
-    let (object, image) = read_observed(py, object_points, image_points, &elements)?;
-    let n = image.len() + elements.lines.len() + elements.circles.len() + elements.off_plane.len();
-    if min_inliers_given && min_inliers > n {
-        // A support larger than the data can never be reached: say so rather than lower it.
-        return Err(to_py_err(
-            py,
-            Error::InvalidOption {
-                option: "min_inliers",
-                problem: format!(
-                    "must be at most the number of correspondences (with lines, circles or \
-                     off_plane: of elements) ({n}); got {min_inliers}"
-                ),
-            },
-        ));
-    }
-    // The principal point as in `estimate`: known if given, else under a prior at the centre.
-    let (pp, pp_sigma, size) =
-        crate::estimate::principal_point_setup(py, principal_point, image_size, None)?;
-    let scores = scores.map(|s| read_scores(py, s)).transpose()?;
-    let opts = RobustOptions {
-        threshold,
-        confidence,
+        principal_point,
+        alpha,
+        alpha_sigma,
+        &threshold,
+        &confidence,
         max_iterations,
         seed,
+        fix_alpha,
         f_range,
         alpha_range,
         min_inliers,
-        local_optimization,
-        estimate: EstimateOptions {
-            alpha,
-            refine: true,
-            sigma,
-            max_iterations: refine_iterations,
-            solve,
-            principal_point_sigma: pp_sigma,
-            distortion: planecam::estimate::DEFAULT_DISTORTION_MODEL,
-            ..EstimateOptions::default()
-        }
-        .with_image_size(size),
-    };
+        &local_optimization,
+        sigma,
+        refine_iterations,
+        &degeneracy_tol,
+        &planarity_tol,
+    )?;
+    let frame = read_frame(py, object_points, image_points, lines, circles, off_plane)?;
+    args.check_support(&frame).map_err(|e| to_py_err(py, e))?;
+    let (opts, pp, _) = args.with_principal_point(py, principal_point, image_size)?;
+    let scores = scores.map(|s| read_scores(py, s)).transpose()?;
     let scores = scores.as_deref();
     // Ctrl-C is honoured during the sampling and the final refinement (planecam::interrupt).
     let signals = Signals::default();
-    let result = detached(py, "estimate_robust", || match &object {
-        ObjectArray::Plane(points) if !elements.is_empty() => planecam::estimate_robust(
-            planecam::ObjectPoints::Field {
-                points,
-                elements: &elements,
-            },
-            &image,
+    let result = detached(py, "estimate_robust", || {
+        planecam::estimate_robust(
+            frame.observations(),
+            &frame.image,
             pp,
             scores,
             &opts,
             &signals,
-        ),
-        _ => planecam::estimate_robust(object.points(), &image, pp, scores, &opts, &signals),
+        )
     })?;
     match result {
         Err(Error::Interrupted) => {
