@@ -7,7 +7,15 @@ points on a plane (Hu, Lei & Wu, "A short note on P4P problem", 2001).
 >>> scene = pc.simulate(seed=0, trial=0, noise_level=0.5)                  # doctest: +SKIP
 """
 
-from ._batch import BatchResult, EstimateBatch, Status, estimate_batch, solve_p4p_batch
+from ._batch import (
+    BatchResult,
+    EstimateBatch,
+    RobustEstimateBatch,
+    Status,
+    estimate_batch,
+    estimate_robust_batch,
+    solve_p4p_batch,
+)
 from ._calibrate import (
     INTRINSIC_NAMES,
     MODELS,
@@ -79,6 +87,7 @@ __all__ = [
     "NoRealSolutionError",
     "PlanecamError",
     "RobustEstimate",
+    "RobustEstimateBatch",
     "SequenceResult",
     "SimulatedShot",
     "Solution",
@@ -91,6 +100,7 @@ __all__ = [
     "estimate_batch",
     "estimate_pose",
     "estimate_robust",
+    "estimate_robust_batch",
     "homography",
     "project_points",
     "simulate",

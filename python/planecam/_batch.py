@@ -1,6 +1,7 @@
 """Many problems in one call: :func:`solve_p4p_batch`, its :class:`BatchResult` and the
 per-problem :class:`Status` codes; :func:`estimate_batch` (``estimate`` over many frames) and
-its :class:`EstimateBatch` columns."""
+its :class:`EstimateBatch` columns; :func:`estimate_robust_batch` (``estimate_robust`` over
+many frames) and its :class:`RobustEstimateBatch` columns."""
 
 from __future__ import annotations
 
@@ -18,15 +19,24 @@ from ._planecam import (
     DEFAULT_MAX_ITERATIONS,
     DEFAULT_PLANARITY_TOL,
     DEFAULT_REFINE,
+    DEFAULT_ROBUST_ALPHA_RANGE,
+    DEFAULT_ROBUST_CONFIDENCE,
+    DEFAULT_ROBUST_LOCAL_OPTIMIZATION,
+    DEFAULT_ROBUST_MAX_ITERATIONS,
+    DEFAULT_ROBUST_REFINE_ITERATIONS,
+    DEFAULT_ROBUST_THRESHOLD,
     Estimate,
+    RobustEstimate,
 )
 
 __all__ = [
     "BATCH_STATUSES",
     "BatchResult",
     "EstimateBatch",
+    "RobustEstimateBatch",
     "Status",
     "estimate_batch",
+    "estimate_robust_batch",
     "solve_p4p_batch",
 ]
 
@@ -121,18 +131,8 @@ BATCH_STATUSES = ("ok", "invalid_input", "degenerate", "no_real_solution")
 
 
 @dataclass(frozen=True, eq=False)
-class EstimateBatch:
-    """Results of :func:`estimate_batch` for T frames, as columns indexed by frame.
-
-    ``f``, ``alpha`` (T,); ``K``, ``R`` (T, 3, 3); ``t``, ``rvecs`` (T, 3) (X_cam = R X + t);
-    ``dist`` (T, 5) (k1, k2, p1, p2, k3); ``principal_point`` (T, 2); ``rms`` (T,) the RMS
-    reprojection error (px, as ``Estimate.reprojection_error``); ``pixel_sigma`` (T,);
-    ``converged`` (T,) bool; ``iterations`` (T,) int (-1 for failed frames); ``std`` a dict of
-    (T,) arrays under the names of ``Estimate.std`` (f, alpha, cx, cy, k1, ..., tz);
-    ``status`` (T,) strings of :data:`BATCH_STATUSES` and ``message`` (T,) the error's message
-    ("" when ok); ``ok`` (T,) bool. Failed frames hold NaN in every float column.
-    :meth:`frame` gives frame i's full :class:`planecam.Estimate` (or raises its error).
-    """
+class _FrameColumns:
+    """The columns shared by :class:`EstimateBatch` and :class:`RobustEstimateBatch`."""
 
     f: npt.NDArray[np.float64]
     alpha: npt.NDArray[np.float64]
@@ -155,14 +155,63 @@ class EstimateBatch:
     def __len__(self) -> int:
         return len(self.f)
 
+    def _frame(self, i: int) -> Any:
+        n = len(self)
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not -n <= i < n:
+            raise IndexError(f"frame index must be an integer in [-{n}, {n}); got {i!r}")
+        return self._results.frame(int(i) % n)
+
+
+def _columns(results: Any) -> dict[str, Any]:
+    """The keyword arguments of :class:`_FrameColumns` from a compiled batch's columns."""
+    c = results.columns()
+    status = np.array(c.pop("status"), dtype=np.str_)
+    c["message"] = np.array(c["message"], dtype=np.str_)
+    return dict(c, status=status, ok=status == "ok", _results=results)
+
+
+@dataclass(frozen=True, eq=False)
+class EstimateBatch(_FrameColumns):
+    """Results of :func:`estimate_batch` for T frames, as columns indexed by frame.
+
+    ``f``, ``alpha`` (T,); ``K``, ``R`` (T, 3, 3); ``t``, ``rvecs`` (T, 3) (X_cam = R X + t);
+    ``dist`` (T, 5) (k1, k2, p1, p2, k3); ``principal_point`` (T, 2); ``rms`` (T,) the RMS
+    reprojection error (px, as ``Estimate.reprojection_error``); ``pixel_sigma`` (T,);
+    ``converged`` (T,) bool; ``iterations`` (T,) int (-1 for failed frames); ``std`` a dict of
+    (T,) arrays under the names of ``Estimate.std`` (f, alpha, cx, cy, k1, ..., tz);
+    ``status`` (T,) strings of :data:`BATCH_STATUSES` and ``message`` (T,) the error's message
+    ("" when ok); ``ok`` (T,) bool. Failed frames hold NaN in every float column.
+    :meth:`frame` gives frame i's full :class:`planecam.Estimate` (or raises its error).
+    """
+
     def frame(self, i: int) -> Estimate:
         """Frame ``i``'s :class:`planecam.Estimate`, equal to ``planecam.estimate(**frames[i],
         ...)``; raises the error that call raises when the frame failed (``status[i]`` says
         which kind)."""
-        n = len(self)
-        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not -n <= i < n:
-            raise IndexError(f"frame index must be an integer in [-{n}, {n}); got {i!r}")
-        result: Estimate = self._results.frame(int(i) % n)
+        result: Estimate = self._frame(i)
+        return result
+
+
+@dataclass(frozen=True, eq=False)
+class RobustEstimateBatch(_FrameColumns):
+    """Results of :func:`estimate_robust_batch` for T frames, as columns indexed by frame.
+
+    The columns of :class:`EstimateBatch` (those of the estimate on each frame's inliers; ``rms``
+    over the inliers, as ``RobustEstimate.reprojection_error``; ``iterations`` its
+    Levenberg-Marquardt steps, ``RobustEstimate.refine_iterations``), and ``n_inliers`` (T,) int,
+    the inliers of each frame (``RobustEstimate.n_inliers``: with lines or circles, the inlier
+    elements of every kind; -1 for failed frames). :meth:`frame` gives frame i's full
+    :class:`planecam.RobustEstimate` (its masks, samples, rejections) or raises its error.
+    """
+
+    n_inliers: npt.NDArray[np.int64]
+
+    def frame(self, i: int) -> RobustEstimate:
+        """Frame ``i``'s :class:`planecam.RobustEstimate`, equal to
+        ``planecam.estimate_robust(**frames[i], ...)``; raises the error that call raises when
+        the frame failed (``status[i]`` says which kind; a frame without a model raises
+        ``NoModelError``, status ``"invalid_input"``)."""
+        result: RobustEstimate = self._frame(i)
         return result
 
 
@@ -216,24 +265,101 @@ def estimate_batch(
         planarity_tol=planarity_tol,
         threads=threads,
     )
-    c = results.columns()
-    status = np.array(c["status"], dtype=np.str_)
-    return EstimateBatch(
-        f=c["f"],
-        alpha=c["alpha"],
-        K=c["K"],
-        R=c["R"],
-        t=c["t"],
-        rvecs=c["rvecs"],
-        dist=c["dist"],
-        principal_point=c["principal_point"],
-        rms=c["rms"],
-        pixel_sigma=c["pixel_sigma"],
-        converged=c["converged"],
-        iterations=c["iterations"],
-        std=c["std"],
-        status=status,
-        message=np.array(c["message"], dtype=np.str_),
-        ok=status == "ok",
-        _results=results,
+    return EstimateBatch(**_columns(results))
+
+
+def estimate_robust_batch(
+    frames: Sequence[Mapping[str, Any]],
+    principal_point: Sequence[float] | npt.NDArray[np.floating] | None = None,
+    image_size: Sequence[float] | npt.NDArray[np.floating] | None = None,
+    *,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
+    threshold: float = DEFAULT_ROBUST_THRESHOLD,
+    confidence: float = DEFAULT_ROBUST_CONFIDENCE,
+    max_iterations: int = DEFAULT_ROBUST_MAX_ITERATIONS,
+    seed: int | None = None,
+    fix_alpha: float | None = None,
+    f_range: tuple[float, float] | None = None,
+    alpha_range: tuple[float, float] = DEFAULT_ROBUST_ALPHA_RANGE,
+    min_inliers: int | None = None,
+    local_optimization: bool = DEFAULT_ROBUST_LOCAL_OPTIMIZATION,
+    sigma: float | None = None,
+    refine_iterations: int = DEFAULT_ROBUST_REFINE_ITERATIONS,
+    degeneracy_tol: float = DEFAULT_DEGENERACY_TOL,
+    planarity_tol: float = DEFAULT_PLANARITY_TOL,
+    threads: int | None = None,
+) -> RobustEstimateBatch:
+    """:func:`planecam.estimate_robust` on each of T frames with the same options, in one call.
+
+    Each frame's result equals the single ``estimate_robust`` call's bit for bit (the same
+    sampling from the same seed; only the scheduling differs). A frame that fails (wrong shape,
+    too few elements, NaN, degenerate, no model found) gets its status and message and NaN
+    columns; it never fails the batch. Raised for the batch as a whole (``InvalidInputError``,
+    argument ``"frames"`` naming the frame where there is one): an empty list, something that
+    is not a list of dicts, a frame key that is not one of the six, a frame's ``image_size``
+    other than the batch's, and invalid options (argument named as in ``estimate_robust``);
+    ``KeyboardInterrupt`` on Ctrl-C (asked between rounds of frames). The GIL is released while
+    the frames are solved.
+
+    ``scores`` (PROSAC's per-point order) is not an option: the batch samples every frame
+    without scores (call ``estimate_robust`` per frame to use them).
+
+    Args:
+        frames: a list of dicts, each of what ``estimate_robust`` takes as observations:
+            ``object_points`` / ``image_points``, ``lines``, ``circles``, ``off_plane`` (any
+            may be missing or None), and optionally ``image_size``, which must then equal the
+            batch's (so that ``PitchObservations.estimate_kwargs()`` can be passed as it is).
+        principal_point: (cx, cy) in px shared by every frame, as in ``estimate_robust``.
+        image_size: (w, h) in px shared by every frame, as in ``estimate_robust``.
+        alpha: as in ``estimate_robust``.
+        alpha_sigma: as in ``estimate_robust``.
+        threshold: the inlier threshold in px, as in ``estimate_robust`` (default
+            DEFAULT_ROBUST_THRESHOLD).
+        confidence: as in ``estimate_robust`` (default DEFAULT_ROBUST_CONFIDENCE).
+        max_iterations: the most samples drawn per frame (default
+            DEFAULT_ROBUST_MAX_ITERATIONS).
+        seed: the sampler's seed, the same for every frame (None: 0).
+        fix_alpha: the older spelling of ``alpha=<number>``.
+        f_range: as in ``estimate_robust`` (None: from each frame's image points).
+        alpha_range: as in ``estimate_robust`` (default DEFAULT_ROBUST_ALPHA_RANGE).
+        min_inliers: the fewest inliers of an answer, as in ``estimate_robust``: None (as
+            ``estimate_robust`` without it) for DEFAULT_ROBUST_MIN_INLIERS, lowered to a frame's
+            count for smaller frames; a number larger than a frame's correspondences (with
+            lines, circles or off_plane: elements) is that frame's error.
+        local_optimization: as in ``estimate_robust`` (default
+            DEFAULT_ROBUST_LOCAL_OPTIMIZATION).
+        sigma: as in ``estimate_robust``.
+        refine_iterations: as in ``estimate_robust`` (default
+            DEFAULT_ROBUST_REFINE_ITERATIONS).
+        degeneracy_tol: as in ``solve_p4p`` (default DEFAULT_DEGENERACY_TOL).
+        planarity_tol: as in ``solve_p4p`` (default DEFAULT_PLANARITY_TOL).
+        threads: None for all cores (rayon's pool), 1 for the calling thread only, or a
+            number of threads.
+
+    Returns:
+        The :class:`RobustEstimateBatch`: the columns of :class:`EstimateBatch` with
+        ``n_inliers``; ``frame(i)`` the whole ``RobustEstimate``.
+    """
+    results = _planecam._estimate_robust_batch(
+        frames,
+        principal_point,
+        image_size,
+        alpha=alpha,
+        alpha_sigma=alpha_sigma,
+        threshold=threshold,
+        confidence=confidence,
+        max_iterations=max_iterations,
+        seed=seed,
+        fix_alpha=fix_alpha,
+        f_range=f_range,
+        alpha_range=alpha_range,
+        min_inliers=min_inliers,
+        local_optimization=local_optimization,
+        sigma=sigma,
+        refine_iterations=refine_iterations,
+        degeneracy_tol=degeneracy_tol,
+        planarity_tol=planarity_tol,
+        threads=threads,
     )
+    return RobustEstimateBatch(**_columns(results))

@@ -56,6 +56,8 @@ __all__ = [
     "DEFAULT_SEQUENCE_MAX_ITERATIONS",
     "_estimate_batch",
     "_EstimateBatch",
+    "_estimate_robust_batch",
+    "_EstimateRobustBatch",
     "MAX_THREADS",
     "homography",
     "monotonic_radius",
@@ -259,6 +261,45 @@ def _estimate_batch(
 ) -> _EstimateBatch:
     """``estimate`` on every frame (a dict of its observation arguments) with shared options;
     see ``planecam.estimate_batch``."""
+
+@final
+class _EstimateRobustBatch:
+    """The per-frame results of :func:`_estimate_robust_batch` (see
+    ``planecam.estimate_robust_batch``)."""
+
+    def __len__(self) -> int: ...
+    def frame(self, i: int) -> RobustEstimate:
+        """Frame ``i``'s ``RobustEstimate``, or the error its single ``estimate_robust`` call
+        raises."""
+    def columns(self) -> dict[str, Any]:
+        """The columns of ``_EstimateBatch.columns`` and ``n_inliers`` (-1 for failed
+        frames)."""
+
+def _estimate_robust_batch(
+    frames: Sequence[Any],
+    principal_point: _Pair | None = None,
+    image_size: _Pair | None = None,
+    *,
+    alpha: str | float | None = None,
+    alpha_sigma: float | None = None,
+    threshold: float = 3.0,
+    confidence: float = 0.9999,
+    max_iterations: int = 100000,
+    seed: int | None = None,
+    fix_alpha: float | None = None,
+    f_range: tuple[float, float] | None = None,
+    alpha_range: tuple[float, float] = (0.5, 2.0),
+    min_inliers: int | None = 8,
+    local_optimization: bool = True,
+    sigma: float | None = None,
+    refine_iterations: int = 100,
+    degeneracy_tol: float = 1e-06,
+    planarity_tol: float = 0.0001,
+    threads: int | None = None,
+) -> _EstimateRobustBatch:
+    """``estimate_robust`` on every frame (a dict of its observation arguments) with shared
+    options, without scores (``min_inliers=None``: as not given); see
+    ``planecam.estimate_robust_batch``."""
 
 def _calibrate(
     object_points: Sequence[_ArrayLike],
