@@ -51,21 +51,25 @@ impl Frame {
     }
 }
 
-/// Frames per thread in one round of parallel work: the interrupt is asked between rounds
-/// (a frame of ten lines takes about 0.1 to 0.5 ms, so a round takes tens of milliseconds),
-/// and the threads wait for the round's slowest frame at its end (the longer the round, the
-/// smaller that wait is beside it).
+/// Frames per thread in one round of parallel work of [`estimate_batch`]: the interrupt is
+/// asked between rounds (a frame of ten lines takes about 0.1 to 0.5 ms, so a round takes tens
+/// of milliseconds), and the threads wait for the round's slowest frame at its end (the longer
+/// the round, the smaller that wait is beside it).
 pub const FRAMES_PER_ROUND_PER_THREAD: usize = 128;
+
+/// The same for [`estimate_robust_batch`], whose frames take milliseconds (seconds with long
+/// sampling): short rounds, so that Ctrl-C is heard soon.
+pub const ROBUST_FRAMES_PER_ROUND_PER_THREAD: usize = 4;
 
 pub use crate::parallel::MAX_THREADS;
 
 /// `solve` on every item, each outcome kept apart: on `threads` threads (0: rayon's global
-/// pool, 1: the calling thread), in rounds between which `interrupt` is asked (on the calling
-/// thread). Returns [`Error::Interrupted`] when it says stop, and an error for a `threads`
+/// pool, 1: the calling thread), in rounds of `per_thread` items per thread between which
+/// `interrupt` is asked (on the calling thread). Returns [`Error::Interrupted`] when it says stop, and an error for a `threads`
 /// above [`MAX_THREADS`] or a pool that cannot be built; the items' errors stay in their rows.
 pub fn map_frames<F, T, S>(
     items: &[F],
-    threads: usize,
+    (threads, per_thread): (usize, usize),
     interrupt: &dyn Interrupt,
     solve: S,
 ) -> Result<Vec<Result<T>>>
@@ -77,7 +81,7 @@ where
     let workers = Workers::new(threads)?;
     let mut throttle = Throttle::new(interrupt);
     let round = if workers.width() > 1 {
-        FRAMES_PER_ROUND_PER_THREAD * workers.width()
+        per_thread.max(1) * workers.width()
     } else {
         1
     };
@@ -118,14 +122,18 @@ pub fn estimate_batch(
 ) -> Result<Vec<Result<Estimate>>> {
     check_shared(frames.len(), &pp, opts)?;
     // Each frame runs without an interrupt of its own: it is asked between rounds.
-    map_frames(frames, threads, interrupt, |frame| {
-        estimate(frame.observations(), &frame.image, pp, opts, &Never)
-    })
+    map_frames(
+        frames,
+        (threads, FRAMES_PER_ROUND_PER_THREAD),
+        interrupt,
+        |frame| estimate(frame.observations(), &frame.image, pp, opts, &Never),
+    )
 }
 
 /// [`crate::estimate_robust`] on every frame (without scores) with the same principal point
 /// and options, as [`estimate_batch`] does for [`crate::estimate`]: one result or error per
-/// frame, each equal to the single call's.
+/// frame, each equal to the single call's. The robust options (threshold, confidence, ...)
+/// are shared too, so invalid ones fail the batch as a whole.
 pub fn estimate_robust_batch(
     frames: &[Frame],
     pp: Vector2<f64>,
@@ -134,7 +142,9 @@ pub fn estimate_robust_batch(
     interrupt: &dyn Interrupt,
 ) -> Result<Vec<Result<RobustEstimate>>> {
     check_shared(frames.len(), &pp, &opts.estimate)?;
-    map_frames(frames, threads, interrupt, |frame| {
+    opts.check(0, None)?;
+    let rounds = (threads, ROBUST_FRAMES_PER_ROUND_PER_THREAD);
+    map_frames(frames, rounds, interrupt, |frame| {
         estimate_robust(frame.observations(), &frame.image, pp, None, opts, &Never)
     })
 }
@@ -226,6 +236,12 @@ mod tests {
                 .kind(),
             ErrorKind::InvalidInput
         );
+        let bad = RobustOptions {
+            threshold: -1.0,
+            ..RobustOptions::default()
+        };
+        let err = estimate_robust_batch(&frames, pp, &bad, 0, &Never).unwrap_err();
+        assert!(err.to_string().starts_with("threshold"), "{err}");
         let err = estimate_batch(&frames, pp, &opts, MAX_THREADS + 1, &Never).unwrap_err();
         assert!(err.to_string().contains("threads"), "{err}");
         let stop = || true;
