@@ -99,8 +99,22 @@ def measure(frames: list[dict[str, Any]], repeat: int) -> dict[str, dict[str, fl
             fn()
             seconds[name].append(time.perf_counter() - t0)
             cpu[name].append(cpu_seconds() - c0)
+    # Each round runs the three one after the other, so the ratio within a round does not see
+    # the machine's speed drift between rounds (other work on it): the median of those ratios.
+    paired = {
+        name: float(np.median(np.array(seconds["loop of estimate"]) / np.array(s)))
+        for name, s in seconds.items()
+    }
+    paired_1 = float(
+        np.median(
+            np.array(seconds["estimate_batch, 1 thread"])
+            / np.array(seconds["estimate_batch, 2 threads"])
+        )
+    )
     return {
         name: {
+            "paired_speedup_vs_loop": paired[name],
+            "paired_speedup_vs_1_thread": paired_1,
             "fps_median": len(frames) / float(np.median(s)),
             "fps_best": len(frames) / min(s),
             "ms_per_frame_median": 1e3 * float(np.median(s)) / len(frames),
@@ -136,6 +150,12 @@ def main() -> None:
             "rates": rates,
             "speedup_2_threads_vs_loop": two / single,
             "speedup_2_threads_vs_1_thread": two / one,
+            "paired_speedup_2_threads_vs_loop": rates["estimate_batch, 2 threads"][
+                "paired_speedup_vs_loop"
+            ],
+            "paired_speedup_2_threads_vs_1_thread": rates["estimate_batch, 2 threads"][
+                "paired_speedup_vs_1_thread"
+            ],
         }
         print(kind, json.dumps(results[kind], indent=1), flush=True)
     info["load_average_at_end"] = os.getloadavg()[0]
@@ -152,7 +172,10 @@ def main() -> None:
         "seconds, the cores the run got (below 2 for the 2-thread run when another session "
         "kept a core busy: Linux's autogroup scheduler shares the cores equally between "
         "sessions, whatever their number of threads). Floor: 2 threads at least "
-        f"{FLOOR}x the single-thread rate.",
+        f"{FLOOR}x the single-thread rate. The speed-ups are the medians of the ratios within "
+        "a round (the three runs of a round back to back, so the machine's drift between "
+        "rounds cancels); the batch on 1 thread reads the frames' dicts on the calling thread "
+        "while its one solving thread works, so it uses a little more than one core.",
         "",
         "| frames | loop of `estimate` | batch, 1 thread | batch, 2 threads | 2 threads / loop "
         "| 2 threads / 1 thread |",
@@ -167,8 +190,8 @@ def main() -> None:
         md.append(
             f"| {kind} ({r['frames']}, {r['solved']} solved) | "
             + " | ".join(cells)
-            + f" | **{r['speedup_2_threads_vs_loop']:.2f}x** "
-            f"| {r['speedup_2_threads_vs_1_thread']:.2f}x |"
+            + f" | **{r['paired_speedup_2_threads_vs_loop']:.2f}x** "
+            f"| **{r['paired_speedup_2_threads_vs_1_thread']:.2f}x** |"
         )
     md.append("")
     (HERE / "batch.md").write_text("\n".join(md))
