@@ -266,18 +266,22 @@ pub(crate) fn add_elements(
         free,
         weight,
     )?;
-    let count: usize = curves(el).map(|(_, pixels)| pixels.len()).sum();
-    let mut scratch = Vec::new();
-    let feet = feet.unwrap_or(&mut scratch);
-    if feet.len() != count {
-        feet.clear();
-        feet.resize(count, f64::NAN);
+    let mut feet = feet;
+    if let Some(v) = feet.as_deref_mut() {
+        let count: usize = curves(el).map(|(_, pixels)| pixels.len()).sum();
+        if v.len() != count {
+            v.clear();
+            v.resize(count, f64::NAN);
+        }
     }
     let mut k = 0;
     for (curve, pixels) in curves(el) {
         for q in pixels {
-            let f = foot_from(camera, pose, &curve, q, feet[k])?;
-            feet[k] = f.s;
+            let warm = feet.as_deref().map_or(f64::NAN, |v| v[k]);
+            let f = foot_from(camera, pose, &curve, q, warm)?;
+            if let Some(v) = feet.as_deref_mut() {
+                v[k] = f.s;
+            }
             k += 1;
             let p = project(camera, &(f.xr + pose.translation))?;
             let row = row_of(&p, &f.normal, &f.xr, free);
