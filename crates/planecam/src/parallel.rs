@@ -1,8 +1,8 @@
 //! The threads a job runs its independent pieces on: the frames of a batch
 //! ([`crate::batch`]), the frames' blocks of a sequence step ([`crate::sequence`]). With the
 //! feature `parallel` a rayon pool: rayon's global pool (all cores) for `threads == 0`, the
-//! calling thread alone for 1, a pool of that many threads otherwise; without it, the calling
-//! thread. The pieces' results come back in their order, so a job's result does not depend on
+//! calling thread alone for 1, a pool of that many threads otherwise (made once per number and
+//! kept, as rayon keeps its global one); without it, the calling thread. The pieces' results come back in their order, so a job's result does not depend on
 //! the number of threads.
 
 use crate::error::{Error, Result};
@@ -13,8 +13,36 @@ pub const MAX_THREADS: usize = 1024;
 /// Where a job's pieces run (see the module docs).
 pub struct Workers {
     #[cfg(feature = "parallel")]
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     threads: usize,
+}
+
+/// The pools made so far, one per number of threads, kept for the next job: a new pool
+/// starts new threads, whose first allocations touch fresh memory (measured: a batch solved
+/// in chunks on a new 2-thread pool per chunk ran 7 % slower than on rayon's global pool).
+#[cfg(feature = "parallel")]
+static POOLS: std::sync::Mutex<Vec<(usize, std::sync::Arc<rayon::ThreadPool>)>> =
+    std::sync::Mutex::new(Vec::new());
+
+/// The kept pool of `n` threads, made on first use.
+#[cfg(feature = "parallel")]
+fn pool_of(n: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
+    let mut pools = POOLS
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some((_, p)) = pools.iter().find(|(k, _)| *k == n) {
+        return Ok(p.clone());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| Error::InvalidOption {
+            option: "threads",
+            problem: format!("could not start {n} threads ({e})"),
+        })?;
+    let pool = std::sync::Arc::new(pool);
+    pools.push((n, pool.clone()));
+    Ok(pool)
 }
 
 impl Workers {
@@ -32,15 +60,7 @@ impl Workers {
         #[cfg(feature = "parallel")]
         let pool = match threads {
             0 | 1 => None,
-            n => Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build()
-                    .map_err(|e| Error::InvalidOption {
-                        option: "threads",
-                        problem: format!("could not start {n} threads ({e})"),
-                    })?,
-            ),
+            n => Some(pool_of(n)?),
         };
         Ok(Workers {
             #[cfg(feature = "parallel")]

@@ -5,9 +5,9 @@
 //! observations, principal point and options), so a frame's result equals the single call's
 //! bit for bit; only the scheduling differs. The frames run on `threads` threads of a rayon
 //! pool (feature `parallel`): rayon's global pool (all cores) for `threads == 0`, the calling
-//! thread alone for 1, a pool of that many threads otherwise. The interrupt is asked on the
-//! calling thread between rounds of frames (as [`super::solve_batch`] does between rounds of
-//! chunks), so it need not be `Sync`.
+//! thread alone for 1, a kept pool of that many threads otherwise ([`crate::parallel`]). The
+//! interrupt is asked on the calling thread between rounds of frames (as
+//! [`super::solve_batch`] does between rounds of chunks), so it need not be `Sync`.
 
 use nalgebra::{Vector2, Vector3};
 
