@@ -23,7 +23,7 @@ use pyo3::types::{PyDict, PyList, PyString, PyType};
 
 use crate::errors::to_py_err;
 use crate::estimate::{estimate_options, read_frame, PyEstimate};
-use crate::options::{finish, guard, whole, Given, Signals};
+use crate::options::{finish, guard, read_threads, Given, Signals};
 use crate::overlap::{read_and_solve, Solve};
 
 static PLANECAM_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
@@ -222,12 +222,6 @@ impl Frames<'_, '_> {
             other => Ok(Some(other)),
         }
     }
-}
-
-/// `threads` as given: None (0: all cores) or 1 to `MAX_THREADS`.
-pub(crate) fn read_threads(py: Python<'_>, threads: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
-    let what = format!("None (all cores) or a whole number of threads in [1, {MAX_THREADS}]");
-    whole(py, "threads", threads, 0, (1, MAX_THREADS as i128), &what)
 }
 
 /// The frames (a frame's own problem an Err, status `invalid_input`; `check` may make it one)

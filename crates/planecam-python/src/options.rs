@@ -18,6 +18,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
 
 use planecam::interrupt::Interrupt;
+use planecam::parallel::MAX_THREADS;
 use planecam::{Error, SolveOptions};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -368,4 +369,10 @@ pub(crate) fn solve_options(
     // Checked here, before any work, for every binding (the calibration does not call it).
     opts.check().map_err(|e| to_py_err(py, e))?;
     Ok(opts)
+}
+
+/// `threads` as given: None (0: all cores) or 1 to `MAX_THREADS` (the batches' and the sequences' option).
+pub(crate) fn read_threads(py: Python<'_>, threads: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+    let what = format!("None (all cores) or a whole number of threads in [1, {MAX_THREADS}]");
+    whole(py, "threads", threads, 0, (1, MAX_THREADS as i128), &what)
 }

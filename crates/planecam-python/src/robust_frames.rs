@@ -15,8 +15,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::errors::to_py_err;
-use crate::frames::{estimate_columns, frame_of, read_threads, solve_frames, FrameReader, Outcome};
-use crate::options::{guard, Given};
+use crate::frames::{estimate_columns, frame_of, solve_frames, FrameReader, Outcome};
+use crate::options::{guard, read_threads, Given};
 use crate::robust::{robust_err, robust_options, PyRobustEstimate};
 
 /// The results of `_estimate_robust_batch`: per frame the robust estimate or the error

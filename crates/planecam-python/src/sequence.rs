@@ -12,7 +12,6 @@ use pyo3::types::{PyDict, PyList, PyString};
 
 use planecam::estimate::AlphaModel;
 use planecam::interrupt::Interrupt;
-use planecam::parallel::MAX_THREADS;
 use planecam::sequence::{CentreModel, SequenceOptions, Smoothness, DEFAULT_MIN_SHOT_FRAMES};
 use planecam::{Arg, Elements, Error, ObjectPoints, View};
 
@@ -20,7 +19,7 @@ use crate::convert::{read_pair, ObjectArray};
 use crate::elements::read_elements;
 use crate::errors::to_py_err;
 use crate::estimate::{read_alpha, read_observed};
-use crate::options::{choice, finish, guard, optional_number, whole, Signals};
+use crate::options::{choice, finish, guard, optional_number, read_threads, whole, Signals};
 
 /// The distortion model of the Python API's `calibrate_sequence` when none is given: k1
 /// shared under its prior.
@@ -328,9 +327,8 @@ fn _calibrate_sequence<'py>(
         sigma,
         max_iterations,
     )?;
-    let what = format!("None (all cores) or a whole number of threads in [1, {MAX_THREADS}]");
     let opts = SequenceOptions {
-        threads: whole(py, "threads", threads, 0, (1, MAX_THREADS as i128), &what)?,
+        threads: read_threads(py, threads)?,
         ..opts
     };
     let data = read_frames(py, frames, size)?;
