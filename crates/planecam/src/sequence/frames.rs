@@ -29,6 +29,11 @@ impl Frame {
         self.points.len() + self.elements.residuals() - self.elements.off_plane.len()
     }
 
+    /// The RMS error (px) of a pixel cost (px^2) over the frame's observations.
+    pub fn rms(&self, pixel_cost: f64) -> f64 {
+        (pixel_cost / self.observations().max(1) as f64).sqrt()
+    }
+
     /// The number of residuals: 2 per point, 1 per curve pixel.
     pub fn residuals(&self) -> usize {
         2 * self.points.len() + self.elements.residuals()
@@ -192,15 +197,14 @@ pub(crate) fn start_alone(
 /// moved, it misses them by about the start's own residuals, and the joint fit starts near its
 /// minimum. Started from the better of the start's own rotation and the rotation that best
 /// aligns the rays (Wahba's problem, as [`nearest_rotation`]), at the start's f and at
-/// `typical_f` (a start's f can be far off where its centre is). Returns (f, rotation, RMS
-/// error of the correspondences in px); `None` if every point is behind the camera from
-/// every start.
+/// `typical_f` (a start's f can be far off where its centre is). Returns (f, rotation);
+/// `None` if every point is behind the camera from every start.
 pub(crate) fn start_at_centre(
     start: &Start,
     centre: &Vector3<f64>,
     (alpha, pp): (f64, &Vector2<f64>),
     typical_f: f64,
-) -> Option<(f64, Matrix3<f64>, f64)> {
+) -> Option<(f64, Matrix3<f64>)> {
     let (object, pixels) = &start.implied;
     let world: Vec<Vector3<f64>> = object
         .iter()
@@ -283,8 +287,7 @@ pub(crate) fn start_at_centre(
             }
         }
     }
-    let rms = (cost / object.len().max(1) as f64).sqrt();
-    (f.is_finite() && f > 0.0).then_some((f, r, rms))
+    (f.is_finite() && f > 0.0).then_some((f, r))
 }
 
 /// The camera centre of an estimate and its covariance (from the pose block of the

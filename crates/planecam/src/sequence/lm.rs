@@ -254,7 +254,7 @@ pub(crate) fn rms_of(frames: &[Frame], active: &[usize], fitted: &Fitted) -> Vec
     active
         .iter()
         .zip(&fitted.pixel_costs)
-        .map(|(&i, c)| (c / frames[i].observations().max(1) as f64).sqrt())
+        .map(|(&i, &c)| frames[i].rms(c))
         .collect()
 }
 

@@ -190,7 +190,7 @@ pub(crate) fn start(
     .unwrap_or(f64::NAN);
     let moved: Vec<Option<(f64, Matrix3<f64>)>> = workers.map(n, |i| {
         let s = starts[i].as_ref().filter(|_| candidate[i])?;
-        start_at_centre(s, &centre0, (alpha0, &pp0), typical_f).map(|(f, r, _)| (f, r))
+        start_at_centre(s, &centre0, (alpha0, &pp0), typical_f)
     });
     let mut state = State {
         centre: centre0,
@@ -205,7 +205,7 @@ pub(crate) fn start(
     // far more than the median start does (a wrong f, another camera) is not one.
     let start_rms = |state: &State, i: usize| {
         frame_pixel_cost(&frames[i], state, i)
-            .map(|c| (c / frames[i].observations().max(1) as f64).sqrt())
+            .map(|c| frames[i].rms(c))
             .filter(|r| r.is_finite())
     };
     let rms0: Vec<Option<f64>> = workers.map(n, |i| moved[i].and_then(|_| start_rms(&state, i)));

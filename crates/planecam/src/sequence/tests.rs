@@ -4,7 +4,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix4, Vector2, Vector3, Vector4};
 
-use super::frames::Frame;
+use super::frames::{start_at_centre, Frame, Start};
 use super::lm::{frames_data, weighted, Job};
 use super::solve::{covariance, solve, Blocks};
 use super::system::{
@@ -515,4 +515,49 @@ fn the_answer_does_not_depend_on_the_number_of_threads() {
         panic!("accepted too many threads");
     };
     assert!(e.to_string().contains("threads"), "{e}");
+}
+
+#[test]
+fn a_start_moved_to_the_true_centre_recovers_f_and_the_rotation() {
+    // Exact correspondences of a pinhole camera (square pixels, principal point pp): from a
+    // start whose rotation and f are off (and from one whose rotation is nonsense, which the
+    // ray-aligning rotation replaces), the true f and rotation at the true centre.
+    let s = shot(3, Vector3::new(2.0, 80.0, -17.0), 0.0, 4);
+    let pp = Vector2::new(639.5, 359.5);
+    for i in 0..3 {
+        let (f, r) = (s.f[i], s.r[i]);
+        let t = -r * s.centre;
+        let object: Vec<Vector2<f64>> = (0..12)
+            .map(|k| Vector2::new(-40.0 + 7.0 * k as f64, -30.0 + 5.0 * (k % 5) as f64))
+            .collect();
+        let pixels: Vec<Vector2<f64>> = object
+            .iter()
+            .map(|x| {
+                let y = r * Vector3::new(x.x, x.y, 0.0) + t;
+                Vector2::new(f * y.x / y.z + pp.x, f * y.y / y.z + pp.y)
+            })
+            .collect();
+        for (rotation, start_f) in [
+            (
+                rvec_to_rotation(&Vector3::new(0.02, -0.03, 0.01)) * r,
+                f * 1.2,
+            ),
+            (rvec_to_rotation(&Vector3::new(0.0, 3.0, 0.0)) * r, f * 0.9),
+        ] {
+            let start = Start {
+                f: start_f,
+                rotation,
+                centre: s.centre + Vector3::new(3.0, -2.0, 1.0),
+                centre_cov: None,
+                implied: (object.clone(), pixels.clone()),
+            };
+            let (got_f, got_r) = start_at_centre(&start, &s.centre, (1.0, &pp), f).unwrap();
+            assert!(
+                (got_f / f - 1.0).abs() < 1e-9,
+                "frame {i}: f {got_f} vs {f}"
+            );
+            let angle = rotation_to_rvec(&(got_r * r.transpose())).norm();
+            assert!(angle < 1e-9, "frame {i}: rotation off by {angle} rad");
+        }
+    }
 }
