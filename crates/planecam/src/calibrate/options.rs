@@ -150,14 +150,7 @@ impl Default for CalibrateOptions {
 /// The free and fixed parameters the options imply.
 pub(crate) fn modes(opts: &CalibrateOptions) -> Modes {
     let mut m = [Mode::Free; 9];
-    m[1] = match opts.alpha {
-        AlphaModel::Free => Mode::Free,
-        AlphaModel::Fixed(_) => Mode::Fixed,
-        AlphaModel::Prior { sigma_log } => Mode::LogPrior {
-            median: 1.0,
-            sigma_log,
-        },
-    };
+    m[1] = opts.alpha.mode();
     if opts.principal_point.is_some() {
         m[2] = Mode::Fixed;
         m[3] = Mode::Fixed;

@@ -119,6 +119,18 @@ pub enum AlphaModel {
 }
 
 impl AlphaModel {
+    /// How the refinement treats alpha under this model (the engine's [`Mode`] of ln alpha).
+    pub(crate) fn mode(&self) -> Mode {
+        match *self {
+            AlphaModel::Free => Mode::Free,
+            AlphaModel::Prior { sigma_log } => Mode::LogPrior {
+                median: 1.0,
+                sigma_log,
+            },
+            AlphaModel::Fixed(_) => Mode::Fixed,
+        }
+    }
+
     /// The default for a view: [`AlphaModel::Free`] (the paper's setting) when the principal
     /// point is known, square pixels under the prior ([`DEFAULT_ALPHA_SIGMA`]) for a photo
     /// from an unknown camera (only its image size known).
@@ -343,14 +355,7 @@ pub(crate) fn modes_for(
         Some((median, sigma_log)) => Mode::LogPrior { median, sigma_log },
         None => Mode::Free,
     };
-    modes.0[1] = match opts.alpha {
-        AlphaModel::Free => Mode::Free,
-        AlphaModel::Prior { sigma_log } => Mode::LogPrior {
-            median: 1.0,
-            sigma_log,
-        },
-        AlphaModel::Fixed(_) => Mode::Fixed,
-    };
+    modes.0[1] = opts.alpha.mode();
     if opts.principal_point_sigma > 0.0 {
         let sigma = opts.principal_point_sigma;
         modes.0[2] = Mode::Prior { mean: pp.x, sigma };

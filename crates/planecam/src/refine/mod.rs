@@ -19,6 +19,7 @@
 
 mod covariance;
 mod curves;
+mod damping;
 mod dense;
 mod normal;
 mod scalar;
@@ -35,6 +36,7 @@ pub use crate::observations::{Circle, Elements, Line};
 pub use covariance::{covariance, leave_one_out, Covariance};
 use curves::elements_cost;
 pub use curves::{curve_residuals, curve_rms};
+pub(crate) use damping::Damping;
 use normal::{apply, assemble, step, step_size, System};
 pub(crate) use normal::{full_view_system, Mat15};
 use system::{prior_terms, view_cost};
@@ -141,11 +143,8 @@ pub fn refine_interruptible(
     let Some(mut system) = assemble(problem, &camera, &poses) else {
         return Ok(fail(camera, poses));
     };
-    // The starts (the linear solution, or the previous pass) are close: begin almost as
-    // Gauss-Newton, since damping slows the steps along the long valleys of strongly
-    // correlated parameters (f against the distance) by orders of magnitude.
-    let mut lambda = 1e-9;
-    let mut nu = 2.0;
+    // The starts (the linear solution, or the previous pass) are close ([`Damping::START`]).
+    let mut damping = Damping::START;
     let mut iterations = 0;
     let mut converged = false;
     while iterations < max_iterations {
@@ -164,10 +163,8 @@ pub fn refine_interruptible(
             converged = true;
             break;
         }
-        let Some((dc, dp)) = step(&system, nc, lambda) else {
-            lambda *= nu;
-            nu *= 2.0;
-            if lambda > 1e16 {
+        let Some((dc, dp)) = step(&system, nc, damping.lambda) else {
+            if !damping.refused() {
                 converged = true;
                 break;
             }
@@ -210,10 +207,10 @@ pub fn refine_interruptible(
                 camera = cand_camera;
                 poses = cand_poses;
                 iterations += 1;
-                // Nielsen's update (Madsen, Nielsen & Tingleff 2004, eq. 3.16): by the gain
-                // ratio, so that a run of small accepted steps (a curved valley) does not
+                // Nielsen's update (Madsen, Nielsen & Tingleff 2004, eq. 3.16; [`Damping`]): by
+                // the gain ratio, so that a run of small accepted steps (a curved valley) does not
                 // alternate between a damping that is refused and one that is accepted.
-                let damping: f64 = (0..nc)
+                let damped: f64 = (0..nc)
                     .map(|k| system.u[(k, k)].max(1e-12) * dc[k] * dc[k])
                     .chain(system.views.iter().zip(&dp).flat_map(|(v, d)| {
                         (0..6).map(move |k| v.v[(k, k)].max(1e-12) * d[k] * d[k])
@@ -226,14 +223,7 @@ pub fn refine_interruptible(
                         .zip(&dp)
                         .map(|(v, d)| v.g_p.dot(d))
                         .sum::<f64>();
-                let predicted = -g_dx + lambda * damping;
-                let rho = if predicted > 0.0 {
-                    decrease / predicted
-                } else {
-                    1.0
-                };
-                lambda = (lambda * (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3))).max(1e-15);
-                nu = 2.0;
+                damping.taken(decrease, -g_dx + damping.lambda * damped);
                 // Converged when the step is negligible; a decrease at the rounding level of
                 // the cost alone is not enough (f is determined far more finely than the cost
                 // resolves), unless the step is small too; or when the step is a negligible part of
@@ -284,9 +274,7 @@ pub fn refine_interruptible(
                         break;
                     }
                 }
-                lambda *= nu;
-                nu *= 2.0;
-                if lambda > 1e16 {
+                if !damping.refused() {
                     // No descent direction left: at a minimum to rounding.
                     converged = true;
                     break;

@@ -14,6 +14,7 @@ use super::system::{
 use crate::error::Result;
 use crate::interrupt::{Interrupt, Throttle};
 use crate::parallel::Workers;
+use crate::refine::Damping;
 
 /// The fit stops when a step moves the parameters by less than this fraction of their
 /// standard deviation (jointly: the step's Mahalanobis length).
@@ -150,16 +151,13 @@ pub(crate) fn fit(
         });
     };
     let (mut blocks, mut current) = weighted(&data, active, &state, job.model, weight);
-    let mut lambda = 1e-9;
-    let mut nu = 2.0;
+    let mut damping = Damping::START;
     let mut iterations = 0;
     let mut converged = false;
     while iterations < max_iterations {
         throttle.check()?;
-        let Some((dl, ds)) = solve(&blocks, lambda) else {
-            lambda *= nu;
-            nu *= 2.0;
-            if lambda > 1e16 {
+        let Some((dl, ds)) = solve(&blocks, damping.lambda) else {
+            if !damping.refused() {
                 converged = true;
                 break;
             }
@@ -177,7 +175,7 @@ pub(crate) fn fit(
         // Converged before the step is tried when it is (nearly) the Gauss-Newton step and a
         // negligible part of the uncertainty (see below): taking it would move the answer by
         // less than STD_TOLERANCE of its std, and trying it costs a pass over every pixel.
-        if lambda <= UNDAMPED && -g_dx <= STD_TOLERANCE * STD_TOLERANCE {
+        if damping.lambda <= UNDAMPED && -g_dx <= STD_TOLERANCE * STD_TOLERANCE {
             converged = true;
             break;
         }
@@ -192,7 +190,7 @@ pub(crate) fn fit(
             .filter(|f| f.2.is_finite());
         match formed {
             Some((d, b, next)) if next <= current => {
-                let damping: f64 = (0..NS)
+                let damped: f64 = (0..NS)
                     .map(|k| blocks.u[(k, k)].max(1e-12) * ds[k] * ds[k])
                     .sum::<f64>()
                     + blocks
@@ -205,15 +203,8 @@ pub(crate) fn fit(
                                 .sum::<f64>()
                         })
                         .sum::<f64>();
-                let predicted = 0.5 * (-g_dx + lambda * damping);
                 let decrease = current - next;
-                let rho = if predicted > 0.0 {
-                    decrease / predicted
-                } else {
-                    1.0
-                };
-                lambda = (lambda * (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3))).max(1e-15);
-                nu = 2.0;
+                damping.taken(decrease, 0.5 * (-g_dx + damping.lambda * damped));
                 state = candidate;
                 iterations += 1;
                 progress(iterations, next);
@@ -231,9 +222,7 @@ pub(crate) fn fit(
                 }
             }
             _ => {
-                lambda *= nu;
-                nu *= 2.0;
-                if lambda > 1e16 {
+                if !damping.refused() {
                     converged = true;
                     break;
                 }

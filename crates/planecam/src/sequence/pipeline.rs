@@ -15,7 +15,7 @@ use super::start::{median, rescue, start, Started, MIN_NOISE, START_ROUND};
 use super::system::{image_centre, FrameBlocks, Model, NS};
 use crate::camera::{principal_point_from_image_size, Distortion};
 use crate::error::Result;
-use crate::estimate::{default_focal_prior, AlphaModel};
+use crate::estimate::default_focal_prior;
 use crate::interrupt::{Interrupt, Never};
 use crate::observations::View;
 use crate::parallel::Workers;
@@ -28,14 +28,7 @@ const MAX_FLAG_ROUNDS: usize = 8;
 fn model_for(opts: &SequenceOptions, size: (f64, f64), pp: &Vector2<f64>) -> Model {
     let mut modes = Modes::FIXED;
     let mut estimated = [true; NS];
-    modes.0[1] = match opts.alpha {
-        AlphaModel::Free => Mode::Free,
-        AlphaModel::Prior { sigma_log } => Mode::LogPrior {
-            median: 1.0,
-            sigma_log,
-        },
-        AlphaModel::Fixed(_) => Mode::Fixed,
-    };
+    modes.0[1] = opts.alpha.mode();
     let pp_sigma = opts.pp_sigma(size);
     if pp_sigma > 0.0 {
         modes.0[2] = Mode::Prior {
