@@ -103,7 +103,12 @@ impl Workers {
         #[cfg(feature = "parallel")]
         if self.threads != 1 && n > 1 {
             use rayon::prelude::*;
-            return self.install(|| (0..n).into_par_iter().map(&piece).collect());
+            // One piece per task (`with_max_len(1)`): rayon's adaptive split otherwise cuts
+            // the range into a few runs of pieces, one per thread or so, that are not split
+            // again once running, so a thread that finishes its runs early waits for the
+            // other's (measured: 400 frames of a shot on 2 threads, one thread idle 60 to
+            // 120 ms of 560).
+            return self.install(|| (0..n).into_par_iter().with_max_len(1).map(&piece).collect());
         }
         (0..n).map(piece).collect()
     }
@@ -122,6 +127,32 @@ mod tests {
             assert!(w.width() >= 1);
         }
         assert_eq!(Workers::new(1).unwrap().width(), 1);
+    }
+
+    /// The other thread takes every other piece while one piece runs long: piece 0 waits
+    /// until the other 255 are done (up to 20 s, the failure). Under rayon's adaptive split
+    /// the pieces after 0 in its run would wait for it instead, and the threads idle.
+    #[cfg(feature = "parallel")]
+    #[test]
+    fn a_long_piece_does_not_hold_back_the_others() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        use std::time::{Duration, Instant};
+        let done = AtomicUsize::new(0);
+        let n = 256;
+        let w = Workers::new(2).unwrap();
+        let saw = w.map(n, |k| {
+            if k == 0 {
+                let t = Instant::now();
+                while done.load(Ordering::SeqCst) < n - 1 && t.elapsed() < Duration::from_secs(20) {
+                    std::thread::sleep(Duration::from_millis(1));
+                }
+                done.load(Ordering::SeqCst)
+            } else {
+                done.fetch_add(1, Ordering::SeqCst);
+                0
+            }
+        });
+        assert_eq!(saw[0], n - 1, "the other pieces waited for piece 0");
     }
 
     #[test]
