@@ -257,3 +257,52 @@ def test_a_mislabelled_line_never_returns_a_camera_at_infinity():
     assert np.linalg.norm(e.t) < 1e3
     assert not e.converged
     assert any("estimate_robust" in w for w in e.warnings), e.warnings
+
+
+LAYOUTS = ["fortran", "strided", "reversed", "float32", "list", "readonly"]
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_elements_in_any_array_layout_give_the_same_camera(layout: str) -> None:
+    """Segments, centres and pixels are read by value whatever their memory layout or dtype
+    (C-ordered float64 arrays are copied directly, everything else through numpy.asarray)."""
+    fr, lines, circles = good_field()
+
+    def lay(a: np.ndarray) -> object:
+        a = np.asarray(a, dtype=np.float64)
+        if layout == "fortran":
+            return np.asfortranarray(a)
+        if layout == "strided":
+            wide = np.zeros((a.shape[0], 2 * a.shape[1]) if a.ndim == 2 else 2 * a.shape[0])
+            if a.ndim == 2:
+                wide[:, ::2] = a
+                return wide[:, ::2]
+            wide[::2] = a
+            return wide[::2]
+        if layout == "reversed":
+            return np.ascontiguousarray(a[::-1])[::-1]
+        if layout == "float32":
+            return a.astype(np.float32)
+        if layout == "list":
+            return a.tolist()
+        b = a.copy()
+        b.setflags(write=False)
+        return b
+
+    if layout == "float32":  # float32 rounds the values: compare with the rounded input
+
+        def f32(a: np.ndarray) -> np.ndarray:
+            return a.astype(np.float32).astype(np.float64)
+
+        lines = [(f32(s), f32(q)) for s, q in lines]
+        circles = [(f32(c), r, f32(q)) for c, r, q in circles]
+    want = pc.estimate(image_size=fr.image_size, lines=lines, circles=circles)
+    got = pc.estimate(
+        image_size=fr.image_size,
+        lines=[(lay(s), lay(q)) for s, q in lines],
+        circles=[(lay(c), r, lay(q)) for c, r, q in circles],
+    )
+    np.testing.assert_array_equal(got.K, want.K)
+    np.testing.assert_array_equal(got.R, want.R)
+    np.testing.assert_array_equal(got.t, want.t)
+    np.testing.assert_array_equal(got.dist, want.dist)

@@ -4,7 +4,7 @@
 //! themselves (counts, zero length, radius, NaN) are checked by the core.
 
 use nalgebra::{Vector2, Vector3};
-use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 
@@ -34,6 +34,16 @@ fn array(
     what: &str,
     expected: &str,
 ) -> PyResult<(Vec<usize>, Vec<f64>)> {
+    // A C-ordered float64 array (what the readers and simulators produce) is copied as it is:
+    // numpy.asarray would parse its dtype string and make a new array object first. Only C
+    // order: rust-numpy's to_vec also copies Fortran-ordered arrays, in memory order.
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        if a.is_c_contiguous() {
+            if let Ok(flat) = a.to_vec() {
+                return Ok((a.shape().to_vec(), flat));
+            }
+        }
+    }
     let asarray = AS_ARRAY.import(py, "numpy", "asarray")?;
     let fail = |detail: String| element_error(py, arg, index, format!("{what} {detail}"));
     let a = asarray
