@@ -261,7 +261,7 @@ pub(crate) fn solve_frames<T: Send>(
         let e = solve(&[], &planecam::interrupt::Never);
         return Err(to_py_err(py, e.err().unwrap_or(Error::Interrupted)));
     }
-    let mut solved = solved.into_iter();
+    let mut solved = solved.into_iter().flatten();
     Ok(slots
         .into_iter()
         .map(|slot| match slot {

@@ -36,7 +36,8 @@ pub(crate) type Solve<'a, F, T> =
 
 /// The items `read(k)` returns (those of the next k frames, `None` once there are no more), read with
 /// the GIL on the calling thread, each chunk solved by `solve` on another thread as soon as it
-/// is read; the outcomes of all chunks in order. Python's signal handlers run between chunks
+/// is read; the outcomes of each chunk, the chunks in order (kept apart: the caller moves each
+/// outcome once, to where it keeps it, instead of through a joined vector). Python's signal handlers run between chunks
 /// and while waiting: a raise stops the solver and is the error (`signals` keeps it, as for
 /// [`crate::options::finish`]). An error of `read` stops the solver and is returned.
 pub(crate) fn read_and_solve<F, T>(
@@ -44,7 +45,7 @@ pub(crate) fn read_and_solve<F, T>(
     signals: &Signals,
     read: &mut dyn FnMut(usize) -> PyResult<Option<Vec<F>>>,
     solve: &Solve<'_, F, T>,
-) -> PyResult<planecam::Result<Vec<T>>>
+) -> PyResult<planecam::Result<Vec<Vec<T>>>>
 where
     F: Send,
     T: Send,
@@ -90,14 +91,10 @@ where
         drop(chunks);
         // Wait for the solver without the GIL, running the signal handlers now and then.
         let outcome = py.detach(move || {
-            let mut out = Vec::new();
-            let mut received = 0;
-            while received < sent {
+            let mut out = Vec::with_capacity(sent);
+            while out.len() < sent {
                 match outbox.recv_timeout(POLL) {
-                    Ok(Ok(part)) => {
-                        out.extend(part);
-                        received += 1;
-                    }
+                    Ok(Ok(part)) => out.push(part),
                     Ok(Err(e)) => return Err(e),
                     Err(mpsc::RecvTimeoutError::Timeout) => {
                         if signals.should_stop() {

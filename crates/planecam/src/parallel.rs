@@ -100,6 +100,18 @@ impl Workers {
         T: Send,
         F: Fn(usize) -> T + Sync,
     {
+        let mut out = Vec::with_capacity(n);
+        self.extend(&mut out, n, piece);
+        out
+    }
+
+    /// `piece(k)` for k in 0..n appended to `out`, in order: written in place (a batch's
+    /// results are kilobytes each, so a copy of them through a second vector costs).
+    pub fn extend<T, F>(&self, out: &mut Vec<T>, n: usize, piece: F)
+    where
+        T: Send,
+        F: Fn(usize) -> T + Sync,
+    {
         #[cfg(feature = "parallel")]
         if self.threads != 1 && n > 1 {
             use rayon::prelude::*;
@@ -108,9 +120,11 @@ impl Workers {
             // again once running, so a thread that finishes its runs early waits for the
             // other's (measured: 400 frames of a shot on 2 threads, one thread idle 60 to
             // 120 ms of 560).
-            return self.install(|| (0..n).into_par_iter().with_max_len(1).map(&piece).collect());
+            return self.install(|| {
+                out.par_extend((0..n).into_par_iter().with_max_len(1).map(&piece));
+            });
         }
-        (0..n).map(piece).collect()
+        out.extend((0..n).map(piece));
     }
 }
 

@@ -88,7 +88,7 @@ where
     let mut out = Vec::with_capacity(items.len());
     for these in items.chunks(round) {
         throttle.check()?;
-        out.extend(workers.map(these.len(), |k| solve(&these[k])));
+        workers.extend(&mut out, these.len(), |k| solve(&these[k]));
     }
     Ok(out)
 }

@@ -121,7 +121,9 @@ pub(crate) fn start(
     let mut starts: Vec<Option<Start>> = Vec::with_capacity(n);
     for these in frames.chunks(START_ROUND) {
         crate::interrupt::check(interrupt)?;
-        starts.extend(workers.map(these.len(), |k| start_alone(&these[k], pp0, alone_opts)));
+        workers.extend(&mut starts, these.len(), |k| {
+            start_alone(&these[k], pp0, alone_opts)
+        });
     }
     let solved_alone: Vec<bool> = starts.iter().map(Option::is_some).collect();
     let centres: Vec<Option<(Vector3<f64>, Matrix3<f64>)>> = starts
