@@ -12,7 +12,8 @@ pixels). Per kind of frame, the same frames:
 - batch, 1 thread: `planecam.estimate_batch(frames, image_size=..., threads=1)`;
 - batch, 2 threads: `planecam.estimate_batch(frames, image_size=..., threads=2)`.
 
-The three are run in turn, `--repeat` rounds; the median of the rounds is quoted (and the best).
+A round runs the loop, then the batch on 1, 2, 2 and 1 threads (a drift of the machine cancels
+in the ratio), `--repeat` rounds; the median of the rounds is quoted (and the best).
 The machine is shared: the load average is recorded at the start and the end.
 
     python benchmarks/batch.py [--frames 500] [--repeat 7] [--seed 0]
@@ -87,34 +88,45 @@ def cpu_seconds() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def measure(frames: list[dict[str, Any]], repeat: int) -> dict[str, dict[str, float]]:
+def measure(frames: list[dict[str, Any]], repeat: int) -> dict[str, dict[str, Any]]:
     run = runners(frames)
     seconds: dict[str, list[float]] = {name: [] for name in run}
     cpu: dict[str, list[float]] = {name: [] for name in run}
     for fn in run.values():  # warm-up
         fn()
+    # A round: the loop, then the two batches in the order 1, 2, 2, 1 threads (each batch's
+    # time in the round the mean of its two runs), so that a drift of the machine's speed
+    # during the round cancels in their ratio.
+    names = list(run)
+    order = [names[0], names[1], names[2], names[2], names[1]]
     for _ in range(repeat):
-        for name, fn in run.items():
+        wall: dict[str, list[float]] = {name: [] for name in run}
+        used: dict[str, list[float]] = {name: [] for name in run}
+        for name in order:
             c0, t0 = cpu_seconds(), time.perf_counter()
-            fn()
-            seconds[name].append(time.perf_counter() - t0)
-            cpu[name].append(cpu_seconds() - c0)
-    # Each round runs the three one after the other, so the ratio within a round does not see
-    # the machine's speed drift between rounds (other work on it): the median of those ratios.
+            run[name]()
+            wall[name].append(time.perf_counter() - t0)
+            used[name].append(cpu_seconds() - c0)
+        for name in run:
+            seconds[name].append(float(np.mean(wall[name])))
+            cpu[name].append(float(np.mean(used[name])))
+    # The ratio within a round does not see the machine's speed drift between rounds (other
+    # work on it): the median of those ratios.
     paired = {
         name: float(np.median(np.array(seconds["loop of estimate"]) / np.array(s)))
         for name, s in seconds.items()
     }
-    paired_1 = float(
-        np.median(
-            np.array(seconds["estimate_batch, 1 thread"])
-            / np.array(seconds["estimate_batch, 2 threads"])
-        )
+    ratios_1 = np.array(seconds["estimate_batch, 1 thread"]) / np.array(
+        seconds["estimate_batch, 2 threads"]
     )
+    paired_1 = float(np.median(ratios_1))
+    spread_1 = [float(q) for q in np.quantile(ratios_1, [0.0, 0.25, 0.75, 1.0])]
     return {
         name: {
             "paired_speedup_vs_loop": paired[name],
             "paired_speedup_vs_1_thread": paired_1,
+            # The rounds' ratios of the 1-thread to the 2-thread batch: min, quartiles, max.
+            "paired_speedup_vs_1_thread_spread": spread_1,
             "fps_median": len(frames) / float(np.median(s)),
             "fps_best": len(frames) / min(s),
             "ms_per_frame_median": 1e3 * float(np.median(s)) / len(frames),
@@ -156,6 +168,9 @@ def main() -> None:
             "paired_speedup_2_threads_vs_1_thread": rates["estimate_batch, 2 threads"][
                 "paired_speedup_vs_1_thread"
             ],
+            "paired_speedup_2_threads_vs_1_thread_spread": rates["estimate_batch, 2 threads"][
+                "paired_speedup_vs_1_thread_spread"
+            ],
         }
         print(kind, json.dumps(results[kind], indent=1), flush=True)
     info["load_average_at_end"] = os.getloadavg()[0]
@@ -173,9 +188,11 @@ def main() -> None:
         "kept a core busy: Linux's autogroup scheduler shares the cores equally between "
         "sessions, whatever their number of threads). Floor: 2 threads at least "
         f"{FLOOR}x the single-thread rate. The speed-ups are the medians of the ratios within "
-        "a round (the three runs of a round back to back, so the machine's drift between "
-        "rounds cancels); the batch on 1 thread reads the frames' dicts on the calling thread "
-        "while its one solving thread works, so it uses a little more than one core.",
+        "a round (a round runs the loop, then the batch on 1, 2, 2 and 1 threads back to back, "
+        "so the machine's drift between rounds, and a steady drift within one, cancel); the "
+        "batch on 1 thread reads the frames' dicts on the calling thread "
+        "while its one solving thread works, so it uses a little more than one core. Under "
+        "the table, the spread of the rounds' ratios of 2 threads to 1 thread.",
         "",
         "| frames | loop of `estimate` | batch, 1 thread | batch, 2 threads | 2 threads / loop "
         "| 2 threads / 1 thread |",
@@ -192,6 +209,13 @@ def main() -> None:
             + " | ".join(cells)
             + f" | **{r['paired_speedup_2_threads_vs_loop']:.2f}x** "
             f"| **{r['paired_speedup_2_threads_vs_1_thread']:.2f}x** |"
+        )
+    md.append("")
+    for kind, r in results.items():
+        lo, q1, q3, hi = r["paired_speedup_2_threads_vs_1_thread_spread"]
+        md.append(
+            f"- {kind}: 2 threads / 1 thread over the {args.repeat} rounds: quartiles "
+            f"{q1:.2f}x to {q3:.2f}x, all within {lo:.2f}x to {hi:.2f}x."
         )
     md.append("")
     (HERE / "batch.md").write_text("\n".join(md))
