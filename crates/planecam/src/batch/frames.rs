@@ -51,21 +51,35 @@ impl Frame {
     }
 }
 
-/// Frames per thread in one round of parallel work of [`estimate_batch`]: the interrupt is
-/// asked between rounds (a frame of ten lines takes about 0.1 to 0.5 ms, so a round takes tens
-/// of milliseconds), and the threads wait for the round's slowest frame at its end (the longer
-/// the round, the smaller that wait is beside it).
+/// Frames per thread in the first round of parallel work of [`estimate_batch`]; the next
+/// rounds are sized to take about [`ROUND_TIME`] each, from the time the last one took. The
+/// interrupt is asked between rounds, and the threads wait for a round's slowest frame at its
+/// end: the longer the round, the smaller that wait beside it (a frame of ten lines takes 0.1
+/// to 0.5 ms, one of keypoints 0.05 to 0.1 ms: rounds of 128 frames per thread waited about
+/// 4 % of a keypoint batch).
 pub const FRAMES_PER_ROUND_PER_THREAD: usize = 128;
 
 /// The same for [`estimate_robust_batch`], whose frames take milliseconds (seconds with long
-/// sampling): short rounds, so that Ctrl-C is heard soon.
+/// sampling): a short first round, so that Ctrl-C is heard soon.
 pub const ROBUST_FRAMES_PER_ROUND_PER_THREAD: usize = 4;
+
+/// How long a round of [`map_frames`] should take (after the first): Ctrl-C is heard within
+/// about this time (and the frame in hand).
+pub const ROUND_TIME: std::time::Duration = std::time::Duration::from_millis(100);
+
+/// The next round's size from the last one's (`size` items in `took`): about [`ROUND_TIME`]
+/// long, at most 4 times the last, at least one item per thread.
+fn next_round(size: usize, took: std::time::Duration, width: usize) -> usize {
+    let scale = ROUND_TIME.as_secs_f64() / took.as_secs_f64().max(1e-9);
+    ((size as f64 * scale.min(4.0)) as usize).max(width)
+}
 
 pub use crate::parallel::MAX_THREADS;
 
 /// `solve` on every item, each outcome kept apart: on `threads` threads (0: rayon's global
-/// pool, 1: the calling thread), in rounds of `per_thread` items per thread between which
-/// `interrupt` is asked (on the calling thread). Returns [`Error::Interrupted`] when it says stop, and an error for a `threads`
+/// pool, 1: the calling thread), in rounds between which `interrupt` is asked (on the calling
+/// thread): the first of `per_thread` items per thread, the next ones of about
+/// [`ROUND_TIME`] each. Returns [`Error::Interrupted`] when it says stop, and an error for a `threads`
 /// above [`MAX_THREADS`] or a pool that cannot be built; the items' errors stay in their rows.
 pub fn map_frames<F, T, S>(
     items: &[F],
@@ -80,15 +94,25 @@ where
 {
     let workers = Workers::new(threads)?;
     let mut throttle = Throttle::new(interrupt);
-    let round = if workers.width() > 1 {
-        per_thread.max(1) * workers.width()
-    } else {
-        1
-    };
+    let width = workers.width();
     let mut out = Vec::with_capacity(items.len());
-    for these in items.chunks(round) {
+    if width == 1 {
+        // One thread: no round to wait for; the interrupt asked between items (throttled).
+        for item in items {
+            throttle.check()?;
+            out.push(solve(item));
+        }
+        return Ok(out);
+    }
+    let mut size = per_thread.max(1) * width;
+    let mut rest = items;
+    while !rest.is_empty() {
         throttle.check()?;
+        let (these, after) = rest.split_at(size.min(rest.len()));
+        let started = std::time::Instant::now();
         workers.extend(&mut out, these.len(), |k| solve(&these[k]));
+        size = next_round(these.len(), started.elapsed(), width);
+        rest = after;
     }
     Ok(out)
 }
@@ -177,6 +201,20 @@ mod tests {
             image,
             elements: Elements::default(),
         }
+    }
+
+    #[test]
+    fn rounds_are_sized_to_take_the_round_time() {
+        let ms = std::time::Duration::from_millis;
+        // 200 frames in the round time: the same again.
+        assert_eq!(next_round(200, ROUND_TIME, 2), 200);
+        // Fast frames: grow, at most 4 times per round.
+        assert_eq!(next_round(256, ROUND_TIME / 2, 2), 512);
+        assert_eq!(next_round(256, ms(1), 2), 1024);
+        assert_eq!(next_round(256, std::time::Duration::ZERO, 2), 1024);
+        // Slow frames (8 in 2 s): one per thread.
+        assert_eq!(next_round(8, ms(2000), 2), 2);
+        assert_eq!(next_round(8, ms(2000), 3), 3);
     }
 
     #[test]
