@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
 import os
 import resource
 import sys
@@ -88,7 +89,54 @@ def cpu_seconds() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def measure(frames: list[dict[str, Any]], repeat: int) -> dict[str, dict[str, Any]]:
+def _twin(kind: str, seed: int, n: int, conn: Any) -> None:
+    """A process that solves the same frames with the 1-thread batch each time it is told."""
+    frames = pitch_frames(seed, n) if kind == "lines and circles" else point_frames(seed, n)
+    pc.estimate_batch(frames, image_size=SIZE, threads=1)  # warm-up
+    while conn.recv():
+        t0 = time.perf_counter()
+        pc.estimate_batch(frames, image_size=SIZE, threads=1)
+        conn.send(time.perf_counter() - t0)
+
+
+class Ceiling:
+    """What the machine gives two independent processes: two processes (spawned, so that
+    nothing is shared with this one) each run the 1-thread batch on the same frames, first one
+    alone, then both at once. The ceiling of a round is the two processes' joint rate over the
+    one alone's: 2 on two equal, otherwise idle cores; less when the host slows one core (this
+    machine is a virtual one whose two cores' speeds change with the host's other work, by up
+    to 2 times, each on its own). No program on 2 threads can beat it in that round."""
+
+    def __init__(self, kind: str, seed: int, n: int) -> None:
+        ctx = mp.get_context("spawn")
+        self.conns = []
+        self.procs = []
+        for _ in range(2):
+            ours, theirs = ctx.Pipe()
+            proc = ctx.Process(target=_twin, args=(kind, seed, n, theirs), daemon=True)
+            proc.start()
+            self.conns.append(ours)
+            self.procs.append(proc)
+
+    def round(self) -> float:
+        a, b = self.conns
+        a.send(True)
+        alone = float(a.recv())
+        a.send(True)
+        b.send(True)
+        both = [float(a.recv()), float(b.recv())]
+        return alone / both[0] + alone / both[1]
+
+    def close(self) -> None:
+        for c in self.conns:
+            c.send(False)
+        for p in self.procs:
+            p.join(timeout=60)
+
+
+def measure(
+    frames: list[dict[str, Any]], repeat: int, ceiling: Ceiling | None = None
+) -> dict[str, dict[str, Any]]:
     run = runners(frames)
     seconds: dict[str, list[float]] = {name: [] for name in run}
     cpu: dict[str, list[float]] = {name: [] for name in run}
@@ -99,7 +147,10 @@ def measure(frames: list[dict[str, Any]], repeat: int) -> dict[str, dict[str, An
     # during the round cancels in their ratio.
     names = list(run)
     order = [names[0], names[1], names[2], names[2], names[1]]
+    ceilings: list[float] = []
     for _ in range(repeat):
+        if ceiling is not None:
+            ceilings.append(ceiling.round())
         wall: dict[str, list[float]] = {name: [] for name in run}
         used: dict[str, list[float]] = {name: [] for name in run}
         for name in order:
@@ -121,12 +172,19 @@ def measure(frames: list[dict[str, Any]], repeat: int) -> dict[str, dict[str, An
     )
     paired_1 = float(np.median(ratios_1))
     spread_1 = [float(q) for q in np.quantile(ratios_1, [0.0, 0.25, 0.75, 1.0])]
+    # The machine's ceiling in each round, and the batch's speed-up over it in the same round.
+    machine_2 = float(np.median(ceilings)) if ceilings else float("nan")
+    of_ceiling = float(np.median(ratios_1 / np.array(ceilings))) if ceilings else float("nan")
     return {
         name: {
             "paired_speedup_vs_loop": paired[name],
             "paired_speedup_vs_1_thread": paired_1,
             # The rounds' ratios of the 1-thread to the 2-thread batch: min, quartiles, max.
             "paired_speedup_vs_1_thread_spread": spread_1,
+            # Two independent 1-thread processes over one (see Ceiling), median of the rounds.
+            "two_processes_vs_one": machine_2,
+            # The rounds' median of (2 threads / 1 thread) / (two processes / one).
+            "speedup_of_two_processes": of_ceiling,
             "fps_median": len(frames) / float(np.median(s)),
             "fps_best": len(frames) / min(s),
             "ms_per_frame_median": 1e3 * float(np.median(s)) / len(frames),
@@ -151,7 +209,9 @@ def main() -> None:
     }
     results: dict[str, Any] = {}
     for kind, frames in kinds.items():
-        rates = measure(frames, args.repeat)
+        ceiling = Ceiling(kind, args.seed, args.frames)
+        rates = measure(frames, args.repeat, ceiling)
+        ceiling.close()
         single = rates["loop of estimate"]["fps_median"]
         two = rates["estimate_batch, 2 threads"]["fps_median"]
         one = rates["estimate_batch, 1 thread"]["fps_median"]
@@ -170,6 +230,10 @@ def main() -> None:
             ],
             "paired_speedup_2_threads_vs_1_thread_spread": rates["estimate_batch, 2 threads"][
                 "paired_speedup_vs_1_thread_spread"
+            ],
+            "two_processes_vs_one": rates["estimate_batch, 2 threads"]["two_processes_vs_one"],
+            "speedup_of_two_processes": rates["estimate_batch, 2 threads"][
+                "speedup_of_two_processes"
             ],
         }
         print(kind, json.dumps(results[kind], indent=1), flush=True)
@@ -192,7 +256,9 @@ def main() -> None:
         "so the machine's drift between rounds, and a steady drift within one, cancel); the "
         "batch on 1 thread reads the frames' dicts on the calling thread "
         "while its one solving thread works, so it uses a little more than one core. Under "
-        "the table, the spread of the rounds' ratios of 2 threads to 1 thread.",
+        "the table, the spread of the rounds' ratios of 2 threads to 1 thread, and what the "
+        "machine itself gives two processes in the same rounds (its two virtual cores' speeds "
+        "change with the host's other work, each on its own).",
         "",
         "| frames | loop of `estimate` | batch, 1 thread | batch, 2 threads | 2 threads / loop "
         "| 2 threads / 1 thread |",
@@ -215,7 +281,10 @@ def main() -> None:
         lo, q1, q3, hi = r["paired_speedup_2_threads_vs_1_thread_spread"]
         md.append(
             f"- {kind}: 2 threads / 1 thread over the {args.repeat} rounds: quartiles "
-            f"{q1:.2f}x to {q3:.2f}x, all within {lo:.2f}x to {hi:.2f}x."
+            f"{q1:.2f}x to {q3:.2f}x, all within {lo:.2f}x to {hi:.2f}x. The machine's "
+            f"ceiling (two independent 1-thread processes over one, in the same rounds): "
+            f"{r['two_processes_vs_one']:.2f}x; the batch's speed-up is "
+            f"{100 * r['speedup_of_two_processes']:.0f} % of it (median of the rounds)."
         )
     md.append("")
     (HERE / "batch.md").write_text("\n".join(md))
