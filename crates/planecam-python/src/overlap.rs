@@ -34,12 +34,13 @@ impl Interrupt for Flag {
 pub(crate) type Solve<'a, F, T> =
     dyn Fn(&[F], &dyn Interrupt) -> planecam::Result<Vec<T>> + Sync + 'a;
 
-/// The items `read(k)` returns (those of the next k frames, `None` once there are no more), read with
-/// the GIL on the calling thread, each chunk solved by `solve` on another thread as soon as it
-/// is read; the outcomes of each chunk, the chunks in order (kept apart: the caller moves each
-/// outcome once, to where it keeps it, instead of through a joined vector). Python's signal handlers run between chunks
-/// and while waiting: a raise stops the solver and is the error (`signals` keeps it, as for
-/// [`crate::options::finish`]). An error of `read` stops the solver and is returned.
+/// The items `read(k)` returns (those of the next k frames, `None` once there are no more),
+/// read with the GIL on the calling thread, each chunk solved by `solve` on another thread as
+/// soon as it is read; the outcomes of each chunk, the chunks in order (kept apart: the caller
+/// moves each outcome once, to where it keeps it, instead of through a joined vector). Python's
+/// signal handlers run between chunks and while waiting: a raise stops the solver and is the
+/// error (`signals` keeps it, as for [`crate::options::finish`]). An error of `read` stops the
+/// solver and is returned.
 pub(crate) fn read_and_solve<F, T>(
     py: Python<'_>,
     signals: &Signals,

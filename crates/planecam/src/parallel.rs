@@ -2,8 +2,8 @@
 //! ([`crate::batch`]), the frames' blocks of a sequence step ([`crate::sequence`]). With the
 //! feature `parallel` a rayon pool: rayon's global pool (all cores) for `threads == 0`, the
 //! calling thread alone for 1, a pool of that many threads otherwise (made once per number and
-//! kept, as rayon keeps its global one); without it, the calling thread. The pieces' results come back in their order, so a job's result does not depend on
-//! the number of threads.
+//! kept, as rayon keeps its global one); without it, the calling thread. The pieces' results
+//! come back in their order, so a job's result does not depend on the number of threads.
 
 use crate::error::{Error, Result};
 

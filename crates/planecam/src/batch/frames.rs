@@ -79,8 +79,9 @@ pub use crate::parallel::MAX_THREADS;
 /// `solve` on every item, each outcome kept apart: on `threads` threads (0: rayon's global
 /// pool, 1: the calling thread), in rounds between which `interrupt` is asked (on the calling
 /// thread): the first of `per_thread` items per thread, the next ones of about
-/// [`ROUND_TIME`] each. Returns [`Error::Interrupted`] when it says stop, and an error for a `threads`
-/// above [`MAX_THREADS`] or a pool that cannot be built; the items' errors stay in their rows.
+/// [`ROUND_TIME`] each. Returns [`Error::Interrupted`] when it says stop, and an error for a
+/// `threads` above [`MAX_THREADS`] or a pool that cannot be built; the items' errors stay in
+/// their rows.
 pub fn map_frames<F, T, S>(
     items: &[F],
     (threads, per_thread): (usize, usize),
